@@ -14,8 +14,8 @@ COLUMNS = ["run", "velocity_m_s", "aspect_ratio", "drag", "mesh", "simulated_tim
 def record(run, quiet=True):
     """The facts of one run; raises PostError when its output is missing or broken."""
     check_run_dir(run)
-    info = run_info(run, quiet=quiet)
     summary = read_summary(run)
+    info = run_info(run, quiet=quiet)
     d, _ = erosion_dir(run)
     bend = read_csv(os.path.join(d, "bendAngle.csv"), BEND_COLUMNS)
     by = {}

@@ -18,7 +18,8 @@ def collect(runs):
     out = []
     for r in runs:
         check_run_dir(r)
-        out.append({"run": r, "info": run_info(r), "summary": read_summary(r)})
+        summary = read_summary(r)
+        out.append({"run": r, "info": run_info(r), "summary": summary})
     return out
 
 

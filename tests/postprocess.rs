@@ -1,0 +1,271 @@
+//! The post-processing scripts (`scripts/post`, `scripts/study`, docs/postprocessing.md) on
+//! small real runs: `erodem dem` (this build) on the coarse elbow, meshed by blockMesh, driven
+//! by `scripts/study --runner scripts/study-dem-runner` (a uniform fluid, 30 bodies started
+//! upstream of the bend, 0.04 s). Nothing is fabricated: the broken run directories are copies
+//! of a real run with a file removed, emptied or its header changed.
+//!
+//! Needs the post-processing venv (`scripts/install`: `$ERODEM_DEPS/venv`, default
+//! ~/.local/share/erodem/venv) and OpenFOAM's blockMesh; without them the test is SKIPPED
+//! loudly, and under CI (`CI` or `ERODEM_REQUIRE_OPENFOAM` set) it fails instead.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The summary.csv columns docs/postprocessing.md lists (scripts/erodem_post/records.py).
+const SUMMARY_COLUMNS: &str = "run,velocity_m_s,aspect_ratio,drag,mesh,simulated_time_s,stokes,stokes_source,\
+bend_max_erosion_rate,lambda,max_inner,max_outer,max_region,theta_at_max_deg,En_max,Et_max,Et_over_En,\
+particles_through_elbow,particle_particle_collisions,particle_wall_collisions,mean_drag_force_N,injected,\
+left_through_outlets,lost";
+
+fn venv_python(test: &str) -> Option<PathBuf> {
+    let deps = std::env::var_os("ERODEM_DEPS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(std::env::var_os("HOME").unwrap_or_default()).join(".local/share/erodem"));
+    let py = deps.join("venv/bin/python");
+    if py.exists() {
+        return Some(py);
+    }
+    let required = std::env::var_os("CI").is_some() || std::env::var_os("ERODEM_REQUIRE_OPENFOAM").is_some();
+    if required {
+        panic!("{test}: the post-processing venv {} is required here (CI or ERODEM_REQUIRE_OPENFOAM set); run scripts/install", py.display());
+    }
+    eprintln!("\n*** SKIPPED {test}: no post-processing venv at {} (run scripts/install) ***\n", py.display());
+    None
+}
+
+struct Env {
+    python: PathBuf,
+}
+
+impl Env {
+    fn script(&self, name: &str, args: &[&str]) -> Output {
+        Command::new(common::repo_root().join("scripts").join(name))
+            .args(args)
+            .env("ERODEM_PYTHON", &self.python)
+            .env("ERODEM_BIN", env!("CARGO_BIN_EXE_erodem"))
+            .env("WM_PROJECT_DIR", common::WM_PROJECT_DIR)
+            .env_remove("DISPLAY")
+            .output()
+            .unwrap_or_else(|e| panic!("scripts/{name} does not start: {e}"))
+    }
+
+    fn ok(&self, name: &str, args: &[&str]) -> String {
+        let out = self.script(name, args);
+        let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        assert!(out.status.success(), "scripts/{name} {args:?} failed:\n{text}");
+        text
+    }
+}
+
+/// Width, height from the PNG's IHDR chunk (bytes 16..24, big-endian).
+fn png_size(path: &Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(bytes.len() > 1000 && bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{}: not a PNG or nearly empty", path.display());
+    let be = |i: usize| u32::from_be_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]);
+    (be(16), be(20))
+}
+
+/// Each PNG: exists, of `size` pixels, and not blank: the standard deviation of its grey
+/// levels (decoded by Pillow in the venv) above 5 (of 255). A one-colour image gives 0; the
+/// figures here measure 20-60.
+fn check_pngs(env: &Env, pngs: &[(PathBuf, (u32, u32))]) {
+    let mut code = String::from("from PIL import Image\nimport numpy as np\nimport sys\nfor p in sys.argv[1:]:\n    a = np.asarray(Image.open(p).convert('L'), dtype=float)\n    print(p, a.std())\n");
+    code.push('\n');
+    let mut cmd = Command::new(&env.python);
+    cmd.arg("-c").arg(&code);
+    for (p, size) in pngs {
+        assert_eq!(png_size(p), *size, "{}", p.display());
+        cmd.arg(p);
+    }
+    let out = cmd.output().expect("python runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for line in String::from_utf8_lossy(&out.stdout).lines() {
+        let (path, std) = line.rsplit_once(' ').unwrap();
+        let std: f64 = std.parse().unwrap();
+        eprintln!("{path}: grey-level std {std:.1}");
+        assert!(std > 5.0, "{path} looks blank (grey-level std {std})");
+    }
+}
+
+fn csv_header(path: &Path) -> (String, usize) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    (lines.next().unwrap_or("").to_string(), lines.filter(|l| !l.is_empty()).count())
+}
+
+/// A broken run: non-zero exit, one `post: error:` line naming `file`, no traceback.
+fn assert_clear_error(env: &Env, args: &[&str], file: &str) {
+    let out = env.script("post", args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} should fail:\n{stderr}");
+    let errors: Vec<&str> = stderr.lines().filter(|l| !l.starts_with("warning:")).collect();
+    assert_eq!(errors.len(), 1, "{args:?}: expected one error line:\n{stderr}");
+    assert!(errors[0].starts_with("post: error: ") && errors[0].contains(file), "{args:?}: {stderr}");
+    assert!(!stderr.contains("Traceback"), "{stderr}");
+}
+
+#[test]
+fn figures_study_and_errors_on_real_dem_runs() {
+    let Some(python) = venv_python("postprocess") else { return };
+    let Some(_of) = common::openfoam("postprocess") else { return };
+    let env = Env { python };
+    let tmp = tempfile::tempdir().unwrap();
+    let study = tmp.path().join("study");
+    let study_s = study.to_str().unwrap();
+    let runner = format!("{} --lift none --clump-spheres 20", common::repo_root().join("scripts/study-dem-runner").display());
+    let case = common::repo_root().join("foam-case/elbow");
+    let study_args = |extra: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = [study_s, "--case", case.to_str().unwrap(), "--runner", &runner, "--velocities", "3,5",
+            "--aspect-ratios", "1,2", "--drags", "HaiderLevenspiel", "--base-velocity", "4", "--base-aspect-ratio", "1",
+            "--end-time", "0.04"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        v.extend(extra.iter().map(|s| s.to_string()));
+        v
+    };
+    let run = |extra: &[&str]| {
+        let a = study_args(extra);
+        env.ok("study", &a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+
+    // Dry run: the plan (one at a time around U 4, Ar 1: U 3, 5, 4 and Ar 2), nothing run.
+    let dry = run(&["--dry-run"]);
+    assert_eq!(dry.matches("would run").count(), 4, "{dry}");
+    assert!(dry.contains("--velocity 3 --aspect-ratio 1 --drag HaiderLevenspiel --end-time 0.04 --mesh coarse"), "{dry}");
+    assert!(!study.join("runs").exists());
+
+    // The study: four real runs, summary, figures, report.
+    let t0 = std::time::Instant::now();
+    let first = run(&[]);
+    eprintln!("study of 4 runs: {:.1} s", t0.elapsed().as_secs_f64());
+    assert_eq!(first.matches(": done in ").count(), 4, "{first}");
+    let (header, rows) = csv_header(&study.join("summary.csv"));
+    assert_eq!(header, SUMMARY_COLUMNS);
+    assert_eq!(rows, 4);
+    let summary = std::fs::read_to_string(study.join("summary.csv")).unwrap();
+    for line in summary.lines().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let max: f64 = cells[8].parse().unwrap_or_else(|_| panic!("bend_max_erosion_rate: {line}"));
+        assert!(max > 0.0, "every run erodes the bend: {line}");
+        assert!(["inner", "outer"].contains(&cells[12]), "{line}");
+    }
+    let report = std::fs::read_to_string(study.join("report.md")).unwrap();
+    let verdicts = report.lines().filter(|l| l.starts_with("- **")).collect::<Vec<_>>();
+    assert_eq!(verdicts.len(), 3, "{report}");
+    for v in &verdicts {
+        assert!(["- **holds**", "- **does not hold**", "- **not enough runs**"].iter().any(|p| v.starts_with(p)), "{v}");
+    }
+    let fig = study.join("figures");
+    let mut pngs = vec![
+        (fig.join("fig9_velocity.png"), (1200, 800)),
+        (fig.join("fig14_aspect_ratio.png"), (1200, 800)),
+        (fig.join("fig12_lambda_stokes.png"), (1200, 800)),
+        (fig.join("table3.png"), (1400, 500)),
+        (fig.join("fig11_erosion3d.png"), (1600, 1000)),
+        (fig.join("fig7_poincare_theta45.png"), (900, 900)),
+    ];
+    for series in ["velocity", "aspect_ratio"] {
+        for f in ["fig10_bend_regions.png", "fig15_bend_energies.png", "fig17_sectors.png"] {
+            pngs.push((fig.join(series).join(f), (1800, 700)));
+        }
+    }
+    for (p, _) in &pngs {
+        assert!(report.contains(p.strip_prefix(&study).unwrap().to_str().unwrap()), "report links {}", p.display());
+    }
+    check_pngs(&env, &pngs);
+
+    // Resumable: a second start skips all four; a run without its marker (interrupted) is redone.
+    let again = run(&["--no-figures"]);
+    assert_eq!(again.matches("done before, skipped").count(), 4, "{again}");
+    let u5 = study.join("runs/U5_Ar1_HaiderLevenspiel_coarse_T0.04");
+    std::fs::remove_file(u5.join(".study-done")).unwrap();
+    let redo = run(&["--no-figures"]);
+    assert_eq!(redo.matches("done before, skipped").count(), 3, "{redo}");
+    assert!(redo.contains("U5_Ar1_HaiderLevenspiel_coarse_T0.04: unfinished from an earlier start: redoing"), "{redo}");
+    assert_eq!(redo.matches(": done in ").count(), 1, "{redo}");
+
+    // Every single-run script on one run, with its own sizes.
+    let one = study.join("runs/U4_Ar1_HaiderLevenspiel_coarse_T0.04");
+    let one_s = one.to_str().unwrap();
+    let out = tmp.path().join("one");
+    let out_s = out.to_str().unwrap();
+    env.ok("post", &["erosion3d", one_s, "--out", out_s, "--size", "800x600", "--no-cut"]);
+    env.ok("post", &["profiles", one_s, "--out", out_s, "--size", "1500x600"]);
+    env.ok("post", &["table3", one_s, "--out", out_s, "--size", "1000x400"]);
+    env.ok("post", &["poincare", one_s, "--out", out_s, "--theta", "20", "--size", "700x700"]);
+    env.ok("post", &["sweep", one_s, u5.to_str().unwrap(), "--out", out_s, "--size", "900x600"]);
+    check_pngs(
+        &env,
+        &[
+            (out.join("fig11_erosion3d.png"), (800, 600)),
+            (out.join("fig10_bend_regions.png"), (1500, 600)),
+            (out.join("fig15_bend_energies.png"), (1500, 600)),
+            (out.join("fig17_sectors.png"), (1500, 600)),
+            (out.join("table3.png"), (1000, 400)),
+            (out.join("fig7_poincare_theta20.png"), (700, 700)),
+            (out.join("fig9_velocity.png"), (900, 600)),
+            (out.join("fig14_aspect_ratio.png"), (900, 600)),
+            (out.join("fig12_lambda_stokes.png"), (900, 600)),
+        ],
+    );
+    let table3 = std::fs::read_to_string(out.join("table3.md")).unwrap();
+    assert!(table3.starts_with("| quantity | U=4 Ar=1 HaiderLevenspiel |"), "{table3}");
+    for row in ["Particles through the elbow", "Collisions (particle-particle)", "Collisions (particle-wall)",
+        "Mean drag force (10^-3 N)", "Particles injected", "Particles left through outlets"] {
+        assert!(table3.contains(&format!("| {row} | ")), "{row}: {table3}");
+    }
+    // Every figure names its run: the caption of the velocity, Ar, drag, mesh and time is in
+    // the text the scripts print into the figure; here checked where it is text (Table 3).
+    assert!(table3.contains("U = 4 m/s, Ar = 1, drag HaiderLevenspiel, mesh coarse, t = 0.04 s"), "{table3}");
+
+    // Broken run directories: a clear one-line error naming the file, non-zero exit.
+    let broken = |name: &str, edit: &dyn Fn(&Path)| -> PathBuf {
+        let d = tmp.path().join(name);
+        common::copy_tree(&one, &d);
+        edit(&d);
+        d
+    };
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let missing = tmp.path().join("no-such-run");
+    assert_clear_error(&env, &["profiles", &s(&missing)], "no-such-run: run directory does not exist");
+    std::fs::create_dir_all(tmp.path().join("empty")).unwrap();
+    assert_clear_error(&env, &["erosion3d", &s(&tmp.path().join("empty"))], "constant/polyMesh");
+    let no_times = broken("no-times", &|d| {
+        for e in std::fs::read_dir(d).unwrap() {
+            let p = e.unwrap().path();
+            if p.file_name().unwrap().to_str().unwrap().parse::<f64>().is_ok() {
+                std::fs::remove_dir_all(p).unwrap();
+            }
+        }
+    });
+    assert_clear_error(&env, &["erosion3d", &s(&no_times)], "no time folders");
+    let no_erosion = broken("no-erosion", &|d| std::fs::remove_dir_all(d.join("postProcessing/erosion")).unwrap());
+    for cmd in ["profiles", "table3", "sweep"] {
+        assert_clear_error(&env, &[cmd, &s(&no_erosion)], "postProcessing/erosion: no erosion output");
+    }
+    let last = |d: &Path| {
+        let mut t: Vec<PathBuf> = std::fs::read_dir(d.join("postProcessing/erosion")).unwrap().map(|e| e.unwrap().path()).collect();
+        t.sort_by(|a, b| {
+            let f = |p: &PathBuf| p.file_name().unwrap().to_str().unwrap().parse::<f64>().unwrap();
+            f(a).total_cmp(&f(b))
+        });
+        t.pop().unwrap()
+    };
+    let empty_csv = broken("empty-csv", &|d| std::fs::write(last(d).join("bendAngle.csv"), "").unwrap());
+    assert_clear_error(&env, &["profiles", &s(&empty_csv)], "bendAngle.csv: empty file");
+    let wrong = broken("wrong-columns", &|d| {
+        let p = last(d).join("sectors.csv");
+        let text = std::fs::read_to_string(&p).unwrap().replacen("Et_max", "Et_maximum", 1);
+        std::fs::write(p, text).unwrap();
+    });
+    assert_clear_error(&env, &["profiles", &s(&wrong)], "sectors.csv: missing column(s) Et_max");
+    let header_only = broken("header-only", &|d| {
+        std::fs::write(d.join("postProcessing/dem/particles.csv"), "time,id,x,y,z,vx,vy,vz,wx,wy,wz\n").unwrap()
+    });
+    assert_clear_error(&env, &["poincare", &s(&header_only)], "particles.csv: no data rows");
+    let bad_json = broken("bad-summary", &|d| std::fs::write(last(d).join("summary.json"), "{\"time\": ").unwrap());
+    assert_clear_error(&env, &["table3", &s(&bad_json)], "summary.json: not valid JSON");
+}
