@@ -63,7 +63,9 @@ def run(args):
     times = [t for t in time_dirs(run_dir) if float(t) > 0]
     if not times:
         raise PostError(f"{run_dir}: no time folders after 0 (no erosion fields written)")
-    time = args.time or times[-1]
+    # the fluid may write time folders without erosion fields: take the latest that has them
+    with_fields = [t for t in times if os.path.isfile(os.path.join(run_dir, t, "erosionRate"))]
+    time = args.time or (with_fields[-1] if with_fields else times[-1])
     if time not in times:
         raise PostError(f"{run_dir}: no time folder {time} (have {', '.join(times[-5:])} ...)")
     if not os.path.isfile(os.path.join(run_dir, time, "erosionRate")):
