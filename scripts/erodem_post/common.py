@@ -285,10 +285,13 @@ def run_info(run, quiet=False):
             try:
                 with open(p) as f:
                     j = json.load(f)
-                for k_json, k in (("velocity", "velocity"), ("aspect_ratio", "aspect_ratio"), ("drag", "drag"),
-                                  ("mesh", "mesh")):
-                    if info[k] is None and j.get(k_json) is not None:
-                        info[k] = j[k_json]
+                aliases = {"velocity": ("velocity", "inlet_velocity", "U"),
+                           "aspect_ratio": ("aspect_ratio", "aspectRatio", "Ar"),
+                           "drag": ("drag", "drag_law", "dragLaw"), "mesh": ("mesh",)}
+                for k, names in aliases.items():
+                    for k_json in names:
+                        if info[k] is None and isinstance(j, dict) and j.get(k_json) is not None:
+                            info[k] = j[k_json]
             except (OSError, json.JSONDecodeError):
                 warn(f"{p}: not valid JSON, ignored")
     dem_path = os.path.join(run, "constant", "demProperties")

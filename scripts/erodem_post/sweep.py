@@ -64,6 +64,9 @@ def fig12(recs, path, size):
         rs = sorted((r for r in rs if r["stokes"] is not None and r["lambda"] is not None), key=lambda r: r["stokes"])
         ax.plot([r["stokes"] for r in rs], [r["lambda"] for r in rs], marker="o", label=f"Ar={_v(key[0])} {key[1]}")
     ax.axhline(1.0, color="0.5", lw=0.8, ls="--")
+    sts = [r["stokes"] for r in recs if r["stokes"] is not None]
+    if sts and min(sts) <= 113.7 <= max(sts):  # the paper's critical St (Fig. 12)
+        ax.axvline(113.7, color="0.5", lw=0.8, ls=":", label="paper St$_c$ = 113.7")
     ax.set_xlabel("Stokes number St = ρ$_p$ d² U / (18 μ D)")
     ax.set_ylabel("λ = max erosion on inner wall / max on elbow")
     ax.set_ylim(-0.05, 1.1)
