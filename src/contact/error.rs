@@ -50,4 +50,7 @@ pub enum ContactError {
         /// What is allowed.
         hint: &'static str,
     },
+    /// A restored contact state ([`super::ContactState`]) does not fit the system or its bodies.
+    #[error("contact state: {0}")]
+    State(String),
 }

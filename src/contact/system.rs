@@ -569,3 +569,85 @@ impl ContactSystem {
         }
     }
 }
+
+/// Restarts: the state that carries over between steps (`super::state`).
+impl ContactSystem {
+    /// The histories, the Verlet lists and their build positions, for a restart file.
+    pub fn export_state(&self) -> super::ContactState {
+        super::ContactState {
+            pair_history: (0..self.pair_history.len()).map(|k| { let (key, d) = self.pair_history.at(k); (*key, *d) }).collect(),
+            wall_history: (0..self.wall_history.len()).map(|k| { let (key, m) = self.wall_history.at(k); (*key, *m) }).collect(),
+            built_at: self.built_at.clone(),
+            pairs: self.pairs.pairs.clone(),
+            wall_list_start: self.wall_lists.start.clone(),
+            wall_list_triangles: self.wall_lists.triangles.clone(),
+            rebuilds: self.rebuilds,
+        }
+    }
+
+    /// Replaces the carried-over state with `s` (from [`ContactSystem::export_state`] of a
+    /// system with the same walls) for `n_bodies` bodies. Inconsistent input (indices out of
+    /// range, unsorted keys or lists) is an error, and the system is then left unchanged.
+    pub fn import_state(&mut self, s: super::ContactState, n_bodies: usize) -> Result<(), ContactError> {
+        let bad = |m: String| Err(ContactError::State(m));
+        let n = n_bodies as u64;
+        if !s.pair_history.windows(2).all(|w| w[0].0 < w[1].0) || !s.wall_history.windows(2).all(|w| w[0].0 < w[1].0) {
+            return bad("contact history keys are not strictly ascending".into());
+        }
+        if let Some((k, _)) = s.pair_history.iter().find(|(k, _)| !(k.body_i < k.body_j && (k.body_j as u64) < n)) {
+            return bad(format!("particle-particle history of bodies {} and {} does not fit {n_bodies} bodies", k.body_i, k.body_j));
+        }
+        if let Some((k, _)) = s.wall_history.iter().find(|(k, _)| k.body as u64 >= n) {
+            return bad(format!("wall history of body {} does not fit {n_bodies} bodies", k.body));
+        }
+        if !s.built_at.is_empty() {
+            if s.built_at.len() != n_bodies {
+                return bad(format!("neighbour lists built for {} bodies, not {n_bodies}", s.built_at.len()));
+            }
+            if !s.pairs.iter().all(|&(i, j)| i < j && (j as u64) < n) || !s.pairs.windows(2).all(|w| w[0] < w[1]) {
+                return bad("candidate pairs out of range or not ascending".into());
+            }
+            let st = &s.wall_list_start;
+            let rows_ok = st.len() == n_bodies + 1
+                && st.first() == Some(&0)
+                && st.windows(2).all(|w| w[0] <= w[1])
+                && st.last().map(|&l| l as usize) == Some(s.wall_list_triangles.len());
+            if !rows_ok || s.wall_list_triangles.iter().any(|&t| t as usize >= self.wall.len()) {
+                return bad(format!("wall candidate lists do not fit {n_bodies} bodies and {} wall triangles", self.wall.len()));
+            }
+        }
+        self.pair_history = HistoryTable::from_pairs(s.pair_history);
+        self.wall_history = HistoryTable::from_pairs(s.wall_history);
+        self.rebuilds = s.rebuilds;
+        self.events.clear();
+        self.pair_sums.clear();
+        if s.built_at.is_empty() {
+            self.invalidate_lists();
+            return Ok(());
+        }
+        // The derived gather index and wall-body list, as `rebuild` makes them.
+        let mut start = vec![0u32; n_bodies + 1];
+        for &(i, j) in &s.pairs {
+            start[i as usize + 1] += 1;
+            start[j as usize + 1] += 1;
+        }
+        for k in 0..n_bodies {
+            start[k + 1] += start[k];
+        }
+        let mut fill = start.clone();
+        let mut index = vec![0u32; start[n_bodies] as usize];
+        for (p, &(i, j)) in s.pairs.iter().enumerate() {
+            for body in [i as usize, j as usize] {
+                index[fill[body] as usize] = p as u32;
+                fill[body] += 1;
+            }
+        }
+        self.body_pair_start = start;
+        self.body_pair_index = index;
+        self.pairs = PairList { pairs: s.pairs };
+        self.wall_lists = WallLists { start: s.wall_list_start, triangles: s.wall_list_triangles };
+        self.wall_bodies = (0..n_bodies as u32).filter(|&i| !self.wall_lists.of(i as usize).is_empty()).collect();
+        self.built_at = s.built_at;
+        Ok(())
+    }
+}

@@ -127,6 +127,8 @@ pub fn build_world_from_mesh(mesh: Mesh, config: &DemConfig) -> Result<DemRun, D
         templates,
         cell: Vec::new(),
         wall_touch: Vec::new(),
+        bend_state: Vec::new(),
+        bend: crate::erosion::output::detect_bend(&mesh, "bend", "inlet").ok(),
         contacts,
         face_index,
         erosion,

@@ -28,7 +28,7 @@ use super::statistics::DemStatistics;
 use super::{DemError, Injector};
 use crate::contact::{BodyView, ContactSystem, StepStats};
 use crate::coupling::ParticleShape;
-use crate::erosion::{Impact, WallContactSample, WallErosion, WallFaceIndex};
+use crate::erosion::{BendGeometry, Impact, WallContactSample, WallErosion, WallFaceIndex};
 use crate::math::{Mat3, Vec3};
 use crate::particles::{integrator, BodyInit, BodySet, ClumpTemplate};
 
@@ -79,6 +79,12 @@ pub struct DemWorld {
     pub injection: Option<Injection>,
     /// The mesh and its outlets, for outflow; `None` skips outflow detection.
     pub outflow: Option<Outflow>,
+    /// The bend whose outlet section counts the particles through the elbow (paper Table 3,
+    /// [`DemStatistics::particles_through_elbow`]); `None`: not counted.
+    pub bend: Option<BendGeometry>,
+    /// Per body, where it is relative to the bend's outlet section ([`BEND_UNSEEN`],
+    /// [`BEND_UPSTREAM`], [`BEND_PASSED`]).
+    pub bend_state: Vec<u8>,
     /// Counters and the time split.
     pub stats: DemStatistics,
     /// Simulated time (s).
@@ -87,6 +93,14 @@ pub struct DemWorld {
     /// non-finite state, since the caller last drained it (the CLI prints them).
     pub messages: Vec<String>,
 }
+
+/// [`DemWorld::bend_state`]: not yet seen upstream of the bend's outlet plane (e.g. placed
+/// downstream of it).
+pub const BEND_UNSEEN: u8 = 0;
+/// Seen upstream of the outlet plane.
+pub const BEND_UPSTREAM: u8 = 1;
+/// Crossed the outlet section after being upstream: counted once.
+pub const BEND_PASSED: u8 = 2;
 
 /// What one step did.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -106,6 +120,7 @@ impl DemWorld {
         let cell = self.outflow.as_ref().and_then(|o| o.locate(&init.position, u32::MAX)).unwrap_or(u32::MAX);
         self.cell.push(cell);
         self.wall_touch.push(false);
+        self.bend_state.push(BEND_UNSEEN);
         Ok(id)
     }
 
@@ -141,7 +156,45 @@ impl DemWorld {
             k += 1;
             !drop[k - 1]
         });
+        k = 0;
+        self.bend_state.retain(|_| {
+            k += 1;
+            !drop[k - 1]
+        });
         self.contacts.remap_bodies(&map);
+    }
+
+    /// Counts the bodies whose centre crossed the bend's outlet section since the last call,
+    /// each body once (module doc of [`DemWorld::bend_state`]): a body is upstream while its
+    /// centre is behind the outlet plane (the plane through the centre of curvature and the
+    /// pipe axis at the bend angle, facing along the flow), and has passed when, having been
+    /// upstream, its centre is on or beyond the plane within 1.5 pipe radii of the pipe axis
+    /// (the section, with room for a centre pressed against the wall).
+    pub fn track_bend_crossings(&mut self) -> u64 {
+        let Some(g) = self.bend else { return 0 };
+        let side = g.axis.cross(&g.start);
+        let (c, s) = (g.angle.cos(), g.angle.sin());
+        let radial = g.start * c + side * s;
+        let tangent = side * c - g.start * s;
+        let reach = 1.5 * g.pipe_radius;
+        let mut passed = 0;
+        for (state, p) in self.bend_state.iter_mut().zip(&self.bodies.position) {
+            if *state == BEND_PASSED {
+                continue;
+            }
+            let q = p - g.centre;
+            if q.dot(&tangent) < 0.0 {
+                *state = BEND_UPSTREAM;
+            } else if *state == BEND_UPSTREAM {
+                let (r, h) = (q.dot(&radial) - g.radius, q.dot(&g.axis));
+                if r * r + h * h <= reach * reach {
+                    *state = BEND_PASSED;
+                    passed += 1;
+                }
+            }
+        }
+        self.stats.particles_through_elbow += passed;
+        passed
     }
 
     /// Total kinetic energy of all bodies (J).
@@ -180,6 +233,20 @@ impl DemPipeline {
     /// An empty pipeline (scratch grows on the first step).
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Whether the next step starts by locating the bodies (after a list rebuild); restart
+    /// files save it.
+    pub fn locate_due(&self) -> bool {
+        self.locate_due
+    }
+
+    /// Forgets every cached layout after the world was replaced (a restart), keeping only
+    /// `locate_due` from the run that wrote it: the next step then does what that run's did.
+    pub fn reset_for_restored(&mut self, locate_due: bool) {
+        self.layout_valid = false;
+        self.active_valid = false;
+        self.locate_due = locate_due;
     }
 
     /// Computes the forces of the world's current state (before the first step) and checks
@@ -254,6 +321,7 @@ impl DemPipeline {
         integrator::kick(&mut w.bodies, 0.5 * dt);
         let t5 = Instant::now();
         removed += self.remove_non_finite(w);
+        w.track_bend_crossings();
         self.locate_due = contacts.rebuilt;
         w.time += dt;
         let s = &mut w.stats;

@@ -64,6 +64,20 @@ struct Tri {
     cumulative: f64,
 }
 
+/// The injector's evolving state, for restarts ([`Injector::export_state`]): the position in
+/// its random stream, the carried fraction of a body and the counters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InjectorState {
+    /// ChaCha8 seed, stream and word position.
+    pub seed: [u8; 32],
+    pub stream: u64,
+    pub word_pos: u128,
+    /// Bodies due but not yet placed (fraction of a body).
+    pub carry: f64,
+    pub injected: u64,
+    pub deferred: u64,
+}
+
 /// Places bodies on an inlet patch.
 #[derive(Debug, Clone)]
 pub struct Injector {
@@ -132,6 +146,29 @@ impl Injector {
             return Err(InjectionError::TooSmall { name: injector.settings.patch.clone(), radius: injector.settings.bounding_radius });
         }
         Ok(injector)
+    }
+
+    /// The state that evolves from step to step (the settings and the patch are the case's).
+    pub fn export_state(&self) -> InjectorState {
+        InjectorState {
+            seed: self.rng.get_seed(),
+            stream: self.rng.get_stream(),
+            word_pos: self.rng.get_word_pos(),
+            carry: self.carry,
+            injected: self.injected,
+            deferred: self.deferred,
+        }
+    }
+
+    /// Continues from `s` (written by [`Injector::export_state`]): the same bodies follow.
+    pub fn import_state(&mut self, s: &InjectorState) {
+        let mut rng = ChaCha8Rng::from_seed(s.seed);
+        rng.set_stream(s.stream);
+        rng.set_word_pos(s.word_pos);
+        self.rng = rng;
+        self.carry = s.carry;
+        self.injected = s.injected;
+        self.deferred = s.deferred;
     }
 
     /// Unit normal of the patch pointing into the domain.
@@ -294,6 +331,19 @@ mod tests {
         let inside = (0..n).filter(|_| inj.sample_point().norm() < 0.5).count();
         let frac = inside as f64 / n as f64;
         assert!((frac - 0.25).abs() < 0.027, "{frac}");
+    }
+
+    /// A restored injector continues the stream: the same bodies as one that never stopped.
+    #[test]
+    fn exported_state_continues_the_stream() {
+        let mesh = disc(0.017, 32);
+        let mut a = Injector::new(&mesh, settings()).unwrap();
+        a.step(3.3e-4, &[]);
+        let saved = a.export_state();
+        let mut b = Injector::new(&mesh, InjectorSettings { seed: 99, ..settings() }).unwrap();
+        b.import_state(&saved);
+        assert_eq!(a.step(7.7e-4, &[]), b.step(7.7e-4, &[]));
+        assert_eq!((a.carry.to_bits(), a.injected, a.deferred), (b.carry.to_bits(), b.injected, b.deferred));
     }
 
     #[test]

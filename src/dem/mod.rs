@@ -15,13 +15,15 @@ pub mod fluid;
 pub mod injection;
 pub mod outflow;
 pub mod output;
+pub mod restart;
 pub mod statistics;
 
 pub use build::{build_world, build_world_from_mesh, particle_template, DemRun};
 pub use config::{DemConfig, FluidSpec, InitialParticle, InjectionSpec, InjectionVelocity, ShapeKind};
 pub use engine::{BodyTemplate, DemParams, DemPipeline, DemWorld, StepReport};
 pub use fluid::{BodyForces, FluidStepSums, NoFluid, UniformFluid};
-pub use injection::{InjectionError, Injector, InjectorSettings, NewBody};
+pub use injection::{InjectionError, Injector, InjectorSettings, InjectorState, NewBody};
+pub use restart::{read_state, write_state, RestartError};
 pub use statistics::DemStatistics;
 
 /// Everything that can stop a DEM run. Bodies that leave the mesh or go non-finite do not stop
@@ -62,6 +64,9 @@ pub enum DemError {
     Io { path: String, #[source] source: std::io::Error },
     #[error(transparent)]
     Output(#[from] crate::output::OutputError),
+    /// Restart files (names the file and what is wrong with it).
+    #[error(transparent)]
+    Restart(#[from] restart::RestartError),
     /// Writing the erosion fields, profiles and summary.
     #[error("erosion output: {0}")]
     ErosionOutput(#[from] crate::erosion::ErosionOutputError),

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 /// Counters over the whole run. Collisions are counted per body pair and per body-wall
 /// encounter (not per sub-sphere): a collision begins on the first step a pair (or a body and
 /// the walls) touch after a step without contact.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DemStatistics {
     /// Simulated time (s).
     pub time: f64,
@@ -19,6 +19,10 @@ pub struct DemStatistics {
     pub injected: u64,
     /// Injection attempts that found no free place and waited for a later step.
     pub injection_deferred: u64,
+    /// Bodies whose centre crossed the bend's outlet section, each once (`DemWorld::bend`;
+    /// 0 when the run has no bend geometry).
+    #[serde(default)]
+    pub particles_through_elbow: u64,
     /// Bodies that left through an outlet patch, in total and per patch.
     pub left_through_outlets: u64,
     pub left_by_patch: BTreeMap<String, u64>,
@@ -47,7 +51,7 @@ pub struct DemStatistics {
 }
 
 /// Wall-clock seconds spent in each stage of the step pipeline.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TimeSplit {
     /// Neighbour-list checks and rebuilds.
     pub neighbour: f64,
@@ -73,11 +77,10 @@ impl TimeSplit {
 }
 
 impl DemStatistics {
-    /// The paper's Table 3 counters for `erosion::write_summary`. Bodies that left through an
-    /// outlet are counted as having passed through the elbow (the outlet is downstream of it).
+    /// The paper's Table 3 counters for `erosion::write_summary`.
     pub fn run_statistics(&self) -> crate::erosion::RunStatistics {
         crate::erosion::RunStatistics {
-            particles_through_elbow: self.left_through_outlets,
+            particles_through_elbow: self.particles_through_elbow,
             particle_particle_collisions: self.particle_particle_collisions,
             particle_wall_collisions: self.particle_wall_collisions,
             mean_drag_force: if self.drag_samples > 0 { self.drag_sum / self.drag_samples as f64 } else { 0.0 },

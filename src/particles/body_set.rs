@@ -69,6 +69,16 @@ impl BodySet {
         BodySet { inertia, ..Default::default() }
     }
 
+    /// The id the next added body gets (restarts save it).
+    pub fn next_id(&self) -> u64 {
+        self.next_id
+    }
+
+    /// Sets the id the next added body gets (restoring a saved set).
+    pub fn set_next_id(&mut self, id: u64) {
+        self.next_id = id;
+    }
+
     /// Number of bodies.
     pub fn len(&self) -> usize {
         self.position.len()
