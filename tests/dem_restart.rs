@@ -128,3 +128,91 @@ fn restart_continues_bit_for_bit() {
         }
     });
 }
+
+/// A state read into another case, or from a truncated, corrupted or foreign file, is an error
+/// naming the file and the problem; the run it was read into is left as it was.
+#[test]
+fn bad_restarts_are_errors_that_name_the_file() {
+    one_thread(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let mut a = box_run();
+        steps(&mut a, 300);
+        write_state(&a, dir.path()).unwrap();
+        let file = dir.path().join("dem.state");
+        let bytes = std::fs::read(&file).unwrap();
+
+        // Another case: 30 spheres per clump instead of 20, and a different wall friction.
+        let other = CASE.replace("clumpSpheres 20;", "clumpSpheres 30;")
+            + "interactions { particleWall { friction 0.3; } }\n";
+        let mut b = build(&other, vec3(-3e-3, -3e-3, 0.0), vec3(3e-3, 3e-3, 6e-3), [3, 3, 3]);
+        let before = fingerprint(&b);
+        let e = read_state(&mut b, dir.path()).unwrap_err().to_string();
+        eprintln!("{e}");
+        assert!(e.contains("dem.state") && e.contains("20 sub-spheres saved, the run's has 30") && e.contains("particle-wall interaction"), "{e}");
+        assert_eq!(fingerprint(&b), before, "a failed read must leave the run unchanged");
+        // A finer mesh: different cell and wall-face counts.
+        let mut c = build(CASE, vec3(-3e-3, -3e-3, 0.0), vec3(3e-3, 3e-3, 6e-3), [3, 3, 4]);
+        let e = read_state(&mut c, dir.path()).unwrap_err().to_string();
+        assert!(e.contains("tracked (erosion) wall faces") && e.contains("mesh cells"), "{e}");
+
+        let mut fresh = box_run();
+        let before = fingerprint(&fresh);
+        let mut check = |data: &[u8], want: &str| {
+            std::fs::write(&file, data).unwrap();
+            let e = read_state(&mut fresh, dir.path()).unwrap_err().to_string();
+            eprintln!("{e}");
+            assert!(e.contains(&file.display().to_string()) && e.contains(want), "{want}: {e}");
+        };
+        for cut in [0, 5, 20, 24, bytes.len() / 2, bytes.len() - 1] {
+            check(&bytes[..cut], if cut < 8 { "not an erodem DEM state file" } else { "truncated" });
+        }
+        let mut flipped = bytes.clone();
+        let k = bytes.len() - 40;
+        flipped[k] ^= 0x10;
+        check(&flipped, "checksum");
+        let mut version = bytes.clone();
+        version[8] = 9;
+        check(&version, "format version 9");
+        check(b"FoamFile { version 2.0; }", "not an erodem DEM state file");
+        let mut longer = bytes.clone();
+        longer.push(0);
+        check(&longer, "after the payload");
+        assert_eq!(fingerprint(&fresh), before);
+        std::fs::remove_file(&file).unwrap();
+        let e = read_state(&mut fresh, dir.path()).unwrap_err().to_string();
+        assert!(e.contains("cannot read") && e.contains("dem.state"), "{e}");
+    });
+}
+
+/// Payload bytes changed behind a valid checksum (what a checksum cannot catch): every such
+/// file is read or refused with an error, never a panic.
+#[test]
+fn altered_payloads_never_panic() {
+    one_thread(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let mut a = box_run();
+        steps(&mut a, 2500);
+        write_state(&a, dir.path()).unwrap();
+        let file = dir.path().join("dem.state");
+        let bytes = std::fs::read(&file).unwrap();
+        let (mut refused, mut read) = (0, 0);
+        let mut run = box_run();
+        for k in (24..bytes.len()).step_by((bytes.len() / 300).max(1)) {
+            let mut b = bytes.clone();
+            b[k] = b[k].wrapping_add(0x41);
+            let crc = crc32fast::hash(&b[24..]);
+            b[20..24].copy_from_slice(&crc.to_le_bytes());
+            std::fs::write(&file, &b).unwrap();
+            match read_state(&mut run, dir.path()) {
+                // The next read replaces the whole state again.
+                Ok(()) => read += 1,
+                Err(e) => {
+                    assert!(e.to_string().contains("dem.state"), "{e}");
+                    refused += 1;
+                }
+            }
+        }
+        eprintln!("{refused} refused, {read} read");
+        assert!(refused > 0);
+    });
+}
