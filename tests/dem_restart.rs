@@ -4,7 +4,12 @@
 //! a truncated or corrupted file. And the particles through the elbow (crossings of the bend's
 //! outlet section) on a box with a given bend plane.
 
-use erodem::dem::{build_world_from_mesh, read_state, write_state, DemConfig, DemRun};
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use erodem::dem::{build_world, build_world_from_mesh, read_state, write_state, DemConfig, DemRun};
 use erodem::foam::parse_dictionary;
 use erodem::math::{vec3, Vec3};
 use erodem::mesh::block::box_mesh;
@@ -215,4 +220,102 @@ fn altered_payloads_never_panic() {
         eprintln!("{refused} refused, {read} read");
         assert!(refused > 0);
     });
+}
+
+/// The box of [`box_run`] as a blockMesh case (patches named as `mesh::block::BOX_PATCHES`, all
+/// walls) with [`CASE`] and an output interval of 1 ms.
+fn box_case(of: &common::OpenFoam) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path();
+    std::fs::create_dir_all(p.join("system")).unwrap();
+    std::fs::create_dir_all(p.join("constant")).unwrap();
+    let header = |object: &str| format!("FoamFile {{ version 2.0; format ascii; class dictionary; object {object}; }}\n");
+    std::fs::write(
+        p.join("system/blockMeshDict"),
+        header("blockMeshDict")
+            + "convertToMeters 0.001;
+vertices ( (-3 -3 0) (3 -3 0) (3 3 0) (-3 3 0) (-3 -3 6) (3 -3 6) (3 3 6) (-3 3 6) );
+blocks ( hex (0 1 2 3 4 5 6 7) (3 3 3) simpleGrading (1 1 1) );
+boundary (
+    xMin { type wall; faces ((0 4 7 3)); }  xMax { type wall; faces ((1 2 6 5)); }
+    yMin { type wall; faces ((0 1 5 4)); }  yMax { type wall; faces ((3 7 6 2)); }
+    zMin { type wall; faces ((0 3 2 1)); }  zMax { type wall; faces ((4 5 6 7)); }
+);
+",
+    )
+    .unwrap();
+    std::fs::write(
+        p.join("system/controlDict"),
+        header("controlDict") + "application blockMesh; startFrom startTime; startTime 0; stopAt endTime; endTime 1; deltaT 1; writeControl timeStep; writeInterval 1;\n",
+    )
+    .unwrap();
+    of.run(p, "blockMesh", &[]);
+    std::fs::write(p.join("constant/demProperties"), header("demProperties") + CASE + "output { interval 1e-3; }\n").unwrap();
+    dir
+}
+
+fn erodem_dem(case: &Path, extra: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_erodem")).arg("dem").arg(case).args(["--threads", "1"]).args(extra).output().expect("erodem runs");
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "erodem dem {extra:?}: {stderr}");
+    stderr
+}
+
+/// The state saved at `time` (folder name) of a case, read into a run of that case.
+fn saved(case: &Path, time: &str) -> Vec<String> {
+    let config = DemConfig::read(case).unwrap();
+    let mut run = build_world(case, &config).unwrap();
+    read_state(&mut run, &case.join(time).join("uniform/erodem")).unwrap();
+    fingerprint(&run)
+}
+
+/// `statistics.json` without the wall-clock split.
+fn statistics(case: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(case.join("postProcessing/dem/statistics.json")).unwrap()).unwrap();
+    v.as_object_mut().unwrap().remove("seconds");
+    v
+}
+
+/// Through the CLI: `erodem dem --end-time 4e-3` in one go against `--end-time 2e-3` then
+/// `--start-time latestTime --end-time 4e-3` (single thread): the saved states at 3 and 4 ms,
+/// particles.csv, the .pvd series, statistics, the erosion faces.csv and summary.json are the
+/// same; a bad --start-time is refused naming the saved times.
+#[test]
+fn cli_resume_equals_one_run() {
+    let Some(of) = common::openfoam("dem restart through the CLI") else { return };
+    let (whole, split) = (box_case(&of), box_case(&of));
+    let (a, b) = (whole.path(), split.path());
+    erodem_dem(a, &["--end-time", "4e-3"]);
+    erodem_dem(b, &["--end-time", "2e-3"]);
+    assert!(b.join("0.002/uniform/erodem/dem.state").is_file() && !b.join("0.003").exists());
+    let msg = erodem_dem(b, &["--start-time", "latestTime", "--end-time", "4e-3"]);
+    assert!(msg.contains("resuming from") && msg.contains("0.002"), "{msg}");
+    for t in ["0.001", "0.002", "0.003", "0.004"] {
+        assert_eq!(saved(a, t), saved(b, t), "state at {t}");
+    }
+    let read = |case: &Path, f: &str| std::fs::read_to_string(case.join(f)).unwrap();
+    for f in ["postProcessing/dem/particles.csv", "postProcessing/dem/particles.pvd", "postProcessing/erosion/0.004/faces.csv"] {
+        assert!(read(a, f) == read(b, f), "{f} differs");
+    }
+    let rows = read(a, "postProcessing/dem/particles.csv").lines().count();
+    assert!(rows > 20, "{rows} csv lines");
+    assert_eq!(statistics(a), statistics(b));
+    let summary = |case: &Path| read(case, "postProcessing/erosion/0.004/summary.json");
+    assert_eq!(summary(a), summary(b));
+    let s = statistics(a);
+    eprintln!("{s}");
+    assert!(s["particle_wall_collisions"].as_u64().unwrap() > 0 && s["particle_particle_collisions"].as_u64().unwrap() > 0);
+
+    // Resuming again from 2 ms (a run that went on to 4 ms): the later rows are replaced.
+    erodem_dem(b, &["--start-time", "0.002", "--end-time", "3e-3"]);
+    let csv = read(b, "postProcessing/dem/particles.csv");
+    assert!(csv.lines().skip(1).all(|l| l.split(',').next().unwrap().parse::<f64>().unwrap() <= 3.0000001e-3));
+    assert_eq!(read(b, "postProcessing/dem/particles.pvd").matches("<DataSet").count(), 4);
+
+    let out = Command::new(env!("CARGO_BIN_EXE_erodem")).arg("dem").arg(b).args(["--start-time", "0.0025"]).output().unwrap();
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && e.contains("saved times: 0.001, 0.002, 0.003"), "{e}");
+    let out = Command::new(env!("CARGO_BIN_EXE_erodem")).arg("dem").arg(b).args(["--start-time", "latestTime", "--end-time", "1e-3"]).output().unwrap();
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && e.contains("not before the end time"), "{e}");
 }

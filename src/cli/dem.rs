@@ -1,5 +1,7 @@
-//! `erodem dem CASE [--end-time T] [--threads N]`: a DEM-only run (no fluid, or the uniform
-//! fluid of demProperties) of the case's particles against its wall patches.
+//! `erodem dem CASE [--end-time T] [--start-time latestTime|T] [--threads N]`: a DEM-only run
+//! (no fluid, or the uniform fluid of demProperties) of the case's particles against its wall
+//! patches. The DEM state is written at every output time after 0 into
+//! `CASE/<time>/uniform/erodem/` (`dem::restart`), and `--start-time` resumes from it.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -18,6 +20,10 @@ pub struct Args {
     /// End time (s); overrides `endTime` of demProperties.
     #[arg(long)]
     pub end_time: Option<f64>,
+    /// Resume from the DEM state saved at this output time (`latestTime`, or a time in s) in
+    /// `CASE/<time>/uniform/erodem/`; default: start at 0 from demProperties.
+    #[arg(long)]
+    pub start_time: Option<String>,
     /// Worker threads (default: rayon's, one per core).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -43,14 +49,69 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let pool = builder.build().map_err(|e| CliError::new(format!("cannot start the worker threads: {e}")))?;
     pool.install(|| {
         let mut run = build_world(&args.case, &config).map_err(err)?;
-        let mut out = DemOutput::create(&args.case).map_err(err)?;
-        run_loop(&mut run, &mut out, &args.case).map_err(err)
+        let mut out = match &args.start_time {
+            None => DemOutput::create(&args.case).map_err(err)?,
+            Some(start) => {
+                let dir = restart_dir(&args.case, start)?;
+                crate::dem::read_state(&mut run, &dir).map_err(err)?;
+                if run.world.time >= run.config.end_time * (1.0 - 1e-12) {
+                    return Err(CliError::new(format!(
+                        "the state in {} is at t = {} s, not before the end time {} s: give a later --end-time",
+                        dir.display(),
+                        run.world.time,
+                        run.config.end_time
+                    )));
+                }
+                eprintln!("erodem dem: resuming from {} (t = {} s, {} particles)", dir.display(), run.world.time, run.world.bodies.len());
+                DemOutput::resume(&args.case, run.world.time).map_err(err)?
+            }
+        };
+        run_loop(&mut run, &mut out, &args.case, args.start_time.is_some()).map_err(err)
     })
+}
+
+/// `CASE/<time>/uniform/erodem/` of `--start-time` (`latestTime` or a time in s): the latest,
+/// or the one at that time, among the time folders that hold a DEM state.
+fn restart_dir(case: &std::path::Path, start: &str) -> Result<PathBuf, CliError> {
+    let dirs = crate::foam::time_dirs(case).map_err(|e| CliError::new(e.to_string()))?;
+    let saved: Vec<_> = dirs.into_iter().filter(|d| state_dir(&d.path).join(crate::dem::restart::STATE_FILE).is_file()).collect();
+    let names = || saved.iter().map(|d| d.name.as_str()).collect::<Vec<_>>().join(", ");
+    let found = if start == "latestTime" {
+        saved.last()
+    } else {
+        let t: f64 = start.parse().map_err(|_| CliError::new(format!("--start-time must be `latestTime` or a time in s, got `{start}`")))?;
+        saved.iter().find(|d| (d.time - t).abs() <= 1e-9 * t.abs().max(d.time.abs()))
+    };
+    match found {
+        Some(d) => Ok(state_dir(&d.path)),
+        None if saved.is_empty() => Err(CliError::new(format!(
+            "--start-time {start}: no DEM state in {} (none of its time folders has uniform/erodem/{}); run `erodem dem` first",
+            case.display(),
+            crate::dem::restart::STATE_FILE
+        ))),
+        None => Err(CliError::new(format!("--start-time {start}: no DEM state at that time in {}; saved times: {}", case.display(), names()))),
+    }
+}
+
+/// The restart folder inside a time folder.
+fn state_dir(time_dir: &std::path::Path) -> PathBuf {
+    time_dir.join("uniform").join("erodem")
+}
+
+/// The folder name of the output time `time` (s): the summed steps carry round-off
+/// (0.00030000000000000003), so it is named at 10 digits.
+fn time_name(time: f64) -> String {
+    let t: f64 = format!("{time:.9e}").parse().unwrap_or(time);
+    crate::foam::format_scalar(t)
 }
 
 fn write_all(run: &mut DemRun, out: &mut DemOutput, case: &std::path::Path) -> Result<(), crate::dem::DemError> {
     out.write(&run.world)?;
-    write_erosion(run, case)
+    write_erosion(run, case)?;
+    if run.world.time > 0.0 {
+        crate::dem::write_state(run, &state_dir(&case.join(time_name(run.world.time))))?;
+    }
+    Ok(())
 }
 
 /// The erosion output of one output time after the start: fields in `CASE/<time>/`, faces.csv,
@@ -60,9 +121,7 @@ fn write_erosion(run: &mut DemRun, case: &std::path::Path) -> Result<(), crate::
     if w.time <= 0.0 {
         return Ok(());
     }
-    // The summed steps carry round-off (0.00030000000000000003): name the folder at 10 digits.
-    let t: f64 = format!("{:.9e}", w.time).parse().unwrap_or(w.time);
-    let name = crate::foam::format_scalar(t);
+    let name = time_name(w.time);
     let options = crate::erosion::OutputOptions::default();
     let written = crate::erosion::write_time(case, &name, &run.mesh, &w.face_index, &w.erosion, w.time, run.config.wall.material.density, &options)?;
     if !run.erosion_warned {
@@ -75,13 +134,19 @@ fn write_erosion(run: &mut DemRun, case: &std::path::Path) -> Result<(), crate::
     Ok(())
 }
 
-fn run_loop(run: &mut DemRun, out: &mut DemOutput, case: &std::path::Path) -> Result<(), crate::dem::DemError> {
+/// Steps to the end time, writing at every output time; `resumed`: the run continues a saved
+/// state (whose output time is written already).
+fn run_loop(run: &mut DemRun, out: &mut DemOutput, case: &std::path::Path, resumed: bool) -> Result<(), crate::dem::DemError> {
     let dt = run.params.dt;
     let end = run.config.end_time;
     let interval = run.config.output_interval;
     let steps = (end / dt).round() as u64;
     let per_output = ((interval / dt).round() as u64).max(1);
-    write_all(run, out, case)?;
+    // Steps already taken (a resumed run): the step count of its time.
+    let first = if resumed { (run.world.time / dt).round() as u64 } else { 0 };
+    if !resumed {
+        write_all(run, out, case)?;
+    }
     let terminal = std::io::stderr().is_terminal();
     let bar = if terminal {
         let b = indicatif::ProgressBar::new(steps);
@@ -102,10 +167,10 @@ fn run_loop(run: &mut DemRun, out: &mut DemOutput, case: &std::path::Path) -> Re
             run.world.time,
             end,
             run.world.bodies.len(),
-            (k as f64) * run.world.bodies.len().max(1) as f64 / wall
+            ((k - first) as f64) * run.world.bodies.len().max(1) as f64 / wall
         )
     };
-    for k in 1..=steps {
+    for k in first + 1..=steps {
         run.step()?;
         for m in run.world.messages.drain(..) {
             match &bar {

@@ -40,6 +40,42 @@ impl DemOutput {
         Ok(Self { dir, csv, pvd: PvdSeries::new(), written: 0 })
     }
 
+    /// Continues the output of a run resumed at `time` (s, the restored `DemWorld::time`):
+    /// `particles.csv` keeps its header and the rows up to `time` (rows of later times, from a
+    /// run that went past it, are dropped) and is appended to; the `particles.pvd` series keeps
+    /// its entries up to `time` and continues its file numbering. Missing files start afresh.
+    pub fn resume(case: &Path, time: f64) -> Result<Self, DemError> {
+        let dir = case.join("postProcessing").join("dem");
+        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        let path = dir.join("particles.csv");
+        let mut kept = format!("{CSV_HEADER}\n");
+        if let Ok(text) = std::fs::read_to_string(&path) {
+            for line in text.lines().skip(1) {
+                let t = line.split(',').next().and_then(|t| t.parse::<f64>().ok());
+                if t.is_some_and(|t| t <= time) {
+                    kept.push_str(line);
+                    kept.push('\n');
+                }
+            }
+        }
+        std::fs::write(&path, kept).map_err(io(&path))?;
+        let csv = BufWriter::new(std::fs::OpenOptions::new().append(true).open(&path).map_err(io(&path))?);
+        let mut pvd = PvdSeries::new();
+        let mut written = 0;
+        if let Ok(text) = std::fs::read_to_string(dir.join("particles.pvd")) {
+            for (t, file) in text.lines().filter_map(pvd_entry) {
+                if t <= time {
+                    // Names are particles_<k>.vtp: continue after the highest k kept.
+                    let k = file.strip_prefix("particles_").and_then(|f| f.strip_suffix(".vtp")).and_then(|k| k.parse::<usize>().ok());
+                    written = written.max(k.map_or(0, |k| k + 1));
+                    pvd.push(t, file);
+                }
+            }
+        }
+        written = written.max(pvd.entries.len());
+        Ok(Self { dir, csv, pvd, written })
+    }
+
     /// The output folder.
     pub fn dir(&self) -> &Path {
         &self.dir
@@ -75,4 +111,18 @@ impl DemOutput {
         self.written += 1;
         Ok(())
     }
+}
+
+/// (time, file) of a `<DataSet timestep="..." ... file="..."/>` line of a series written by
+/// [`PvdSeries::write`].
+fn pvd_entry(line: &str) -> Option<(f64, String)> {
+    let attr = |name: &str| {
+        let start = line.find(&format!("{name}=\""))? + name.len() + 2;
+        let len = line[start..].find('"')?;
+        Some(&line[start..start + len])
+    };
+    if !line.trim_start().starts_with("<DataSet") {
+        return None;
+    }
+    Some((attr("timestep")?.parse().ok()?, attr("file")?.to_string()))
 }
