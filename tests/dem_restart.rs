@@ -10,6 +10,7 @@ use std::path::Path;
 use std::process::Command;
 
 use erodem::dem::{build_world, build_world_from_mesh, read_state, write_state, DemConfig, DemRun};
+use erodem::erosion::BendGeometry;
 use erodem::foam::parse_dictionary;
 use erodem::math::{vec3, Vec3};
 use erodem::mesh::block::box_mesh;
@@ -318,4 +319,99 @@ fn cli_resume_equals_one_run() {
     let out = Command::new(env!("CARGO_BIN_EXE_erodem")).arg("dem").arg(b).args(["--start-time", "latestTime", "--end-time", "1e-3"]).output().unwrap();
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && e.contains("not before the end time"), "{e}");
+}
+
+/// Particles through the elbow (paper Table 3) on a 20 × 10 × 10 mm box with a given bend whose
+/// outlet section is the plane x = 10 mm, pipe axis at (y, z) = (5, 5) mm, pipe radius 2 mm
+/// (counted within 1.5 radii of the axis), gravity 100 m/s² along -x. Reference: constant
+/// acceleration, which velocity Verlet integrates exactly: A (x0 = 5 mm, 1.5 m/s) and E (the
+/// same, 2.5 mm off the pipe axis) reach x = 10 mm at t* = (1.5 - sqrt(1.5² - 200 × 0.005))/100
+/// = 3.8197 ms, i.e. in step 3820 (dt 1 µs), and fall back through it later (not counted
+/// again); D (the same, 4.1 mm off the axis) passes outside the section; B starts downstream
+/// and falls upstream through the plane (not a pass). Expected: 0 after step 3819, 2 after
+/// step 3820 and at the end; the count survives a restart in between.
+#[test]
+fn particles_through_the_elbow_cross_the_bend_outlet_once() {
+    one_thread(|| {
+        let text = "timeStep 1e-6; endTime 1; gravity (-100 0 0);
+particles { shape sphere; diameter 1e-3; density 3000; }
+initialParticles (
+  { position (5e-3 5e-3 5e-3); velocity (1.5 0 0); }
+  { position (15e-3 7e-3 5e-3); }
+  { position (5e-3 5e-3 0.9e-3); velocity (1.5 0 0); }
+  { position (5e-3 5e-3 7.5e-3); velocity (1.5 0 0); }
+);";
+        let r = 4e-3;
+        let bend = BendGeometry::new(vec3(0.01, 0.005, 0.005 - r), Vec3::y(), -Vec3::x(), r, std::f64::consts::FRAC_PI_2, 2e-3).unwrap();
+        let make = || {
+            let mut run = build(text, vec3(0.0, 0.0, 0.0), vec3(0.02, 0.01, 0.01), [4, 2, 2]);
+            assert!(run.world.bend.is_none(), "a box has no `bend` patch");
+            run.world.bend = Some(bend);
+            run
+        };
+        let mut run = make();
+        steps(&mut run, 3000);
+        let dir = tempfile::tempdir().unwrap();
+        write_state(&run, dir.path()).unwrap();
+        steps(&mut run, 819);
+        assert_eq!(run.world.stats.particles_through_elbow, 0, "t = {}", run.world.time);
+        run.step().unwrap();
+        assert_eq!(run.world.stats.particles_through_elbow, 2, "t = {}", run.world.time);
+        steps(&mut run, 41_000);
+        let w = &run.world;
+        eprintln!("x = {:?}, through elbow {}, wall collisions {}", w.bodies.position.iter().map(|p| p.x).collect::<Vec<_>>(), w.stats.particles_through_elbow, w.stats.particle_wall_collisions);
+        // A and E came back upstream (fell through the plane again), B bounced below it.
+        assert!(w.bodies.position.iter().all(|p| p.x < 0.01));
+        assert!(w.stats.particle_wall_collisions >= 4);
+        assert_eq!(w.stats.particles_through_elbow, 2);
+        let summary = w.stats.run_statistics();
+        assert_eq!((summary.particles_through_elbow, summary.left_through_outlets), (2, 0));
+
+        let mut resumed = make();
+        read_state(&mut resumed, dir.path()).unwrap();
+        steps(&mut resumed, 41_820);
+        assert_eq!(fingerprint(&resumed), fingerprint(&run));
+    });
+}
+
+/// On the coarse elbow (blockMesh), the bend is detected from its `bend` patch and the outlet
+/// section is z = R = 136 mm in the outlet leg (x = R, y = 0, pipe radius 17 mm). Two spheres
+/// 2 and 3 mm below it moving up at 4 m/s (no gravity) pass after 0.5 and 0.75 ms (steps
+/// 500 and 750; the one 11 mm off the pipe axis too); a third starts 1 mm above it moving down,
+/// away from the outlet, and never counts.
+#[test]
+fn particles_through_the_elbow_on_the_coarse_elbow() {
+    let Some(of) = common::openfoam("particles through the elbow on the coarse elbow") else { return };
+    let case = of.elbow("coarse");
+    let r = 0.136;
+    let text = format!(
+        "FoamFile {{ version 2.0; format ascii; class dictionary; object demProperties; }}
+timeStep 1e-6; endTime 1; gravity (0 0 0);
+particles {{ shape sphere; diameter 1e-3; density 3000; }}
+initialParticles (
+  {{ position ({r} 0 {}); velocity (0 0 4); }}
+  {{ position ({} 5e-3 {}); velocity (0 0 4); }}
+  {{ position ({r} -5e-3 {}); velocity (0 0 -4); }}
+);",
+        r - 2e-3,
+        r - 10e-3,
+        r - 3e-3,
+        r + 1e-3
+    );
+    std::fs::write(case.path().join("constant/demProperties"), text).unwrap();
+    let config = DemConfig::read(case.path()).unwrap();
+    let mut run = one_thread(|| build_world(case.path(), &config)).unwrap();
+    let g = run.world.bend.expect("bend detected from the `bend` patch");
+    assert!((g.centre - vec3(0.0, 0.0, r)).norm() < 1e-6 && (g.radius - r).abs() < 1e-6, "{g:?}");
+    one_thread(|| {
+        let mut count = |n| {
+            steps(&mut run, n);
+            run.world.stats.particles_through_elbow
+        };
+        assert_eq!(count(499), 0);
+        assert_eq!(count(2), 1);
+        assert_eq!(count(248), 1);
+        assert_eq!(count(2), 2);
+        assert_eq!(count(3000), 2);
+    });
 }
