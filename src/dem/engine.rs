@@ -165,13 +165,15 @@ impl DemWorld {
     }
 
     /// Counts the bodies whose centre crossed the bend's outlet section since the last call,
-    /// each body once (module doc of [`DemWorld::bend_state`]): a body is upstream while its
+    /// each body once (docs/dem.md "Particles through the elbow"): a body is upstream while its
     /// centre is behind the outlet plane (the plane through the centre of curvature and the
     /// pipe axis at the bend angle, facing along the flow), and has passed when, having been
     /// upstream, its centre is on or beyond the plane within 1.5 pipe radii of the pipe axis
     /// (the section, with room for a centre pressed against the wall).
     pub fn track_bend_crossings(&mut self) -> u64 {
         let Some(g) = self.bend else { return 0 };
+        // A caller that replaced `bodies` without `bend_state`: the others start unseen.
+        self.bend_state.resize(self.bodies.len(), BEND_UNSEEN);
         let side = g.axis.cross(&g.start);
         let (c, s) = (g.angle.cos(), g.angle.sin());
         let radial = g.start * c + side * s;

@@ -241,7 +241,12 @@ fn capture(run: &DemRun) -> StateFile {
         },
         cell: w.cell.clone(),
         wall_touch: w.wall_touch.clone(),
-        bend_state: w.bend_state.clone(),
+        // Sized to the bodies, as the next step makes it (a caller may have replaced `bodies`).
+        bend_state: {
+            let mut s = w.bend_state.clone();
+            s.resize(b.len(), super::engine::BEND_UNSEEN);
+            s
+        },
         contacts: Contacts {
             pair_history: c.pair_history.iter().map(|(k, d)| ([k.body_i, k.body_j, k.sphere_i, k.sphere_j], a3(d))).collect(),
             wall_history: c.wall_history.iter().map(|(k, m)| ([k.body, k.sphere, k.feature], a3(&m.displacement), a3(&m.normal))).collect(),
