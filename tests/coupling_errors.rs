@@ -319,6 +319,9 @@ impl CoupledEngine for PanickingEngine {
     fn write(&mut self, time_name: &str) -> Result<(), EngineError> {
         panic!("deliberate panic writing {time_name}");
     }
+    fn restart(&mut self, time_name: &str) -> Result<(), EngineError> {
+        panic!("deliberate panic restarting from {time_name}");
+    }
 }
 
 #[test]

@@ -126,7 +126,7 @@ fn dem_pimple_foam_without_particles_reproduces_pimple_foam() {
     assert!(steps >= 10, "pimpleFoam took only {steps} steps");
     assert_eq!(log_dem.lines().filter(|l| l.starts_with("Time = ")).count(), steps, "same number of steps");
     assert_eq!(
-        log_dem.lines().filter(|l| l.starts_with("erodem: particles 0, wall s: fluid")).count(),
+        log_dem.lines().filter(|l| l.starts_with("erodem: t = ") && l.contains(" s, particles 0, wall s: fluid")).count(),
         steps,
         "one engine step and one split line per fluid step"
     );

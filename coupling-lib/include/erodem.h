@@ -25,7 +25,7 @@ extern "C" {
 #endif
 
 /* Raised on every incompatible change of this header; the C++ side checks it at start-up. */
-#define ERODEM_ABI_VERSION 1
+#define ERODEM_ABI_VERSION 2
 
 /* Result of every fallible call. The numbers are part of the ABI: never renumber. */
 typedef enum erodem_result {
@@ -112,6 +112,12 @@ erodem_result erodem_engine_step(erodem_engine *engine, double time, double dt,
 /* Writes particle state, erosion fields and restart data into the case's time directory
    `time_name` (as OpenFOAM names it, e.g. "0.01"), at OpenFOAM's write times. */
 erodem_result erodem_engine_write(erodem_engine *engine, const char *time_name);
+
+/* Before the first step: restores the particle state (particles, contact history, erosion
+   sums, statistics, injector) written by erodem_engine_write into the time directory
+   `time_name` (its uniform/erodem/), when there is one; otherwise the engine starts fresh and
+   says so on stderr. demPimpleFoam calls it once at start-up with the start time's name. */
+erodem_result erodem_engine_restart(erodem_engine *engine, const char *time_name);
 
 /* Fills *info (written only on success). */
 erodem_result erodem_engine_info(const erodem_engine *engine, erodem_info *info);

@@ -158,12 +158,16 @@ void Foam::erodemEngine::step
     split.setf(std::ios::fixed);
     split.precision(4);
     split
-        << "erodem: particles " << figures.n_particles
+        << "erodem: t = " << std::setprecision(6) << std::scientific << figures.time
+        << " s, particles " << figures.n_particles
+        << std::fixed << std::setprecision(4)
         << ", wall s: fluid " << fluidSeconds
         << ", DEM " << figures.dem_seconds
         << ", exchange " << exchange
         << " (" << std::setprecision(2) << (total > 0 ? 100.0*exchange/total : 0.0) << "%)"
-        << std::setprecision(4) << ", coupling fields " << fieldsSeconds;
+        << std::setprecision(4) << ", coupling fields " << fieldsSeconds
+        << ", DEM share " << std::setprecision(1)
+        << (total > 0 ? 100.0*figures.dem_seconds/total : 0.0) << "%";
     Info<< split.str().c_str() << endl;
 
     fluidClock_.timeIncrement();
@@ -184,6 +188,18 @@ void Foam::erodemEngine::write() const
         erodem_engine_write(engine_, mesh_.time().timeName().c_str()),
         "erodem_engine_write"
     );
+}
+
+
+void Foam::erodemEngine::restart(const word& timeName)
+{
+    check
+    (
+        erodem_engine_restart(engine_, timeName.c_str()),
+        "erodem_engine_restart"
+    );
+    Info<< "erodem: particle state at time " << timeName << ": "
+        << label(info().n_particles) << " particles" << nl << endl;
 }
 
 

@@ -91,6 +91,10 @@ public:
         //- Write particle state, erosion fields and restart data for the current time
         void write() const;
 
+        //- Before the first step: restore the particle state written at timeName (its
+        //  uniform/erodem/) if there is one, otherwise start fresh (the engine says which)
+        void restart(const word& timeName);
+
         //- Figures of the last step
         erodem_info info() const;
 };

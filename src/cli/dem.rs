@@ -33,6 +33,15 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         }
         config.end_time = t;
     }
+    if !config.end_time.is_finite() {
+        return Err(CliError::new(format!("{}: no `endTime`; give one or pass --end-time", args.case.join("constant/demProperties").display())));
+    }
+    if config.time_step <= 0.0 {
+        return Err(CliError::new(format!("{}: no `timeStep`; `erodem dem` needs one (coupling.subSteps is read only by the coupled solver)", args.case.join("constant/demProperties").display())));
+    }
+    if let crate::dem::FluidSpec::OpenFoam { .. } = config.fluid {
+        return Err(CliError::new(format!("{}: `fluid {{ type openfoam; }}` (the default with `engine dem;`) needs the coupled solver demPimpleFoam; for `erodem dem` use `type none` or `type uniform`", args.case.join("constant/demProperties").display())));
+    }
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = args.threads {
         if n == 0 {
@@ -53,26 +62,16 @@ fn write_all(run: &mut DemRun, out: &mut DemOutput, case: &std::path::Path) -> R
     write_erosion(run, case)
 }
 
-/// The erosion output of one output time after the start: fields in `CASE/<time>/`, faces.csv,
-/// profiles (when the mesh has a `bend` patch) and summary.json under postProcessing/erosion/.
+/// The erosion output of one output time after the start (`dem::output::write_erosion`).
 fn write_erosion(run: &mut DemRun, case: &std::path::Path) -> Result<(), crate::dem::DemError> {
-    let w = &run.world;
-    if w.time <= 0.0 {
+    let time = run.world.time;
+    if time <= 0.0 {
         return Ok(());
     }
     // The summed steps carry round-off (0.00030000000000000003): name the folder at 10 digits.
-    let t: f64 = format!("{:.9e}", w.time).parse().unwrap_or(w.time);
+    let t: f64 = format!("{time:.9e}").parse().unwrap_or(time);
     let name = crate::foam::format_scalar(t);
-    let options = crate::erosion::OutputOptions::default();
-    let written = crate::erosion::write_time(case, &name, &run.mesh, &w.face_index, &w.erosion, w.time, run.config.wall.material.density, &options)?;
-    if !run.erosion_warned {
-        for m in &written.warnings {
-            eprintln!("erodem dem: erosion profiles: {m}");
-        }
-        run.erosion_warned = true;
-    }
-    crate::erosion::write_summary(case, &name, &w.stats.run_statistics(), written.profiles.as_ref())?;
-    Ok(())
+    crate::dem::output::write_erosion(run, case, &name, time, "erodem dem")
 }
 
 fn run_loop(run: &mut DemRun, out: &mut DemOutput, case: &std::path::Path) -> Result<(), crate::dem::DemError> {

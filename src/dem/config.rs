@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use crate::contact::{InteractionParams, Material};
+use crate::coupling::void_fraction::VolumeScheme;
 use crate::coupling::{BuoyancyMode, DragLaw, ForceModels, GanserK1, LiftModel, VoidageCorrection};
 use crate::erosion::{ArchardWear, FinnieErosion};
 use crate::foam::{read_dictionary, Dictionary, Entry, FoamError, Token};
@@ -101,15 +102,55 @@ pub enum FluidSpec {
         /// The force models; gravity off (the engine applies m g), `g` = the run's gravity.
         models: ForceModels,
     },
+    /// The fluid OpenFOAM hands over each fluid step (`type openfoam;`, the default with
+    /// `engine dem;`): only the coupled engine (`ffi::DemEngine`) can run it; density and
+    /// viscosity come from the solver.
+    OpenFoam {
+        /// The force models; gravity off (the engine applies m g), `g` = the run's gravity.
+        models: ForceModels,
+    },
+}
+
+/// When the coupled engine evaluates the fluid forces (`coupling { forceUpdate ...; }`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ForceUpdate {
+    /// Once per fluid step, at a body's first DEM sub-step of the step, then held (`fluidStep`).
+    FluidStep,
+    /// At every DEM sub-step, from the fluid of the current fluid step (`subStep`, default).
+    #[default]
+    SubStep,
+}
+
+impl ForceUpdate {
+    /// Names accepted by `forceUpdate`.
+    pub const NAMES: [&'static str; 2] = ["fluidStep", "subStep"];
+}
+
+/// `coupling { subSteps N; forceUpdate ...; voidFraction ...; }`: how the coupled engine
+/// (`engine dem;`) steps the particles within one fluid step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CouplingSpec {
+    /// DEM sub-steps per fluid step N (dt_p = dt_f / N); `None`: ceil(dt_f / timeStep).
+    pub sub_steps: Option<u32>,
+    /// When the fluid forces are evaluated.
+    pub force_update: ForceUpdate,
+    /// How a body's volume and forces are spread over cells.
+    pub void_fraction: VolumeScheme,
 }
 
 /// Everything `constant/demProperties` holds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DemConfig {
-    /// DEM time step (s).
+    /// DEM time step (s); 0 when not given (allowed only with `engine dem;` and
+    /// `coupling.subSteps`, where dt_p = dt_f / subSteps).
     pub time_step: f64,
-    /// End time (s).
+    /// End time (s); infinite when not given (allowed only with `engine dem;`, whose end is
+    /// controlDict's).
     pub end_time: f64,
+    /// `engine` of demProperties (the coupled solver's engine), if given.
+    pub engine: Option<String>,
+    /// `coupling { ... }` (read with `engine dem;`).
+    pub coupling: CouplingSpec,
     /// Gravitational acceleration (m/s²).
     pub gravity: Vec3,
     pub particles: ParticleSpec,
@@ -127,7 +168,7 @@ pub struct DemConfig {
 }
 
 const TOP_KEYS: &[&str] =
-    &["timeStep", "endTime", "gravity", "particles", "wall", "interactions", "initialParticles", "output", "erosion", "injection", "outlets", "fluid", "engine"];
+    &["timeStep", "endTime", "gravity", "particles", "wall", "interactions", "initialParticles", "output", "erosion", "injection", "outlets", "fluid", "engine", "coupling"];
 
 /// A positive finite number from an optional entry, else the default.
 fn positive(d: &Dictionary, key: &str, default: Option<f64>, unit: &str) -> Result<f64, FoamError> {
@@ -261,6 +302,30 @@ fn fluid_models(d: Option<&Dictionary>, gravity: Vec3) -> Result<ForceModels, De
     Ok(m)
 }
 
+fn coupling_spec(c: &Dictionary) -> Result<CouplingSpec, DemError> {
+    c.reject_unknown(&["subSteps", "forceUpdate", "voidFraction"])?;
+    let sub_steps = match c.get("subSteps") {
+        Some(e) => {
+            let n = e.as_label()?;
+            if !(1..=1_000_000).contains(&n) {
+                return Err(e.error(format!("must be an integer in 1..1000000 (DEM steps per fluid step), got {n}")).into());
+            }
+            Some(n as u32)
+        }
+        None => None,
+    };
+    let force_update = match c.opt_word("forceUpdate")? {
+        None | Some("subStep") => ForceUpdate::SubStep,
+        Some("fluidStep") => ForceUpdate::FluidStep,
+        Some(w) => return Err(c.entry("forceUpdate")?.error(format!("unknown `{w}`; valid: {}", ForceUpdate::NAMES.join(", "))).into()),
+    };
+    let void_fraction = match c.opt_word("voidFraction")? {
+        None => VolumeScheme::default(),
+        Some(w) => VolumeScheme::from_name(w).map_err(|m| c.entry("voidFraction").map(|e| e.error(m)).unwrap_or_else(|e| e))?,
+    };
+    Ok(CouplingSpec { sub_steps, force_update, void_fraction })
+}
+
 trait ErrorHere {
     fn error_here(&self, message: String) -> FoamError;
 }
@@ -282,8 +347,17 @@ impl DemConfig {
     /// The configuration of a parsed demProperties dictionary.
     pub fn from_dictionary(d: &Dictionary) -> Result<DemConfig, DemError> {
         d.reject_unknown(TOP_KEYS)?;
-        let time_step = positive(d, "timeStep", None, "s")?;
-        let end_time = positive(d, "endTime", None, "s")?;
+        let engine = d.opt_word("engine")?.map(str::to_string);
+        let coupled = engine.as_deref() == Some("dem");
+        let coupling = match d.opt_sub_dict("coupling")? {
+            Some(c) if coupled => coupling_spec(c)?,
+            Some(_) => return Err(d.entry("coupling")?.error("`coupling` is read only with `engine dem;` (the coupled solver's DEM engine); remove it or set the engine").into()),
+            None => CouplingSpec::default(),
+        };
+        // With `engine dem;` the fluid solver's controlDict decides the end, and subSteps may
+        // replace timeStep (docs/coupling.md, "The DEM engine").
+        let time_step = if coupled && coupling.sub_steps.is_some() && d.get("timeStep").is_none() { 0.0 } else { positive(d, "timeStep", None, "s")? };
+        let end_time = if coupled && d.get("endTime").is_none() { f64::INFINITY } else { positive(d, "endTime", None, "s")? };
         let gravity = d.opt_vector("gravity")?.unwrap_or(vec3(0.0, 0.0, -9.81));
 
         let pd = d.opt_sub_dict("particles")?;
@@ -399,17 +473,26 @@ impl DemConfig {
         let fluid = match d.opt_sub_dict("fluid")? {
             Some(f) => {
                 f.reject_unknown(&["type", "U", "rho", "mu", "forces"])?;
-                match f.opt_word("type")?.unwrap_or("none") {
+                match f.opt_word("type")?.unwrap_or(if coupled { "openfoam" } else { "none" }) {
                     "none" => FluidSpec::None,
+                    "openfoam" => {
+                        for key in ["U", "rho", "mu"] {
+                            if let Some(e) = f.get(key) {
+                                return Err(e.error("not read with `type openfoam`: the velocity comes from OpenFOAM's U, rho and mu from transportProperties (rho, nu); remove it").into());
+                            }
+                        }
+                        FluidSpec::OpenFoam { models: fluid_models(f.opt_sub_dict("forces")?, gravity)? }
+                    }
                     "uniform" => FluidSpec::Uniform {
                         u: f.opt_vector("U")?.unwrap_or_else(Vec3::zeros),
                         rho: positive(f, "rho", Some(998.2), "kg/m3")?,
                         mu: positive(f, "mu", Some(1.003e-3), "Pa s")?,
                         models: fluid_models(f.opt_sub_dict("forces")?, gravity)?,
                     },
-                    w => return Err(f.entry("type")?.error(format!("unknown fluid type `{w}`; valid types: none, uniform")).into()),
+                    w => return Err(f.entry("type")?.error(format!("unknown fluid type `{w}`; valid types: none, uniform, openfoam")).into()),
                 }
             }
+            None if coupled => FluidSpec::OpenFoam { models: fluid_models(None, gravity)? },
             None => FluidSpec::None,
         };
         if let (Some(inj), FluidSpec::None) = (&injection, &fluid) {
@@ -420,6 +503,8 @@ impl DemConfig {
         Ok(DemConfig {
             time_step,
             end_time,
+            engine,
+            coupling,
             gravity,
             particles,
             wall,

@@ -12,15 +12,17 @@ pub mod build;
 pub mod config;
 pub mod engine;
 pub mod fluid;
+pub mod foam_fluid;
 pub mod injection;
 pub mod outflow;
 pub mod output;
 pub mod statistics;
 
 pub use build::{build_world, build_world_from_mesh, particle_template, DemRun};
-pub use config::{DemConfig, FluidSpec, InitialParticle, InjectionSpec, InjectionVelocity, ShapeKind};
+pub use config::{CouplingSpec, DemConfig, FluidSpec, ForceUpdate, InitialParticle, InjectionSpec, InjectionVelocity, ShapeKind};
 pub use engine::{BodyTemplate, DemParams, DemPipeline, DemWorld, StepReport};
 pub use fluid::{BodyForces, FluidStepSums, NoFluid, UniformFluid};
+pub use foam_fluid::{BodyRecord, FoamFluid};
 pub use injection::{InjectionError, Injector, InjectorSettings, NewBody};
 pub use statistics::DemStatistics;
 

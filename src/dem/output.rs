@@ -1,11 +1,13 @@
 //! Files a DEM run writes under `CASE/postProcessing/dem/` at each output time:
 //! `particles.csv` (appended), `particles_<k>.vtp` with the series `particles.pvd`, and
-//! `statistics.json` (rewritten); the erosion totals go through the erosion module's writer.
+//! `statistics.json` (rewritten); the erosion totals go through the erosion module's writer
+//! ([`write_erosion`], shared by `erodem dem` and the coupled engine).
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+use super::build::DemRun;
 use super::engine::DemWorld;
 use super::DemError;
 use crate::math::Vec3;
@@ -38,6 +40,30 @@ impl DemOutput {
         let mut csv = BufWriter::new(File::create(&path).map_err(io(&path))?);
         writeln!(csv, "{CSV_HEADER}").map_err(io(&path))?;
         Ok(Self { dir, csv, pvd: PvdSeries::new(), written: 0 })
+    }
+
+    /// Like [`create`](Self::create), but continues the series an earlier run left (after a
+    /// restart): rows are appended to an existing `particles.csv`, the entries of an existing
+    /// `particles.pvd` are kept and the `.vtp` numbering goes on after them.
+    pub fn append(case: &Path) -> Result<Self, DemError> {
+        let dir = case.join("postProcessing").join("dem");
+        let path = dir.join("particles.csv");
+        if !path.is_file() {
+            return Self::create(case);
+        }
+        let file = std::fs::OpenOptions::new().append(true).open(&path).map_err(io(&path))?;
+        let mut pvd = PvdSeries::new();
+        let pvd_path = dir.join("particles.pvd");
+        if let Ok(text) = std::fs::read_to_string(&pvd_path) {
+            for line in text.lines() {
+                let attr = |name: &str| line.split(&format!("{name}=\"")).nth(1).and_then(|r| r.split('"').next());
+                if let (Some(t), Some(f)) = (attr("timestep").and_then(|t| t.parse::<f64>().ok()), attr("file")) {
+                    pvd.push(t, f.to_string());
+                }
+            }
+        }
+        let written = pvd.entries.len();
+        Ok(Self { dir, csv: BufWriter::new(file), pvd, written })
     }
 
     /// The output folder.
@@ -75,4 +101,24 @@ impl DemOutput {
         self.written += 1;
         Ok(())
     }
+}
+
+/// The erosion output of one output time: fields in `CASE/<time_name>/`, `faces.csv`, the
+/// profiles (when the mesh has a `bend` patch) and `summary.json` under
+/// `postProcessing/erosion/<time_name>/`. `duration` is the accumulation time T (s) of the
+/// rates. Profile warnings are printed once per run, prefixed by `prefix`.
+pub fn write_erosion(run: &mut DemRun, case: &Path, time_name: &str, duration: f64, prefix: &str) -> Result<(), DemError> {
+    let w = &run.world;
+    let options = crate::erosion::OutputOptions::default();
+    let written = crate::erosion::write_time(case, time_name, &run.mesh, &w.face_index, &w.erosion, duration, run.config.wall.material.density, &options)?;
+    if !run.erosion_warned {
+        for m in &written.warnings {
+            eprintln!("{prefix}: erosion profiles: {m}");
+        }
+        run.erosion_warned = true;
+    }
+    let mut stats = w.stats.run_statistics();
+    stats.simulated_time = duration;
+    crate::erosion::write_summary(case, time_name, &stats, written.profiles.as_ref())?;
+    Ok(())
 }

@@ -282,6 +282,37 @@ pub unsafe extern "C" fn erodem_engine_write(engine: *mut erodem_engine, time_na
     })
 }
 
+/// Restores the state written at time directory `time_name`, or starts fresh.
+///
+/// # Safety
+/// `engine` is NULL or a live handle; `time_name` is NULL or NUL-terminated.
+#[no_mangle]
+pub unsafe extern "C" fn erodem_engine_restart(engine: *mut erodem_engine, time_name: *const c_char) -> erodem_result {
+    ffi_boundary!(record = |e: &FfiError| record_step(engine, e), {
+        // SAFETY: by the function's contract.
+        let handle = unsafe { engine.cast::<Handle>().as_mut() }.ok_or(FfiError::Null("engine"))?;
+        if let Some(first) = &handle.poisoned {
+            return Err(FfiError::Panic(format!("an earlier call panicked ({first}); the engine state is unusable: stop the run")));
+        }
+        // SAFETY: by the function's contract.
+        let name = unsafe { str_arg("time_name", time_name) }?;
+        handle.engine.restart(name)?;
+        Ok(())
+    })
+}
+
+/// A C string argument that must be UTF-8 (a time name).
+///
+/// # Safety
+/// `ptr` must be NULL or a NUL-terminated string.
+unsafe fn str_arg<'a>(what: &'static str, ptr: *const c_char) -> Result<&'a str, FfiError> {
+    if ptr.is_null() {
+        return Err(FfiError::Null(what));
+    }
+    // SAFETY: NUL-terminated by the caller's contract.
+    unsafe { CStr::from_ptr(ptr) }.to_str().map_err(|_| FfiError::Invalid(format!("{what} is not UTF-8")))
+}
+
 /// Figures for the log.
 ///
 /// # Safety

@@ -4,10 +4,11 @@
 use std::path::{Path, PathBuf};
 
 use super::case::{self, CaseError};
+use super::dem_engine::DemEngine;
 use super::particle_free::ParticleFree;
 
 /// Names accepted by `engine <name>;` in `constant/demProperties`.
-pub const ENGINE_NAMES: &[&str] = &["particleFree"];
+pub const ENGINE_NAMES: &[&str] = &["particleFree", "dem"];
 
 /// The fluid state of one coupled step, checked by the FFI layer: every slice has the length
 /// its doc states and holds only finite values, `dt > 0`, `rho > 0`, `nu > 0`.
@@ -67,6 +68,10 @@ pub enum EngineError {
     /// Unknown engine name in demProperties (`ERODEM_ERR_CASE`).
     #[error("{path}: unknown engine `{name}`; valid engines: {valid}")]
     UnknownEngine { path: PathBuf, name: String, valid: String },
+    /// demProperties or the mesh cannot build the engine, or a restart is refused
+    /// (`ERODEM_ERR_CASE`); the message names the file and key.
+    #[error("{0}")]
+    Config(String),
     /// The particle state failed (`ERODEM_ERR_PARTICLE`).
     #[error("particles: {0}")]
     Particle(String),
@@ -89,6 +94,9 @@ pub trait CoupledEngine: Send {
     fn step(&mut self, fluid: &FluidState<'_>, out: &mut CouplingFields) -> Result<(), EngineError>;
     /// Writes particle state, erosion fields and restart data into time directory `time_name`.
     fn write(&mut self, time_name: &str) -> Result<(), EngineError>;
+    /// Before the first step: restores the state written at `time_name` when the time
+    /// directory has one, otherwise starts fresh (and says so on stderr).
+    fn restart(&mut self, time_name: &str) -> Result<(), EngineError>;
 }
 
 /// Builds the engine `constant/demProperties` names (`engine <name>;`, see [`ENGINE_NAMES`])
@@ -98,6 +106,7 @@ pub fn select_engine(case: &Path) -> Result<Box<dyn CoupledEngine>, EngineError>
     let name = case::engine_name(case, ENGINE_NAMES)?;
     match name.as_str() {
         "particleFree" => Ok(Box::new(ParticleFree::new(n_cells))),
+        "dem" => Ok(Box::new(DemEngine::new(case, n_cells)?)),
         _ => Err(EngineError::UnknownEngine {
             path: case.join("constant").join("demProperties"),
             name,

@@ -56,7 +56,7 @@ impl FfiError {
             FfiError::Invalid(_) => erodem_result::ERODEM_ERR_INVALID_ARGUMENT,
             FfiError::Panic(_) => erodem_result::ERODEM_ERR_PANIC,
             FfiError::Engine(e) => match e {
-                EngineError::Case(_) | EngineError::UnknownEngine { .. } => erodem_result::ERODEM_ERR_CASE,
+                EngineError::Case(_) | EngineError::UnknownEngine { .. } | EngineError::Config(_) => erodem_result::ERODEM_ERR_CASE,
                 EngineError::Particle(_) => erodem_result::ERODEM_ERR_PARTICLE,
                 EngineError::Io { .. } => erodem_result::ERODEM_ERR_IO,
             },

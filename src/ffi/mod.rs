@@ -8,6 +8,7 @@
 
 pub mod api;
 pub mod case;
+pub mod dem_engine;
 pub mod engine;
 mod error;
 mod fields;
@@ -18,4 +19,5 @@ pub mod sys;
 pub use api::{into_handle, ABI_VERSION};
 pub use engine::{select_engine, CoupledEngine, CouplingFields, EngineError, FluidState, ENGINE_NAMES};
 pub use error::FfiError;
+pub use dem_engine::DemEngine;
 pub use particle_free::ParticleFree;

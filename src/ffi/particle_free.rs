@@ -45,4 +45,9 @@ impl CoupledEngine for ParticleFree {
     fn write(&mut self, _time_name: &str) -> Result<(), EngineError> {
         Ok(())
     }
+
+    /// Nothing to restore: the state is the time alone, which the next step sets.
+    fn restart(&mut self, _time_name: &str) -> Result<(), EngineError> {
+        Ok(())
+    }
 }

@@ -130,6 +130,8 @@ int main(int argc, char *argv[])
 
     turbulence->validate();
 
+    engine.restart(runTime.timeName());     // erodem: particle state of the start time
+
     // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
     Info<< "\nStarting time loop\n" << endl;

@@ -1,0 +1,195 @@
+//! The fluid OpenFOAM hands over each fluid step, as a [`BodyForces`] hook of the step pipeline
+//! (demProperties `fluid { type openfoam; forces { ... } }`, the default with `engine dem;`).
+//!
+//! Each fluid step the coupled engine passes the cell fields to [`FoamFluid::update`]
+//! ([`FluidFields`]: least-squares gradients and limiter bounds, docs/sampling.md). Each DEM
+//! sub-step the pipeline asks for the forces: every body is located from the cell it was in at
+//! the previous call (`Mesh::locate_from`), the fields are sampled at its centre and
+//! `coupling::fluid_forces` gives drag, lift, virtual mass, pressure gradient and buoyancy.
+//! With [`ForceUpdate::FluidStep`] a body's forces are computed at its first sub-step of the
+//! fluid step and held for the others. What each body exchanged with the fluid in the last
+//! call is kept in [`FoamFluid::records`] (ordered as the bodies were, by ascending id), for the
+//! momentum source of the fluid (`coupling::source`).
+//!
+//! A body whose centre is in no cell (it is leaving; the pipeline's outflow removes it at its
+//! next check) gets no fluid force and exchanges nothing.
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use super::config::ForceUpdate;
+use super::fluid::{BodyForces, FluidStepSums};
+use super::DemError;
+use crate::coupling::sampling::{FluidFields, FluidFieldsInput};
+use crate::coupling::source::BodyExchange;
+use crate::coupling::{fluid_forces, ForceModels, ParticleShape, ParticleState};
+use crate::math::Vec3;
+use crate::mesh::Mesh;
+use crate::particles::BodySet;
+
+/// One body's fluid forces and exchange in the last [`BodyForces::add_forces`] call.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyRecord {
+    /// Stable body id (`BodySet::ids`).
+    pub id: u64,
+    /// Cell holding the centre (`u32::MAX`: outside the mesh, nothing exchanged).
+    pub cell: u32,
+    /// Fluid force added to the body (N): drag, lift, virtual mass (explicit part), pressure
+    /// gradient, buoyancy.
+    pub force: Vec3,
+    /// Added mass of the virtual-mass force (kg).
+    pub added_mass: f64,
+    /// |F_drag| (N), for the run statistics.
+    pub drag: f64,
+    /// What the fluid gets back (`coupling::source::SourceAccumulator::deposit`).
+    pub exchange: BodyExchange,
+}
+
+/// The OpenFOAM fluid of the current fluid step, sampled at the bodies.
+pub struct FoamFluid {
+    mesh: Arc<Mesh>,
+    /// Cell fields of the current fluid step with their gradients and bounds.
+    pub fields: FluidFields,
+    /// Force models (gravity off: the pipeline applies m g).
+    pub models: ForceModels,
+    /// Fluid density (kg/m³) and dynamic viscosity (Pa s) of the current fluid step.
+    pub rho: f64,
+    pub mu: f64,
+    /// When the forces are evaluated.
+    pub force_update: ForceUpdate,
+    records: Vec<BodyRecord>,
+    /// Whether the records of the current fluid step may be held (FluidStep mode).
+    holding: bool,
+    updated: bool,
+}
+
+/// A body outside the mesh: no force, no exchange.
+fn outside(id: u64, volume: f64, velocity: Vec3) -> BodyRecord {
+    let exchange = BodyExchange { volume, drag_coefficient: 0.0, velocity, fluid_velocity: velocity, other_force: Vec3::zeros() };
+    BodyRecord { id, cell: u32::MAX, force: Vec3::zeros(), added_mass: 0.0, drag: 0.0, exchange }
+}
+
+impl FoamFluid {
+    /// The hook for `mesh` (builds the sampling stencil once) with `models`; no fields yet.
+    pub fn new(mesh: Arc<Mesh>, models: ForceModels, force_update: ForceUpdate) -> Result<Self, DemError> {
+        let fields = FluidFields::new(&mesh).map_err(|e| DemError::Case(format!("fluid sampling: {e}")))?;
+        let models = ForceModels { gravity: false, ..models };
+        models.check()?;
+        Ok(Self { mesh, fields, models, rho: 998.2, mu: 1.003e-3, force_update, records: Vec::new(), holding: false, updated: false })
+    }
+
+    /// Takes the fields of a new fluid step (kinematic p and grad p, as OpenFOAM's
+    /// incompressible solvers keep them), density `rho` (kg/m³) and dynamic viscosity `mu`
+    /// (Pa s). Held forces of the previous fluid step are released.
+    pub fn update(&mut self, input: &FluidFieldsInput, rho: f64, mu: f64) -> Result<(), DemError> {
+        self.fields.update(input).map_err(|e| DemError::Case(format!("fluid fields: {e}")))?;
+        self.rho = rho;
+        self.mu = mu;
+        self.holding = false;
+        self.updated = true;
+        Ok(())
+    }
+
+    /// The bodies' forces and exchanges of the last `add_forces` call, in the bodies' order
+    /// of that call (ascending id).
+    pub fn records(&self) -> &[BodyRecord] {
+        &self.records
+    }
+
+    /// Forgets the per-body records (after a restart: the cell hints are searched afresh).
+    pub fn clear_records(&mut self) {
+        self.records.clear();
+        self.holding = false;
+    }
+
+    /// The forces on body `i` of `bodies` in cell `cell`.
+    fn body_record(&self, bodies: &BodySet, shapes: &[ParticleShape], i: usize, cell: Option<usize>) -> Result<BodyRecord, DemError> {
+        let k = bodies.template[i] as usize;
+        let shape = &shapes[k];
+        let (id, x, v) = (bodies.ids[i], bodies.position[i], bodies.velocity[i]);
+        let Some(cell) = cell else { return Ok(outside(id, shape.volume, v)) };
+        let sample = self.fields.sample(cell, &x, self.rho, self.mu).map_err(|e| DemError::Case(format!("fluid sampling: {e}")))?;
+        let state = ParticleState { mass: bodies.inertia[k].mass, velocity: v, angular_velocity: bodies.angular_velocity_world(i) };
+        let ff = fluid_forces(&self.models, &sample, shape, &state)?;
+        let exchange = BodyExchange {
+            volume: shape.volume,
+            drag_coefficient: ff.drag_coefficient,
+            velocity: v,
+            fluid_velocity: sample.u,
+            // Lift, the explicit virtual-mass part and the dynamic pressure-gradient force: the
+            // fluid's reaction to them goes into S_exp (docs/void-fraction.md). Buoyancy does not.
+            other_force: ff.lift + ff.virtual_mass + ff.pressure,
+        };
+        Ok(BodyRecord { id, cell: cell as u32, force: ff.fluid_part(), added_mass: ff.added_mass, drag: ff.drag.norm(), exchange })
+    }
+}
+
+/// For each body (ascending ids), the index of the record with the same id in `prev`
+/// (ascending ids too), by one merge walk (`BodySet` keeps ids ascending: new bodies get the
+/// next id and are appended, removal keeps the order).
+pub fn match_ids(ids: &[u64], prev: &[BodyRecord]) -> Vec<Option<usize>> {
+    let mut j = 0;
+    ids.iter()
+        .map(|&id| {
+            while j < prev.len() && prev[j].id < id {
+                j += 1;
+            }
+            (j < prev.len() && prev[j].id == id).then_some(j)
+        })
+        .collect()
+}
+
+impl BodyForces for FoamFluid {
+    fn add_forces(
+        &mut self,
+        bodies: &BodySet,
+        shapes: &[ParticleShape],
+        force: &mut [Vec3],
+        _torque: &mut [Vec3],
+        added_mass: &mut [f64],
+    ) -> Result<FluidStepSums, DemError> {
+        let n = bodies.len();
+        if !self.updated {
+            // Before the first fluid step (building the run): no fluid yet.
+            added_mass.fill(0.0);
+            return Ok(FluidStepSums::default());
+        }
+        let previous = match_ids(&bodies.ids, &self.records);
+        let hold = self.holding && self.force_update == ForceUpdate::FluidStep;
+        let this = &*self;
+        let records = (0..n)
+            .into_par_iter()
+            .with_min_len(64)
+            .map(|i| {
+                let prev = previous[i].map(|j| &this.records[j]);
+                let x = bodies.position[i];
+                let hint = prev.map_or(u32::MAX, |r| r.cell);
+                let cell = if hint == u32::MAX { this.mesh.locate(&x) } else { this.mesh.locate_from(&x, hint as usize) };
+                match prev {
+                    // Held: the force of the body's first sub-step, at its current cell.
+                    Some(r) if hold && r.cell != u32::MAX => Ok(BodyRecord { cell: cell.map_or(u32::MAX, |c| c as u32), ..*r }),
+                    _ => this.body_record(bodies, shapes, i, cell),
+                }
+            })
+            .collect::<Result<Vec<_>, DemError>>()?;
+        self.records = records;
+        self.holding = true;
+        let mut drag = 0.0;
+        for (i, r) in self.records.iter().enumerate() {
+            force[i] += r.force;
+            added_mass[i] = r.added_mass;
+            drag += r.drag;
+        }
+        // Summed in body order: independent of the thread count.
+        Ok(FluidStepSums { drag_magnitude: drag, bodies: n })
+    }
+
+    fn velocity_at(&self, p: &Vec3) -> Option<Vec3> {
+        if !self.updated {
+            return None;
+        }
+        let cell = self.mesh.locate(p)?;
+        Some(self.fields.u.vector_at(self.fields.stencil(), cell, p))
+    }
+}
