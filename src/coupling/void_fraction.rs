@@ -21,6 +21,11 @@ pub trait CellLocator: Sync {
     fn cell_volume(&self, cell: usize) -> f64;
     /// The cell holding `p`, searching from `hint` (a cell near `p`); `None` outside the mesh.
     fn locate_near(&self, p: &Vec3, hint: usize) -> Option<usize>;
+    /// Whether `locate_near(q, cell)` is `cell` for every q within `radius` of `centre`
+    /// (conservative: `false` when unsure). Default `false`.
+    fn holds_ball(&self, _cell: usize, _centre: &Vec3, _radius: f64) -> bool {
+        false
+    }
 }
 
 /// How a sphere's volume is spread over cells.
@@ -110,6 +115,8 @@ impl CellWeights {
             let share = radius.powi(3) / total;
             match scheme {
                 VolumeScheme::Centre => w.add(cell, share),
+                // A sphere inside its cell puts all 29 points there: one add, no point location.
+                VolumeScheme::Divided if locator.holds_ball(cell, &centre, radius) => w.add(cell, share),
                 VolumeScheme::Divided => {
                     let part = share / 29.0;
                     for off in &offsets {
@@ -160,5 +167,9 @@ impl CellLocator for crate::mesh::Mesh {
 
     fn locate_near(&self, p: &Vec3, hint: usize) -> Option<usize> {
         self.locate_from(p, hint)
+    }
+
+    fn holds_ball(&self, cell: usize, centre: &Vec3, radius: f64) -> bool {
+        self.contains_ball(cell, centre, radius)
     }
 }

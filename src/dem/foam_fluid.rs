@@ -42,6 +42,9 @@ pub struct BodyRecord {
     pub added_mass: f64,
     /// |F_drag| (N), for the run statistics.
     pub drag: f64,
+    /// The part of the fluid force whose reaction the fluid gets (N): drag + lift + explicit
+    /// virtual mass + dynamic pressure gradient (not buoyancy).
+    pub coupled_force: Vec3,
     /// What the fluid gets back (`coupling::source::SourceAccumulator::deposit`).
     pub exchange: BodyExchange,
 }
@@ -67,7 +70,7 @@ pub struct FoamFluid {
 /// A body outside the mesh: no force, no exchange.
 fn outside(id: u64, volume: f64, velocity: Vec3) -> BodyRecord {
     let exchange = BodyExchange { volume, drag_coefficient: 0.0, velocity, fluid_velocity: velocity, other_force: Vec3::zeros() };
-    BodyRecord { id, cell: u32::MAX, force: Vec3::zeros(), added_mass: 0.0, drag: 0.0, exchange }
+    BodyRecord { id, cell: u32::MAX, force: Vec3::zeros(), added_mass: 0.0, drag: 0.0, coupled_force: Vec3::zeros(), exchange }
 }
 
 impl FoamFluid {
@@ -121,7 +124,8 @@ impl FoamFluid {
             // fluid's reaction to them goes into S_exp (docs/void-fraction.md). Buoyancy does not.
             other_force: ff.lift + ff.virtual_mass + ff.pressure,
         };
-        Ok(BodyRecord { id, cell: cell as u32, force: ff.fluid_part(), added_mass: ff.added_mass, drag: ff.drag.norm(), exchange })
+        let coupled_force = ff.drag + exchange.other_force;
+        Ok(BodyRecord { id, cell: cell as u32, force: ff.fluid_part(), added_mass: ff.added_mass, drag: ff.drag.norm(), coupled_force, exchange })
     }
 }
 

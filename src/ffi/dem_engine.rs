@@ -56,6 +56,10 @@ pub struct DemEngine {
     steps: u64,
     /// Time the erosion accumulation started (s): the first fluid time, or the restart's.
     start_time: Option<f64>,
+    /// Sum over the sub-steps of the last fluid step of the coupled fluid forces on the bodies
+    /// that deposited (N), and the sub-step count.
+    coupled_force_sum: Vec3,
+    last_sub_steps: u32,
 }
 
 impl DemEngine {
@@ -95,6 +99,8 @@ impl DemEngine {
             restarted: false,
             steps: 0,
             start_time: None,
+            coupled_force_sum: Vec3::zeros(),
+            last_sub_steps: 0,
         })
     }
 
@@ -115,6 +121,13 @@ impl DemEngine {
             Some(n) => n,
             None => ((dt / self.run.config.time_step) * (1.0 - 1e-9)).ceil().max(1.0) as u32,
         }
+    }
+
+    /// Mean over the sub-steps of the last fluid step of the summed fluid forces on the bodies
+    /// whose reaction went to the fluid (drag, lift, explicit virtual mass, dynamic pressure
+    /// gradient; N). The force on the fluid, sum_c V_c (S_exp - K_sl u_c), is minus this.
+    pub fn mean_coupled_force(&self) -> Vec3 {
+        self.coupled_force_sum / self.last_sub_steps.max(1) as f64
     }
 
     fn mesh(&self) -> &Arc<Mesh> {
@@ -146,6 +159,7 @@ impl DemEngine {
             let (Some(wt), Some(j)) = (wt, matched[i]) else { continue };
             let ex = &records[j].exchange;
             self.sources.deposit(wt, ex, &self.cell_velocity);
+            self.coupled_force_sum += records[j].coupled_force;
             if last {
                 for &(c, f) in &wt.cells {
                     self.solid[c as usize] += f * ex.volume;
@@ -205,6 +219,8 @@ impl CoupledEngine for DemEngine {
             self.primed = true;
         }
         self.sources.clear();
+        self.coupled_force_sum = Vec3::zeros();
+        self.last_sub_steps = n;
         self.solid.iter_mut().for_each(|s| *s = 0.0);
         for k in 0..n {
             let run = &mut self.run;

@@ -101,6 +101,23 @@ impl Mesh {
         })
     }
 
+    /// Whether every point of the ball of centre `p` and radius `r` (m) is one that
+    /// [`Mesh::locate_from`] with hint `c` answers with `c` at once (star-shaped cell, the ball
+    /// inside every face plane by more than the plane's warp band). Conservative: `false` when
+    /// unsure. Lets a caller skip locating many points of a small sphere one by one.
+    pub fn contains_ball(&self, c: usize, p: &Vec3, r: f64) -> bool {
+        if c >= self.n_cells || !self.index.star[c] {
+            return false;
+        }
+        self.cell_faces(c).iter().all(|&f| {
+            let f = f as usize;
+            let pl = &self.index.planes[f];
+            let (d, _) = self.outward_distance(c, f, p);
+            // For q within r of p: d(q) <= d + r and the band warp |q - centre| <= warp (|p - centre| + r).
+            d + r + pl.warp * ((p - pl.centre).norm() + r) < 0.0
+        })
+    }
+
     /// Whether `p` lies in the closed cell `c`, faces included, without tie rule (exact).
     pub fn contains_closed(&self, c: usize, p: &Vec3) -> bool {
         self.cell_faces(c).iter().any(|&f| self.face_tets(c, f as usize).any(|t| in_tet_closed(t, p)))

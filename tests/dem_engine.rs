@@ -1,0 +1,222 @@
+//! The coupled DEM engine (`engine dem;`) in a real OpenFOAM flow: the coarse elbow after
+//! simpleFoam iterations from rest, with grad(p) and vorticity from OpenFOAM's own
+//! `postProcess`. Checks the balances of issue 6 §3 / issue 4 §3 on the fields the engine
+//! returns: the force on the fluid equals minus the fluid forces on the particles (averaged
+//! over the sub-steps), the solid volume from alpha_f equals the particles' volume, and with no
+//! particles alpha_f = 1, K_sl = 0, S_exp = 0 exactly.
+
+mod common;
+
+use std::path::Path;
+
+use erodem::coupling::sampling::{FluidFields, FluidFieldsInput};
+use erodem::coupling::void_fraction::CellLocator;
+use erodem::ffi::{CoupledEngine, CouplingFields, DemEngine, FluidState};
+use erodem::math::Vec3;
+use erodem::mesh::Mesh;
+
+/// The cell fields of a solved elbow, flat as over the C ABI.
+struct Flow {
+    u: Vec<f64>,
+    p: Vec<f64>,
+    grad_p: Vec<f64>,
+    curl_u: Vec<f64>,
+    dudt: Vec<f64>,
+    alpha: Vec<f64>,
+    n: usize,
+}
+
+impl Flow {
+    fn state(&self, time: f64, dt: f64) -> FluidState<'_> {
+        FluidState {
+            time,
+            dt,
+            n_cells: self.n,
+            u: &self.u,
+            p: &self.p,
+            grad_p: &self.grad_p,
+            curl_u: &self.curl_u,
+            dudt: &self.dudt,
+            alpha: &self.alpha,
+            rho: 998.2,
+            nu: 1.003e-3 / 998.2,
+        }
+    }
+
+    fn cell_velocities(&self) -> Vec<Vec3> {
+        self.u.chunks(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect()
+    }
+}
+
+fn flat(v: &[Vec3]) -> Vec<f64> {
+    v.iter().flat_map(|x| [x.x, x.y, x.z]).collect()
+}
+
+/// The coarse elbow with `iterations` simpleFoam iterations from rest at 4 m/s, and its fields
+/// (grad p and curl U from OpenFOAM's postProcess; DU/Dt = (U.grad)U of the steady field from
+/// the least-squares gradients of `coupling::sampling`).
+fn solved_elbow(foam: &common::OpenFoam, iterations: u32) -> (tempfile::TempDir, Flow) {
+    let case = foam.elbow("coarse");
+    let dir = case.path();
+    common::copy_tree(&dir.join("0.orig"), &dir.join("0"));
+    let control = dir.join("system/controlDict");
+    let mut text = std::fs::read_to_string(&control).unwrap();
+    text.push_str(&format!("\nendTime {iterations};\nwriteInterval {iterations};\n"));
+    std::fs::write(&control, text).unwrap();
+    foam.run(dir, "simpleFoam", &[]);
+    foam.run(dir, "postProcess", &["-funcs", "(grad(p) vorticity)", "-latestTime"]);
+    let t = dir.join(iterations.to_string());
+    let mesh = Mesh::read(dir).unwrap();
+    let n = mesh.n_cells();
+    let vector = |name: &str| flat(&erodem::foam::read_vol_vector_field(&t.join(name)).unwrap().internal.values(n).unwrap());
+    let u = vector("U");
+    let p = erodem::foam::read_vol_scalar_field(&t.join("p")).unwrap().internal.values(n).unwrap();
+    let grad_p = vector("grad(p)");
+    let curl_u = vector("vorticity");
+    let zeros = vec![0.0; 3 * n];
+    let ones = vec![1.0; n];
+    let mut fields = FluidFields::new(&mesh).unwrap();
+    fields.update(&FluidFieldsInput { u: &u, p: &p, grad_p: &grad_p, curl_u: &curl_u, du_dt: &zeros, alpha: &ones }).unwrap();
+    let dudt: Vec<f64> = (0..n)
+        .flat_map(|c| {
+            let uc = Vec3::new(u[3 * c], u[3 * c + 1], u[3 * c + 2]);
+            (0..3).map(move |k| (c, k, uc))
+        })
+        .map(|(c, k, uc)| uc.dot(&fields.u.gradient(c, k)))
+        .collect();
+    (case, Flow { u, p, grad_p, curl_u, dudt, alpha: ones, n })
+}
+
+/// `n` cylinders (d 1 mm, L/d 2, 143 spheres) on the inlet leg's first 0.15 m upstream of the
+/// bend, 3 mm apart along the axis (more than their 2.24 mm bounding diameter), within 12 mm
+/// of the axis (the pipe radius is 17 mm), random axes, moving at 3 m/s along +x.
+fn particles(n: usize) -> String {
+    let mut rng = common::XorShift(0x5eed_1234);
+    let mut s = String::from("initialParticles\n(\n");
+    for i in 0..n {
+        let (r, a) = (0.012 * rng.unit().sqrt(), std::f64::consts::TAU * rng.unit());
+        let x = -0.02 - 0.003 * i as f64;
+        s.push_str(&format!(
+            "    {{ position ({x} {} {}); velocity (3 0 0); axis ({} {} {}); }}\n",
+            r * a.cos(),
+            r * a.sin(),
+            rng.signed(),
+            rng.signed(),
+            rng.signed() + 1e-3
+        ));
+    }
+    s.push_str(");\n");
+    s
+}
+
+fn write_dem_properties(case: &Path, body: &str) {
+    let text = format!("FoamFile {{ version 2.0; format ascii; class dictionary; object demProperties; }}\nengine dem;\n{body}");
+    std::fs::write(case.join("constant/demProperties"), text).unwrap();
+}
+
+const SHAPE: &str = "particles { shape cylinder; diameter 1e-3; aspectRatio 2; density 3000; }\noutlets (outlet);\n";
+
+/// Relative tolerance of the balances: both sides are sums of the same ~40 body forces, in a
+/// different order and through per-cell weights summing to 1 (29 divided points per sphere),
+/// so they agree to a few hundred ulps of the summed magnitudes.
+const BALANCE: f64 = 1e-10;
+
+fn engine(case: &Path, n: usize) -> DemEngine {
+    DemEngine::new(case, n).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Force on the fluid from the returned fields, sum_c V_c (S_exp - K_sl u_c) (N).
+fn force_on_fluid(mesh: &Mesh, out: &CouplingFields, u: &[Vec3]) -> Vec3 {
+    (0..out.ksl.len()).map(|c| (Vec3::new(out.sexp[3 * c], out.sexp[3 * c + 1], out.sexp[3 * c + 2]) - u[c] * out.ksl[c]) * mesh.cell_volume(c)).sum()
+}
+
+#[test]
+fn balances_in_a_real_elbow_flow() {
+    let Some(foam) = common::openfoam("balances_in_a_real_elbow_flow") else { return };
+    let (case, flow) = solved_elbow(&foam, 40);
+    let dir = case.path();
+    let mesh = Mesh::read(dir).unwrap();
+    let u = flow.cell_velocities();
+    let dt = 1e-4;
+
+    // (c) No particles: exactly alpha 1, no sources.
+    write_dem_properties(dir, &format!("coupling {{ subSteps 20; }}\n{SHAPE}"));
+    let mut e = engine(dir, flow.n);
+    let mut out = CouplingFields::new(flow.n);
+    out.alpha.fill(0.5);
+    out.ksl.fill(7.0);
+    e.step(&flow.state(40.0, dt), &mut out).unwrap();
+    assert!(out.alpha.iter().all(|&a| a == 1.0) && out.ksl.iter().all(|&k| k == 0.0) && out.sexp.iter().all(|&s| s == 0.0));
+
+    for (sub_steps, update, scheme) in [(20, "subStep", "divided"), (20, "fluidStep", "divided"), (20, "subStep", "centre"), (1, "subStep", "divided")] {
+        write_dem_properties(dir, &format!("coupling {{ subSteps {sub_steps}; forceUpdate {update}; voidFraction {scheme}; }}\n{SHAPE}{}", particles(40)));
+        let mut e = engine(dir, flow.n);
+        let mut out = CouplingFields::new(flow.n);
+        let started = std::time::Instant::now();
+        for k in 0..2 {
+            e.step(&flow.state(40.0 + k as f64 * dt, dt), &mut out).unwrap();
+        }
+        let seconds = started.elapsed().as_secs_f64() / 2.0;
+        let bodies = e.run().world.bodies.len();
+        assert_eq!(bodies, 40, "no particle left in 2e-4 s");
+
+        // (a) momentum: the fluid feels minus the mean fluid force on the particles.
+        let on_fluid = force_on_fluid(&mesh, &out, &u);
+        let on_particles = e.mean_coupled_force();
+        let scale: f64 = e.fluid().records().iter().map(|r| r.coupled_force.norm()).sum();
+        assert!(scale > 0.0);
+        let err = (on_fluid + on_particles).norm() / scale;
+        assert!(err < BALANCE, "{sub_steps} {update} {scheme}: force on fluid {on_fluid} vs on particles {on_particles}: {err:e}");
+        if sub_steps == 1 {
+            // One sub-step: the engine's mean is the plain sum of the hook's per-body records.
+            let direct: Vec3 = e.fluid().records().iter().map(|r| r.coupled_force).sum();
+            assert!((direct + on_fluid).norm() / scale < BALANCE);
+        }
+        let last: Vec3 = e.fluid().records().iter().map(|r| r.coupled_force).sum();
+        let held = (last - on_particles).norm() / scale;
+        if update == "fluidStep" {
+            // Forces held over the fluid step: every sub-step's sum is the first one's.
+            assert!(held < 1e-13, "fluidStep: last sub-step {last} vs mean {on_particles}");
+        } else if sub_steps > 1 {
+            assert!(held > 1e-9, "subStep: forces must change between sub-steps ({held:e})");
+        }
+
+        // (b) volume: solid volume from alpha_f = the particles' volume.
+        let solid: f64 = (0..flow.n).map(|c| (1.0 - out.alpha[c]) * mesh.cell_volume(c)).sum();
+        let volume: f64 = bodies as f64 * e.run().world.templates[0].shape.volume;
+        assert!(((solid - volume) / volume).abs() < BALANCE, "{scheme}: solid {solid:e} vs particles {volume:e}");
+        let min_alpha = out.alpha.iter().copied().fold(1.0, f64::min);
+        eprintln!(
+            "{sub_steps} sub-steps, forceUpdate {update}, voidFraction {scheme}: |F| on fluid {:.4e} N, momentum error {err:.1e}, volume error {:.1e}, min alpha {min_alpha:.4}, {seconds:.3} s per fluid step",
+            on_fluid.norm(),
+            ((solid - volume) / volume).abs()
+        );
+    }
+}
+
+/// Injection with `velocity fluid;` starts each body at the sampled fluid velocity (1 mm
+/// spheres relax on tau = rho_p d²/(18 mu) = 0.17 s, so within one fluid step of 1e-4 s a body
+/// keeps its start velocity to 0.1 %; one started at rest would still be at ~2 mm/s).
+#[test]
+fn injection_takes_the_fluid_velocity() {
+    let Some(foam) = common::openfoam("injection_takes_the_fluid_velocity") else { return };
+    let (case, flow) = solved_elbow(&foam, 20);
+    let dir = case.path();
+    write_dem_properties(
+        dir,
+        "coupling { subSteps 10; }\nparticles { shape sphere; diameter 1e-3; density 3000; }\noutlets (outlet);\ninjection { patch inlet; massFlowRate 0.2; velocity fluid; seed 3; }\n",
+    );
+    let mut e = engine(dir, flow.n);
+    let mut out = CouplingFields::new(flow.n);
+    e.step(&flow.state(20.0, 1e-4), &mut out).unwrap();
+    let b = &e.run().world.bodies;
+    assert!(b.len() >= 10, "0.2 kg/s over 1e-4 s is 12 spheres of 1.57e-6 kg, got {}", b.len());
+    let mesh = Mesh::read(dir).unwrap();
+    for i in 0..b.len() {
+        let x = b.position[i];
+        let c = mesh.locate(&x).unwrap();
+        let uf = e.fluid().fields.u.vector_at(e.fluid().fields.stencil(), c, &x);
+        assert!(uf.norm() > 1.0, "fluid at the inlet {uf}");
+        assert!((b.velocity[i] - uf).norm() < 0.01 * uf.norm(), "body {i}: v {} vs fluid {uf}", b.velocity[i]);
+    }
+}
