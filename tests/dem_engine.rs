@@ -7,85 +7,11 @@
 
 mod common;
 
-use std::path::Path;
-
-use erodem::coupling::sampling::{FluidFields, FluidFieldsInput};
+use common::elbow_flow::{engine, solved_elbow, write_dem_properties, SHAPE};
 use erodem::coupling::void_fraction::CellLocator;
-use erodem::ffi::{CoupledEngine, CouplingFields, DemEngine, FluidState};
+use erodem::ffi::{CoupledEngine, CouplingFields};
 use erodem::math::Vec3;
 use erodem::mesh::Mesh;
-
-/// The cell fields of a solved elbow, flat as over the C ABI.
-struct Flow {
-    u: Vec<f64>,
-    p: Vec<f64>,
-    grad_p: Vec<f64>,
-    curl_u: Vec<f64>,
-    dudt: Vec<f64>,
-    alpha: Vec<f64>,
-    n: usize,
-}
-
-impl Flow {
-    fn state(&self, time: f64, dt: f64) -> FluidState<'_> {
-        FluidState {
-            time,
-            dt,
-            n_cells: self.n,
-            u: &self.u,
-            p: &self.p,
-            grad_p: &self.grad_p,
-            curl_u: &self.curl_u,
-            dudt: &self.dudt,
-            alpha: &self.alpha,
-            rho: 998.2,
-            nu: 1.003e-3 / 998.2,
-        }
-    }
-
-    fn cell_velocities(&self) -> Vec<Vec3> {
-        self.u.chunks(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect()
-    }
-}
-
-fn flat(v: &[Vec3]) -> Vec<f64> {
-    v.iter().flat_map(|x| [x.x, x.y, x.z]).collect()
-}
-
-/// The coarse elbow with `iterations` simpleFoam iterations from rest at 4 m/s, and its fields
-/// (grad p and curl U from OpenFOAM's postProcess; DU/Dt = (U.grad)U of the steady field from
-/// the least-squares gradients of `coupling::sampling`).
-fn solved_elbow(foam: &common::OpenFoam, iterations: u32) -> (tempfile::TempDir, Flow) {
-    let case = foam.elbow("coarse");
-    let dir = case.path();
-    common::copy_tree(&dir.join("0.orig"), &dir.join("0"));
-    let control = dir.join("system/controlDict");
-    let mut text = std::fs::read_to_string(&control).unwrap();
-    text.push_str(&format!("\nendTime {iterations};\nwriteInterval {iterations};\n"));
-    std::fs::write(&control, text).unwrap();
-    foam.run(dir, "simpleFoam", &[]);
-    foam.run(dir, "postProcess", &["-funcs", "(grad(p) vorticity)", "-latestTime"]);
-    let t = dir.join(iterations.to_string());
-    let mesh = Mesh::read(dir).unwrap();
-    let n = mesh.n_cells();
-    let vector = |name: &str| flat(&erodem::foam::read_vol_vector_field(&t.join(name)).unwrap().internal.values(n).unwrap());
-    let u = vector("U");
-    let p = erodem::foam::read_vol_scalar_field(&t.join("p")).unwrap().internal.values(n).unwrap();
-    let grad_p = vector("grad(p)");
-    let curl_u = vector("vorticity");
-    let zeros = vec![0.0; 3 * n];
-    let ones = vec![1.0; n];
-    let mut fields = FluidFields::new(&mesh).unwrap();
-    fields.update(&FluidFieldsInput { u: &u, p: &p, grad_p: &grad_p, curl_u: &curl_u, du_dt: &zeros, alpha: &ones }).unwrap();
-    let dudt: Vec<f64> = (0..n)
-        .flat_map(|c| {
-            let uc = Vec3::new(u[3 * c], u[3 * c + 1], u[3 * c + 2]);
-            (0..3).map(move |k| (c, k, uc))
-        })
-        .map(|(c, k, uc)| uc.dot(&fields.u.gradient(c, k)))
-        .collect();
-    (case, Flow { u, p, grad_p, curl_u, dudt, alpha: ones, n })
-}
 
 /// `n` cylinders (d 1 mm, L/d 2, 143 spheres) on the inlet leg's first 0.15 m upstream of the
 /// bend, 3 mm apart along the axis (more than their 2.24 mm bounding diameter), within 12 mm
@@ -109,21 +35,10 @@ fn particles(n: usize) -> String {
     s
 }
 
-fn write_dem_properties(case: &Path, body: &str) {
-    let text = format!("FoamFile {{ version 2.0; format ascii; class dictionary; object demProperties; }}\nengine dem;\n{body}");
-    std::fs::write(case.join("constant/demProperties"), text).unwrap();
-}
-
-const SHAPE: &str = "particles { shape cylinder; diameter 1e-3; aspectRatio 2; density 3000; }\noutlets (outlet);\n";
-
 /// Relative tolerance of the balances: both sides are sums of the same ~40 body forces, in a
 /// different order and through per-cell weights summing to 1 (29 divided points per sphere),
 /// so they agree to a few hundred ulps of the summed magnitudes.
 const BALANCE: f64 = 1e-10;
-
-fn engine(case: &Path, n: usize) -> DemEngine {
-    DemEngine::new(case, n).unwrap_or_else(|e| panic!("{e}"))
-}
 
 /// Force on the fluid from the returned fields, sum_c V_c (S_exp - K_sl u_c) (N).
 fn force_on_fluid(mesh: &Mesh, out: &CouplingFields, u: &[Vec3]) -> Vec3 {
@@ -220,3 +135,4 @@ fn injection_takes_the_fluid_velocity() {
         assert!((b.velocity[i] - uf).norm() < 0.01 * uf.norm(), "body {i}: v {} vs fluid {uf}", b.velocity[i]);
     }
 }
+

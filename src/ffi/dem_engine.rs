@@ -25,12 +25,17 @@ use crate::coupling::source::SourceAccumulator;
 use crate::coupling::void_fraction::{CellLocator, CellWeights, VolumeScheme};
 use crate::dem::output::{write_erosion, DemOutput};
 use crate::dem::foam_fluid::match_ids;
-use crate::dem::{build_world, CouplingSpec, DemConfig, DemError, DemRun, FluidSpec, FoamFluid};
+use crate::dem::{build_world, read_state, write_state, CouplingSpec, DemConfig, DemError, DemRun, FluidSpec, FoamFluid};
 use crate::math::Vec3;
 use crate::mesh::Mesh;
 
-/// Where the engine keeps its restart state inside a time directory.
+/// Where the engine keeps its restart state inside a time directory: `dem.state`
+/// (`dem::restart`) and [`ENGINE_FILE`].
 pub const RESTART_DIR: &str = "uniform/erodem";
+
+/// The engine's own restart entries (a dictionary): `startTime`, the time the erosion
+/// accumulation started (s).
+pub const ENGINE_FILE: &str = "engine";
 
 fn particle(e: DemError) -> EngineError {
     EngineError::Particle(e.to_string())
@@ -269,9 +274,13 @@ impl CoupledEngine for DemEngine {
         let duration = self.run.world.time - start;
         write_erosion(&mut self.run, &self.case, time_name, duration, "erodem").map_err(particle)?;
         let dir = self.case.join(time_name).join(RESTART_DIR);
-        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-        let engine = dir.join("engine");
-        std::fs::write(&engine, format!("startTime {};\n", crate::foam::format_scalar(start))).map_err(io(&engine))?;
+        write_state(&self.run, &dir).map_err(particle)?;
+        let engine = dir.join(ENGINE_FILE);
+        let text = format!(
+            "FoamFile {{ version 2.0; format ascii; class dictionary; object {ENGINE_FILE}; }}\n// time the erosion accumulation started [s]\nstartTime {};\n",
+            crate::foam::format_scalar(start)
+        );
+        std::fs::write(&engine, text).map_err(io(&engine))?;
         Ok(())
     }
 
@@ -285,6 +294,21 @@ impl CoupledEngine for DemEngine {
             eprintln!("erodem: no restart state in {}: starting fresh with {initial} particle(s) from initialParticles", dir.display());
             return Ok(());
         }
-        Err(EngineError::Config(format!("{}: restart state not supported yet (this build cannot read it); start from a time without uniform/erodem", dir.display())))
+        let engine = dir.join(ENGINE_FILE);
+        let start = crate::foam::read_dictionary(&engine).and_then(|d| d.scalar("startTime")).map_err(|e| EngineError::Config(e.to_string()))?;
+        read_state(&mut self.run, &dir).map_err(|e| EngineError::Config(e.to_string()))?;
+        // The restored forces belong to the restored state: no priming; the hook's cell hints
+        // are searched afresh (the same cells: `locate` and `locate_from` agree).
+        self.fluid.clear_records();
+        self.primed = true;
+        self.restarted = true;
+        self.start_time = Some(start);
+        eprintln!(
+            "erodem: restarted from {}: {} particle(s) at t = {:e} s, erosion accumulated since {start:e} s",
+            dir.display(),
+            self.run.world.bodies.len(),
+            self.run.world.time
+        );
+        Ok(())
     }
 }
