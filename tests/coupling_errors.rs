@@ -194,6 +194,16 @@ fn particle_free_step_returns_no_particles_and_counts_the_mesh() {
     assert_eq!(unsafe { erodem_engine_write(engine, t.as_ptr()) }, erodem_result::ERODEM_OK);
     assert_eq!(unsafe { erodem_engine_write(engine, ptr::null()) }, erodem_result::ERODEM_ERR_NULL_ARGUMENT);
     assert_eq!(last_error(engine), "time_name is NULL");
+
+    // Restart: NULL and non-UTF-8 names are refused; the particle-free engine has nothing to
+    // restore and accepts any time.
+    assert_eq!(unsafe { erodem_engine_restart(engine, t.as_ptr()) }, erodem_result::ERODEM_OK);
+    assert_eq!(unsafe { erodem_engine_restart(engine, ptr::null()) }, erodem_result::ERODEM_ERR_NULL_ARGUMENT);
+    assert_eq!(last_error(engine), "time_name is NULL");
+    let bad = CString::new(vec![0xffu8, 0x30]).unwrap();
+    assert_eq!(unsafe { erodem_engine_restart(engine, bad.as_ptr()) }, erodem_result::ERODEM_ERR_INVALID_ARGUMENT);
+    assert_eq!(last_error(engine), "time_name is not UTF-8");
+    assert_eq!(unsafe { erodem_engine_restart(ptr::null_mut(), t.as_ptr()) }, erodem_result::ERODEM_ERR_NULL_ARGUMENT);
     unsafe { erodem_engine_free(engine) };
 }
 
@@ -349,6 +359,7 @@ fn a_panic_in_the_engine_comes_back_as_err_panic_with_its_message() {
     let t = CString::new("0.5").unwrap();
     assert_eq!(unsafe { erodem_engine_write(engine, t.as_ptr()) }, erodem_result::ERODEM_ERR_PANIC);
     assert_eq!(last_error(engine), "panic in the particle engine: deliberate panic writing 0.5");
+    assert_eq!(unsafe { erodem_engine_restart(engine, t.as_ptr()) }, erodem_result::ERODEM_ERR_PANIC);
     unsafe { erodem_engine_free(engine) };
 }
 
