@@ -17,32 +17,6 @@ use std::time::Instant;
 /// accumulated over the steps, far below any solver tolerance (1e-7 for p in this case).
 const ROUND_OFF: f64 = 1e-12;
 
-/// Builds coupling-lib with its Allwmake around the test-profile `liberodem.so`, which reuses
-/// what `cargo test` compiled (Allwmake's default, a release build, would compile everything
-/// again and take minutes on a fresh machine).
-fn build_coupling_lib() -> PathBuf {
-    // Once per test binary: the tests here run in parallel threads and share platform/.
-    static BUILT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
-    BUILT.get_or_init(build_once).clone()
-}
-
-fn build_once() -> PathBuf {
-    let root = common::repo_root();
-    let started = Instant::now();
-    let lib = common::test_profile_cdylib();
-    let out = Command::new(root.join("coupling-lib/Allwmake"))
-        .arg("--lib")
-        .arg(&lib)
-        .output()
-        .expect("run coupling-lib/Allwmake");
-    let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    assert!(out.status.success(), "coupling-lib/Allwmake failed:\n{log}");
-    eprintln!("coupling-lib/Allwmake: {:.1} s\n{log}", started.elapsed().as_secs_f64());
-    let solver = root.join("coupling-lib/platform/bin/demPimpleFoam");
-    assert!(solver.is_file(), "Allwmake did not produce {}", solver.display());
-    solver
-}
-
 /// Sets the controlDict entries `key value;` (whole line) of `case`.
 fn set_control(case: &Path, entries: &[(&str, &str)]) {
     let path = case.join("system/controlDict");
@@ -89,7 +63,7 @@ fn relative_difference(a: &str, b: &str, what: &str) -> f64 {
 #[test]
 fn dem_pimple_foam_without_particles_reproduces_pimple_foam() {
     let Some(foam) = common::openfoam("dem_pimple_foam_without_particles_reproduces_pimple_foam") else { return };
-    let solver = build_coupling_lib();
+    let solver = common::coupling_lib::build_coupling_lib();
 
     let base = foam.tutorial("incompressible/pimpleFoam/RAS/pitzDaily");
     // About 20 adaptive steps (maxCo 5 from deltaT 1e-4), written every 5 steps at full precision.
@@ -158,7 +132,7 @@ fn dem_pimple_foam_without_particles_reproduces_pimple_foam() {
 #[test]
 fn dem_pimple_foam_stops_with_the_engines_message_when_demproperties_is_missing() {
     let Some(foam) = common::openfoam("dem_pimple_foam_stops_with_the_engines_message_when_demproperties_is_missing") else { return };
-    let solver = build_coupling_lib();
+    let solver = common::coupling_lib::build_coupling_lib();
     let case = foam.tutorial("incompressible/pimpleFoam/RAS/pitzDaily");
     let transport = case.path().join("constant/transportProperties");
     let mut text = std::fs::read_to_string(&transport).unwrap();
@@ -180,7 +154,7 @@ fn dem_pimple_foam_stops_with_the_engines_message_when_demproperties_is_missing(
 #[test]
 fn dem_pimple_foam_refuses_a_turbulence_model_whose_stress_it_would_drop() {
     let Some(foam) = common::openfoam("dem_pimple_foam_refuses_a_turbulence_model_whose_stress_it_would_drop") else { return };
-    let solver = build_coupling_lib();
+    let solver = common::coupling_lib::build_coupling_lib();
     let case = foam.tutorial("incompressible/pimpleFoam/RAS/pitzDaily");
     let turbulence = case.path().join("constant/turbulenceProperties");
     let text = std::fs::read_to_string(&turbulence).unwrap().replace("kEpsilon;", "ShihQuadraticKE;");

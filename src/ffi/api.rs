@@ -164,6 +164,7 @@ pub unsafe extern "C" fn erodem_engine_free(engine: *mut erodem_engine) {
     if engine.is_null() {
         return;
     }
+    let _traps = super::fp::TrapsOff::new();
     let outcome = std::panic::catch_unwind(|| {
         // SAFETY: created by `into_handle` (Box::into_raw), freed once by the contract.
         drop(unsafe { Box::from_raw(engine.cast::<Handle>()) });

@@ -40,6 +40,8 @@ pub(crate) fn panic_message(payload: &(dyn Any + Send)) -> String {
 /// finds it. Used by every fallible entry point of `api.rs`.
 macro_rules! ffi_boundary {
     (record = $record:expr, $body:block) => {{
+        // OpenFOAM traps NaN and infinities (SIGFPE); Rust runs with IEEE defaults.
+        let _traps = $crate::ffi::fp::TrapsOff::new();
         let outcome = ::std::panic::catch_unwind(::std::panic::AssertUnwindSafe(|| -> Result<(), $crate::ffi::FfiError> { $body }));
         let error = match outcome {
             Ok(Ok(())) => None,

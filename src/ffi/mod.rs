@@ -12,6 +12,7 @@ pub mod dem_engine;
 pub mod engine;
 mod error;
 mod fields;
+mod fp;
 mod guard;
 pub mod particle_free;
 pub mod sys;

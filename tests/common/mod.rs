@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 mod check_mesh;
+pub mod coupling_lib;
 pub mod elbow_flow;
 #[allow(unused_imports)] // each test crate uses a different part of common
 pub use check_mesh::{parse_vector, CheckMesh};

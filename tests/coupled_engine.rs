@@ -1,0 +1,126 @@
+//! One real coupled run (issue 6 §7 in small): demPimpleFoam with `engine dem;` on the coarse
+//! elbow, from a short simpleFoam start, with clumps placed in the bend flying into its outer
+//! wall. Checks that it runs, that the engine writes particles, erosion fields and its restart
+//! state, that the bend erodes (finite, above zero) and that no field holds a NaN, and that a
+//! restart from the first write continues the particles and their erosion sums. (The fluid
+//! side of an OpenFOAM restart is not bit-exact: U is read back at writePrecision digits and
+//! DU/Dt restarts at zero, so the restarted run's erosion is compared within 10 %, not bitwise;
+//! the bit-exact particle restart is tests/dem_engine_restart.rs.)
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+use std::time::Instant;
+
+use common::elbow_flow::{write_dem_properties, SHAPE};
+
+/// Clumps in the bend at bend angles 30°..60°, 13 mm off the centreline towards the outer wall
+/// (2.9 mm from it), flying outwards at 5 m/s and along the bend at 3 m/s.
+fn bend_particles() -> String {
+    let r_bend = 4.0 * 0.034;
+    let mut s = String::from("initialParticles\n(\n");
+    for (k, deg) in (30..=60).step_by(5).enumerate() {
+        let th = (deg as f64).to_radians();
+        let (out, along) = ([th.sin(), 0.0, -th.cos()], [th.cos(), 0.0, th.sin()]);
+        let centre = [r_bend * th.sin(), 0.0, r_bend - r_bend * th.cos()];
+        let y = if k % 2 == 0 { 0.003 } else { -0.003 };
+        let p: Vec<f64> = (0..3).map(|i| centre[i] + 0.013 * out[i]).collect();
+        let v: Vec<f64> = (0..3).map(|i| 5.0 * out[i] + 3.0 * along[i]).collect();
+        s.push_str(&format!("    {{ position ({} {y} {}); velocity ({} 0 {}); axis (0 1 0); }}\n", p[0], p[2], v[0], v[2]));
+    }
+    s.push_str(");\n");
+    s
+}
+
+/// Runs `solver` in `case`; panics with the log on failure. Returns the log.
+fn run_solver(solver: &Path, case: &Path) -> String {
+    let out = Command::new(solver).arg("-case").arg(case).env("WM_PROJECT_DIR", common::WM_PROJECT_DIR).output().unwrap();
+    let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "demPimpleFoam failed:\n{log}");
+    log
+}
+
+/// Sum and finiteness of the `bend` values of an erosion field file.
+fn bend_values(path: &Path) -> Vec<f64> {
+    let f = erodem::foam::read_field::<f64>(path).unwrap();
+    let bend = f.patch("bend").expect("bend patch entry");
+    match bend.value.as_ref().expect("bend value") {
+        erodem::foam::FieldData::Nonuniform(v) => v.clone(),
+        erodem::foam::FieldData::Uniform(v) => vec![*v],
+    }
+}
+
+#[test]
+fn dem_pimple_foam_runs_clumps_into_the_bend() {
+    let Some(foam) = common::openfoam("dem_pimple_foam_runs_clumps_into_the_bend") else { return };
+    let solver = common::coupling_lib::build_coupling_lib();
+    let case = foam.elbow("coarse");
+    let dir = case.path();
+    common::copy_tree(&dir.join("0.orig"), &dir.join("0"));
+    // A short steady start (the transient's initial field), then the pimple switch files.
+    let switch = |mode: &str, end: &str| {
+        let status = Command::new("bash").arg("-c").arg(format!(". ./caseFunctions && write_switch {mode} {end}")).current_dir(dir).status().unwrap();
+        assert!(status.success());
+    };
+    switch("simple", "30");
+    foam.run(dir, "simpleFoam", &[]);
+    for f in ["U", "p", "k", "epsilon", "nut"] {
+        std::fs::copy(dir.join("30").join(f), dir.join("0").join(f)).unwrap();
+    }
+    std::fs::remove_dir_all(dir.join("30")).unwrap();
+    switch("pimple", "0.001");
+    let control = dir.join("system/controlDict");
+    let text = std::fs::read_to_string(&control).unwrap().replace("writeInterval   0.001;", "writeInterval   0.0005;");
+    std::fs::write(&control, text).unwrap();
+    write_dem_properties(dir, &format!("coupling {{ subSteps 20; forceUpdate subStep; voidFraction divided; }}\n{SHAPE}{}", bend_particles()));
+
+    let started = Instant::now();
+    let log = run_solver(&solver, dir);
+    let seconds = started.elapsed().as_secs_f64();
+    let lines: Vec<&str> = log.lines().filter(|l| l.starts_with("erodem: t = ")).collect();
+    assert_eq!(lines.len(), 10, "one engine line per fluid step:\n{log}");
+    assert!(lines[9].contains("particles 7,"), "{}", lines[9]);
+    assert!(log.contains("starting fresh with 7 particle(s)"), "{log}");
+
+    for t in ["0.0005", "0.001"] {
+        let time = dir.join(t);
+        for f in ["erosionRate", "erosionDepth", "En", "Et", "impacts", "uniform/erodem/dem.state", "uniform/erodem/engine", "alpha", "Ksl", "Sexp", "U"] {
+            assert!(time.join(f).is_file(), "{t}/{f} missing");
+        }
+        for f in ["alpha", "Ksl", "Sexp", "U", "p", "erosionRate", "En"] {
+            let text = std::fs::read_to_string(time.join(f)).unwrap();
+            assert!(!text.contains("nan") && !text.contains("inf"), "{t}/{f} holds a NaN or inf");
+        }
+        assert!(dir.join("postProcessing/erosion").join(t).join("summary.json").is_file());
+    }
+    let rate = bend_values(&dir.join("0.001/erosionRate"));
+    let (sum, max) = (rate.iter().sum::<f64>(), rate.iter().copied().fold(0.0, f64::max));
+    assert!(rate.iter().all(|v| v.is_finite() && *v >= 0.0) && max > 0.0, "bend erosion rate: max {max:e}");
+    let csv = std::fs::read_to_string(dir.join("postProcessing/dem/particles.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 2 * 7, "header + 7 bodies at each of the 2 writes");
+    let alpha = std::fs::read_to_string(dir.join("0.001/alpha")).unwrap();
+    assert!(alpha.contains("nonuniform"), "the clumps show in alpha");
+
+    // Restart from the first write: the erosion sums go on from the restored ones.
+    let restart = tempfile::tempdir().unwrap();
+    for entry in ["0", "constant", "system", "caseFunctions", "0.0005"] {
+        let from = dir.join(entry);
+        if from.is_dir() {
+            common::copy_tree(&from, &restart.path().join(entry));
+        } else {
+            std::fs::copy(&from, restart.path().join(entry)).unwrap();
+        }
+    }
+    let control = restart.path().join("system/controlDict");
+    let text = std::fs::read_to_string(&control).unwrap() + "\nstartFrom latestTime;\n";
+    std::fs::write(&control, text).unwrap();
+    let log2 = run_solver(&solver, restart.path());
+    assert!(log2.contains("erodem: restarted from"), "{log2}");
+    assert!(log2.contains("particles 7,"), "{log2}");
+    let again: f64 = bend_values(&restart.path().join("0.001/erosionRate")).iter().sum();
+    eprintln!(
+        "demPimpleFoam, coarse elbow, 10 steps of 1e-4 s x 20 sub-steps, 7 clumps: {seconds:.1} s; bend erosion rate sum {sum:.4e}, max {max:.4e} kg/m2/s; restarted from 0.0005: {again:.4e}"
+    );
+    assert!((again - sum).abs() <= 0.1 * sum, "restarted run's bend erosion {again:e} vs {sum:e}");
+}
