@@ -136,3 +136,47 @@ fn injection_takes_the_fluid_velocity() {
     }
 }
 
+
+/// demProperties of the coupled engine: the new keys, their defaults and the refusals, each
+/// message naming the key and what to write instead.
+#[test]
+fn coupled_keys_defaults_and_refusals() {
+    use erodem::dem::{DemConfig, FluidSpec, ForceUpdate};
+    let dir = tempfile::tempdir().unwrap();
+    let read = |body: &str| {
+        std::fs::create_dir_all(dir.path().join("constant")).unwrap();
+        let text = format!("FoamFile {{ version 2.0; format ascii; class dictionary; object demProperties; }}\n{body}\n");
+        std::fs::write(dir.path().join("constant/demProperties"), text).unwrap();
+        DemConfig::read(dir.path()).map_err(|e| e.to_string())
+    };
+    let c = read("engine dem;\ncoupling { subSteps 20; }").unwrap();
+    assert_eq!((c.time_step, c.end_time.is_infinite(), c.coupling.sub_steps), (0.0, true, Some(20)));
+    assert_eq!(c.coupling.force_update, ForceUpdate::SubStep);
+    assert_eq!(c.coupling.void_fraction, erodem::coupling::void_fraction::VolumeScheme::Divided);
+    assert!(matches!(c.fluid, FluidSpec::OpenFoam { .. }), "openfoam is the default fluid of engine dem");
+    let c = read("engine dem;\ntimeStep 5e-6;\ncoupling { forceUpdate fluidStep; voidFraction centre; }\nfluid { type openfoam; forces { drag SchillerNaumann; } }").unwrap();
+    assert_eq!((c.coupling.sub_steps, c.coupling.force_update, c.time_step), (None, ForceUpdate::FluidStep, 5e-6));
+
+    let e = read("timeStep 1e-5; endTime 1;\ncoupling { subSteps 20; }").unwrap_err();
+    assert!(e.contains("`coupling` is read only with `engine dem;`"), "{e}");
+    let e = read("engine dem;\ncoupling { forceUpdate sometimes; }").unwrap_err();
+    assert!(e.contains("fluidStep, subStep") && e.contains("line"), "{e}");
+    let e = read("engine dem;\ncoupling { subSteps 20; voidFraction engulfed; }").unwrap_err();
+    assert!(e.contains("centre, divided"), "{e}");
+    let e = read("engine dem;\ncoupling { subSteps 0; }").unwrap_err();
+    assert!(e.contains("subSteps") && e.contains("1..1000000"), "{e}");
+    let e = read("engine dem;\ncoupling { forceUpdate subStep; }").unwrap_err();
+    assert!(e.contains("timeStep"), "without subSteps timeStep is required: {e}");
+    let e = read("engine dem;\ncoupling { subSteps 2; }\nfluid { type openfoam; U (1 0 0); }").unwrap_err();
+    assert!(e.contains("not read with `type openfoam`"), "{e}");
+
+    // The engine refuses a uniform fluid (needs a mesh: the cavity, 400 cells).
+    let Some(foam) = common::openfoam("coupled_keys_defaults_and_refusals") else { return };
+    let case = foam.tutorial("incompressible/icoFoam/cavity/cavity");
+    foam.run(case.path(), "blockMesh", &[]);
+    write_dem_properties(case.path(), "coupling { subSteps 2; }\nfluid { type uniform; U (1 0 0); }\n");
+    let e = erodem::ffi::DemEngine::new(case.path(), 400).err().expect("uniform refused").to_string();
+    assert!(e.contains("takes its fluid from OpenFOAM"), "{e}");
+    let e = erodem::ffi::select_engine(case.path()).err().expect("uniform refused");
+    assert_eq!(erodem::ffi::FfiError::from(e).code(), erodem::ffi::sys::erodem_result::ERODEM_ERR_CASE);
+}
