@@ -99,8 +99,16 @@ fn dem_pimple_foam_runs_clumps_into_the_bend() {
     assert!(rate.iter().all(|v| v.is_finite() && *v >= 0.0) && max > 0.0, "bend erosion rate: max {max:e}");
     let csv = std::fs::read_to_string(dir.join("postProcessing/dem/particles.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 2 * 7, "header + 7 bodies at each of the 2 writes");
-    let alpha = std::fs::read_to_string(dir.join("0.001/alpha")).unwrap();
-    assert!(alpha.contains("nonuniform"), "the clumps show in alpha");
+    // Volume balance on the coupled run: the alpha_f demPimpleFoam wrote at 0.001 s (10
+    // significant digits, so about 1e-10 per cell of 1 - alpha ~ 0.05: 1e-7 relative allowed)
+    // holds the 7 clumps' volume.
+    let mesh = erodem::mesh::Mesh::read(dir).unwrap();
+    let alpha = erodem::foam::read_vol_scalar_field(&dir.join("0.001/alpha")).unwrap().internal.values(mesh.n_cells()).unwrap();
+    let solid: f64 = alpha.iter().zip(mesh.cell_volumes()).map(|(a, v)| (1.0 - a) * v).sum();
+    let config = erodem::dem::DemConfig::read(dir).unwrap();
+    let clump = erodem::dem::particle_template(&config).unwrap().1.volume;
+    let volume_error = ((solid - 7.0 * clump) / (7.0 * clump)).abs();
+    assert!(volume_error < 1e-7, "solid {solid:e} vs 7 clumps {:e}", 7.0 * clump);
 
     // Restart from the first write: the erosion sums go on from the restored ones.
     let restart = tempfile::tempdir().unwrap();
@@ -120,7 +128,7 @@ fn dem_pimple_foam_runs_clumps_into_the_bend() {
     assert!(log2.contains("particles 7,"), "{log2}");
     let again: f64 = bend_values(&restart.path().join("0.001/erosionRate")).iter().sum();
     eprintln!(
-        "demPimpleFoam, coarse elbow, 10 steps of 1e-4 s x 20 sub-steps, 7 clumps: {seconds:.1} s; bend erosion rate sum {sum:.4e}, max {max:.4e} kg/m2/s; restarted from 0.0005: {again:.4e}"
+        "demPimpleFoam, coarse elbow, 10 steps of 1e-4 s x 20 sub-steps, 7 clumps: {seconds:.1} s; bend erosion rate sum {sum:.4e}, max {max:.4e} kg/m2/s; volume balance from the written alpha {volume_error:.1e}; restarted from 0.0005: {again:.4e}"
     );
     assert!((again - sum).abs() <= 0.1 * sum, "restarted run's bend erosion {again:e} vs {sum:e}");
 }
