@@ -63,8 +63,18 @@ fn balances_in_a_real_elbow_flow() {
     e.step(&flow.state(40.0, dt), &mut out).unwrap();
     assert!(out.alpha.iter().all(|&a| a == 1.0) && out.ksl.iter().all(|&k| k == 0.0) && out.sexp.iter().all(|&s| s == 0.0));
 
-    for (sub_steps, update, scheme) in [(20, "subStep", "divided"), (20, "fluidStep", "divided"), (20, "subStep", "centre"), (1, "subStep", "divided")] {
-        write_dem_properties(dir, &format!("coupling {{ subSteps {sub_steps}; forceUpdate {update}; voidFraction {scheme}; }}\n{SHAPE}{}", particles(40)));
+    let cases = [
+        (20, "subStep", "divided", "subStep"),
+        (20, "fluidStep", "divided", "subStep"),
+        (20, "subStep", "centre", "subStep"),
+        (1, "subStep", "divided", "subStep"),
+        (20, "subStep", "divided", "fluidStep"),
+    ];
+    for (sub_steps, update, scheme, weights) in cases {
+        write_dem_properties(
+            dir,
+            &format!("coupling {{ subSteps {sub_steps}; forceUpdate {update}; weightUpdate {weights}; voidFraction {scheme}; }}\n{SHAPE}{}", particles(40)),
+        );
         let mut e = engine(dir, flow.n);
         let mut out = CouplingFields::new(flow.n);
         let started = std::time::Instant::now();
@@ -102,7 +112,7 @@ fn balances_in_a_real_elbow_flow() {
         assert!(((solid - volume) / volume).abs() < BALANCE, "{scheme}: solid {solid:e} vs particles {volume:e}");
         let min_alpha = out.alpha.iter().copied().fold(1.0, f64::min);
         eprintln!(
-            "{sub_steps} sub-steps, forceUpdate {update}, voidFraction {scheme}: |F| on fluid {:.4e} N, momentum error {err:.1e}, volume error {:.1e}, min alpha {min_alpha:.4}, {seconds:.3} s per fluid step",
+            "{sub_steps} sub-steps, forceUpdate {update}, weightUpdate {weights}, voidFraction {scheme}: |F| on fluid {:.4e} N, momentum error {err:.1e}, volume error {:.1e}, min alpha {min_alpha:.4}, {seconds:.3} s per fluid step",
             on_fluid.norm(),
             ((solid - volume) / volume).abs()
         );
@@ -154,8 +164,10 @@ fn coupled_keys_defaults_and_refusals() {
     assert_eq!(c.coupling.force_update, ForceUpdate::SubStep);
     assert_eq!(c.coupling.void_fraction, erodem::coupling::void_fraction::VolumeScheme::Divided);
     assert!(matches!(c.fluid, FluidSpec::OpenFoam { .. }), "openfoam is the default fluid of engine dem");
-    let c = read("engine dem;\ntimeStep 5e-6;\ncoupling { forceUpdate fluidStep; voidFraction centre; }\nfluid { type openfoam; forces { drag SchillerNaumann; } }").unwrap();
+    assert_eq!(c.coupling.weight_update, ForceUpdate::SubStep);
+    let c = read("engine dem;\ntimeStep 5e-6;\ncoupling { forceUpdate fluidStep; weightUpdate fluidStep; voidFraction centre; }\nfluid { type openfoam; forces { drag SchillerNaumann; } }").unwrap();
     assert_eq!((c.coupling.sub_steps, c.coupling.force_update, c.time_step), (None, ForceUpdate::FluidStep, 5e-6));
+    assert_eq!(c.coupling.weight_update, ForceUpdate::FluidStep);
 
     let e = read("timeStep 1e-5; endTime 1;\ncoupling { subSteps 20; }").unwrap_err();
     assert!(e.contains("`coupling` is read only with `engine dem;`"), "{e}");

@@ -134,6 +134,10 @@ pub struct CouplingSpec {
     pub sub_steps: Option<u32>,
     /// When the fluid forces are evaluated.
     pub force_update: ForceUpdate,
+    /// When the cell weights that carry a body's exchange to the fluid are computed
+    /// (`weightUpdate`): every sub-step (default), or at a body's first sub-step of the fluid
+    /// step and held (the last sub-step, which gives alpha_f, always recomputes them).
+    pub weight_update: ForceUpdate,
     /// How a body's volume and forces are spread over cells.
     pub void_fraction: VolumeScheme,
 }
@@ -303,7 +307,7 @@ fn fluid_models(d: Option<&Dictionary>, gravity: Vec3) -> Result<ForceModels, De
 }
 
 fn coupling_spec(c: &Dictionary) -> Result<CouplingSpec, DemError> {
-    c.reject_unknown(&["subSteps", "forceUpdate", "voidFraction"])?;
+    c.reject_unknown(&["subSteps", "forceUpdate", "weightUpdate", "voidFraction"])?;
     let sub_steps = match c.get("subSteps") {
         Some(e) => {
             let n = e.as_label()?;
@@ -314,16 +318,19 @@ fn coupling_spec(c: &Dictionary) -> Result<CouplingSpec, DemError> {
         }
         None => None,
     };
-    let force_update = match c.opt_word("forceUpdate")? {
-        None | Some("subStep") => ForceUpdate::SubStep,
-        Some("fluidStep") => ForceUpdate::FluidStep,
-        Some(w) => return Err(c.entry("forceUpdate")?.error(format!("unknown `{w}`; valid: {}", ForceUpdate::NAMES.join(", "))).into()),
+    let update = |key: &str| -> Result<ForceUpdate, DemError> {
+        match c.opt_word(key)? {
+            None | Some("subStep") => Ok(ForceUpdate::SubStep),
+            Some("fluidStep") => Ok(ForceUpdate::FluidStep),
+            Some(w) => Err(c.entry(key)?.error(format!("unknown `{w}`; valid: {}", ForceUpdate::NAMES.join(", "))).into()),
+        }
     };
+    let (force_update, weight_update) = (update("forceUpdate")?, update("weightUpdate")?);
     let void_fraction = match c.opt_word("voidFraction")? {
         None => VolumeScheme::default(),
         Some(w) => VolumeScheme::from_name(w).map_err(|m| c.entry("voidFraction").map(|e| e.error(m)).unwrap_or_else(|e| e))?,
     };
-    Ok(CouplingSpec { sub_steps, force_update, void_fraction })
+    Ok(CouplingSpec { sub_steps, force_update, weight_update, void_fraction })
 }
 
 trait ErrorHere {

@@ -25,7 +25,7 @@ use crate::coupling::source::SourceAccumulator;
 use crate::coupling::void_fraction::{CellLocator, CellWeights, VolumeScheme};
 use crate::dem::output::{write_erosion, DemOutput};
 use crate::dem::foam_fluid::match_ids;
-use crate::dem::{build_world, read_state, write_state, CouplingSpec, DemConfig, DemError, DemRun, FluidSpec, FoamFluid};
+use crate::dem::{build_world, read_state, write_state, ForceUpdate, CouplingSpec, DemConfig, DemError, DemRun, FluidSpec, FoamFluid};
 use crate::math::Vec3;
 use crate::mesh::Mesh;
 
@@ -65,6 +65,9 @@ pub struct DemEngine {
     /// that deposited (N), and the sub-step count.
     coupled_force_sum: Vec3,
     last_sub_steps: u32,
+    /// Cell weights of the previous sub-step by body id (ascending), for `weightUpdate fluidStep`.
+    weight_ids: Vec<u64>,
+    weights: Vec<Option<CellWeights>>,
 }
 
 impl DemEngine {
@@ -106,6 +109,8 @@ impl DemEngine {
             start_time: None,
             coupled_force_sum: Vec3::zeros(),
             last_sub_steps: 0,
+            weight_ids: Vec::new(),
+            weights: Vec::new(),
         })
     }
 
@@ -148,6 +153,11 @@ impl DemEngine {
         let matched = match_ids(&b.ids, records);
         let mesh = &**self.mesh();
         let scheme = self.coupling.void_fraction;
+        // Held weights (weightUpdate fluidStep): those of the body's first sub-step, except at
+        // the last sub-step, whose weights give alpha_f at the final positions.
+        let hold = self.coupling.weight_update == ForceUpdate::FluidStep && !last;
+        let held = if hold { match_sorted(&b.ids, &self.weight_ids) } else { vec![None; b.len()] };
+        let previous = &self.weights;
         let weights: Vec<Option<CellWeights>> = (0..b.len())
             .into_par_iter()
             .with_min_len(16)
@@ -155,6 +165,11 @@ impl DemEngine {
                 let r = &records[matched[i]?];
                 if r.cell == u32::MAX {
                     return None;
+                }
+                if let Some(k) = held[i] {
+                    if previous[k].is_some() {
+                        return previous[k].clone();
+                    }
                 }
                 body_weights(mesh, scheme, &w.templates[b.template[i] as usize].clump, &b.position[i], &b.orientation[i], r.cell as usize)
             })
@@ -172,6 +187,8 @@ impl DemEngine {
             }
         }
         self.sources.end_sub_step();
+        self.weight_ids.clone_from(&self.run.world.bodies.ids);
+        self.weights = weights;
     }
 
     fn drain_messages(&mut self) {
@@ -179,6 +196,19 @@ impl DemEngine {
             eprintln!("erodem: {m}");
         }
     }
+}
+
+/// For each id of `ids` (ascending), its index in `known` (ascending), by one merge walk.
+fn match_sorted(ids: &[u64], known: &[u64]) -> Vec<Option<usize>> {
+    let mut j = 0;
+    ids.iter()
+        .map(|&id| {
+            while j < known.len() && known[j] < id {
+                j += 1;
+            }
+            (j < known.len() && known[j] == id).then_some(j)
+        })
+        .collect()
 }
 
 /// Cell weights of a body (clump `clump` at `x` with orientation `q`) whose centre is in
@@ -225,6 +255,8 @@ impl CoupledEngine for DemEngine {
         }
         self.sources.clear();
         self.coupled_force_sum = Vec3::zeros();
+        self.weight_ids.clear();
+        self.weights.clear();
         self.last_sub_steps = n;
         self.solid.iter_mut().for_each(|s| *s = 0.0);
         for k in 0..n {
