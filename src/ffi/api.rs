@@ -148,6 +148,9 @@ pub unsafe extern "C" fn erodem_engine_new(case_dir: *const c_char, out: *mut *m
         }
         // SAFETY: by the function's contract.
         let case = unsafe { path_arg("case_dir", case_dir) }?;
+        // Start rayon's worker threads here, with the floating-point traps masked (they inherit
+        // this thread's environment; see `fp`).
+        let _ = rayon::current_num_threads();
         let engine = select_engine(case)?;
         // SAFETY: `out` is non-NULL and writable by the contract.
         unsafe { *out = into_handle(engine) };

@@ -5,7 +5,9 @@
 //! the run. Rust code, and the libraries it uses, assume IEEE 754's default of quiet results
 //! (and test for them: the FFI layer reports non-finite values as errors with their cell), so
 //! each entry point runs under [`TrapsOff`], which masks the traps and restores the caller's
-//! setting, with the flags raised in between cleared, when it is dropped.
+//! setting, with the flags raised in between cleared, when it is dropped. Rayon's worker threads
+//! inherit the environment of the thread that starts them, which `erodem_engine_new` does
+//! inside the guard, so they run with the traps masked too.
 
 use std::ffi::c_int;
 
