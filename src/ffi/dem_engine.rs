@@ -55,8 +55,9 @@ pub struct DemEngine {
     output: Option<DemOutput>,
     /// Forces of the initial state computed with the fluid (at the first step).
     primed: bool,
-    /// State read by `restart`: output files are continued, not replaced.
-    restarted: bool,
+    /// Time of the state read by `restart` (s): output files are continued from it, not
+    /// replaced.
+    restarted: Option<f64>,
     /// Fluid steps taken by this engine.
     steps: u64,
     /// Time the erosion accumulation started (s): the first fluid time, or the restart's.
@@ -104,7 +105,7 @@ impl DemEngine {
             fluid,
             output: None,
             primed: false,
-            restarted: false,
+            restarted: None,
             steps: 0,
             start_time: None,
             coupled_force_sum: Vec3::zeros(),
@@ -296,7 +297,10 @@ impl CoupledEngine for DemEngine {
             move |source| EngineError::Io { path: path.clone(), source }
         };
         if self.output.is_none() {
-            let out = if self.restarted { DemOutput::append(&self.case) } else { DemOutput::create(&self.case) };
+            let out = match self.restarted {
+                Some(t) => DemOutput::resume(&self.case, t),
+                None => DemOutput::create(&self.case),
+            };
             self.output = Some(out.map_err(particle)?);
         }
         if let Some(out) = &mut self.output {
@@ -333,7 +337,7 @@ impl CoupledEngine for DemEngine {
         // are searched afresh (the same cells: `locate` and `locate_from` agree).
         self.fluid.clear_records();
         self.primed = true;
-        self.restarted = true;
+        self.restarted = Some(self.run.world.time);
         self.start_time = Some(start);
         eprintln!(
             "erodem: restarted from {}: {} particle(s) at t = {:e} s, erosion accumulated since {start:e} s",
