@@ -1,11 +1,13 @@
 //! Files a DEM run writes under `CASE/postProcessing/dem/` at each output time:
 //! `particles.csv` (appended), `particles_<k>.vtp` with the series `particles.pvd`, and
-//! `statistics.json` (rewritten); the erosion totals go through the erosion module's writer.
+//! `statistics.json` (rewritten); the erosion totals go through the erosion module's writer
+//! ([`write_erosion`], shared by `erodem dem` and the coupled engine).
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+use super::build::DemRun;
 use super::engine::DemWorld;
 use super::DemError;
 use crate::math::Vec3;
@@ -111,6 +113,26 @@ impl DemOutput {
         self.written += 1;
         Ok(())
     }
+}
+
+/// The erosion output of one output time: fields in `CASE/<time_name>/`, `faces.csv`, the
+/// profiles (when the mesh has a `bend` patch) and `summary.json` under
+/// `postProcessing/erosion/<time_name>/`. `duration` is the accumulation time T (s) of the
+/// rates. Profile warnings are printed once per run, prefixed by `prefix`.
+pub fn write_erosion(run: &mut DemRun, case: &Path, time_name: &str, duration: f64, prefix: &str) -> Result<(), DemError> {
+    let w = &run.world;
+    let options = crate::erosion::OutputOptions::default();
+    let written = crate::erosion::write_time(case, time_name, &run.mesh, &w.face_index, &w.erosion, duration, run.config.wall.material.density, &options)?;
+    if !run.erosion_warned {
+        for m in &written.warnings {
+            eprintln!("{prefix}: erosion profiles: {m}");
+        }
+        run.erosion_warned = true;
+    }
+    let mut stats = w.stats.run_statistics();
+    stats.simulated_time = duration;
+    crate::erosion::write_summary(case, time_name, &stats, written.profiles.as_ref())?;
+    Ok(())
 }
 
 /// (time, file) of a `<DataSet timestep="..." ... file="..."/>` line of a series written by

@@ -148,6 +148,9 @@ pub unsafe extern "C" fn erodem_engine_new(case_dir: *const c_char, out: *mut *m
         }
         // SAFETY: by the function's contract.
         let case = unsafe { path_arg("case_dir", case_dir) }?;
+        // Start rayon's worker threads here, with the floating-point traps masked (they inherit
+        // this thread's environment; see `fp`).
+        let _ = rayon::current_num_threads();
         let engine = select_engine(case)?;
         // SAFETY: `out` is non-NULL and writable by the contract.
         unsafe { *out = into_handle(engine) };
@@ -164,6 +167,7 @@ pub unsafe extern "C" fn erodem_engine_free(engine: *mut erodem_engine) {
     if engine.is_null() {
         return;
     }
+    let _traps = super::fp::TrapsOff::new();
     let outcome = std::panic::catch_unwind(|| {
         // SAFETY: created by `into_handle` (Box::into_raw), freed once by the contract.
         drop(unsafe { Box::from_raw(engine.cast::<Handle>()) });
@@ -280,6 +284,37 @@ pub unsafe extern "C" fn erodem_engine_write(engine: *mut erodem_engine, time_na
         handle.engine.write(name)?;
         Ok(())
     })
+}
+
+/// Restores the state written at time directory `time_name`, or starts fresh.
+///
+/// # Safety
+/// `engine` is NULL or a live handle; `time_name` is NULL or NUL-terminated.
+#[no_mangle]
+pub unsafe extern "C" fn erodem_engine_restart(engine: *mut erodem_engine, time_name: *const c_char) -> erodem_result {
+    ffi_boundary!(record = |e: &FfiError| record_step(engine, e), {
+        // SAFETY: by the function's contract.
+        let handle = unsafe { engine.cast::<Handle>().as_mut() }.ok_or(FfiError::Null("engine"))?;
+        if let Some(first) = &handle.poisoned {
+            return Err(FfiError::Panic(format!("an earlier call panicked ({first}); the engine state is unusable: stop the run")));
+        }
+        // SAFETY: by the function's contract.
+        let name = unsafe { str_arg("time_name", time_name) }?;
+        handle.engine.restart(name)?;
+        Ok(())
+    })
+}
+
+/// A C string argument that must be UTF-8 (a time name).
+///
+/// # Safety
+/// `ptr` must be NULL or a NUL-terminated string.
+unsafe fn str_arg<'a>(what: &'static str, ptr: *const c_char) -> Result<&'a str, FfiError> {
+    if ptr.is_null() {
+        return Err(FfiError::Null(what));
+    }
+    // SAFETY: NUL-terminated by the caller's contract.
+    unsafe { CStr::from_ptr(ptr) }.to_str().map_err(|_| FfiError::Invalid(format!("{what} is not UTF-8")))
 }
 
 /// Figures for the log.

@@ -1,0 +1,350 @@
+//! The DEM engine behind the C handle: `engine dem;` in `constant/demProperties`.
+//!
+//! One fluid step of length dt_f (docs/coupling.md, "The DEM engine"):
+//! 1. the fluid fields go into [`FoamFluid`] (gradients and limiter bounds, once);
+//! 2. N DEM sub-steps of dt_p = dt_f / N (`DemPipeline::step`, the fluid hook samples the
+//!    fields at each body); after each, every body's exchange with the fluid (drag coefficient,
+//!    velocity, non-drag fluid force) is spread over cells with its [`CellWeights`] into the
+//!    [`SourceAccumulator`];
+//! 3. K_sl and S_exp are the averages over the sub-steps; alpha_f comes from the bodies' final
+//!    positions.
+//!
+//! The per-body records of the hook are matched to the bodies by id after each sub-step, so a
+//! body removed at the end of a sub-step (non-finite state) deposits nothing and indices never
+//! mix; removals at the start of a sub-step (outflow) and injections happen before the forces
+//! are evaluated, so the records already match those bodies.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use super::engine::{CoupledEngine, CouplingFields, EngineError, FluidState};
+use crate::coupling::sampling::FluidFieldsInput;
+use crate::coupling::source::SourceAccumulator;
+use crate::coupling::void_fraction::{CellLocator, CellWeights, VolumeScheme};
+use crate::dem::output::{write_erosion, DemOutput};
+use crate::dem::foam_fluid::match_ids;
+use crate::dem::{build_world, read_state, write_state, ForceUpdate, CouplingSpec, DemConfig, DemError, DemRun, FluidSpec, FoamFluid};
+use crate::math::Vec3;
+use crate::mesh::Mesh;
+
+/// Where the engine keeps its restart state inside a time directory: `dem.state`
+/// (`dem::restart`) and [`ENGINE_FILE`].
+pub const RESTART_DIR: &str = "uniform/erodem";
+
+/// The engine's own restart entries (a dictionary): `startTime`, the time the erosion
+/// accumulation started (s).
+pub const ENGINE_FILE: &str = "engine";
+
+fn particle(e: DemError) -> EngineError {
+    EngineError::Particle(e.to_string())
+}
+
+/// The coupled DEM engine (see the module doc).
+pub struct DemEngine {
+    case: PathBuf,
+    run: DemRun,
+    fluid: FoamFluid,
+    coupling: CouplingSpec,
+    sources: SourceAccumulator,
+    /// Solid volume per cell (m³) at the bodies' final positions.
+    solid: Vec<f64>,
+    /// Fluid cell velocities of the current fluid step (m/s), for the source's u_w.
+    cell_velocity: Vec<Vec3>,
+    output: Option<DemOutput>,
+    /// Forces of the initial state computed with the fluid (at the first step).
+    primed: bool,
+    /// Time of the state read by `restart` (s): output files are continued from it, not
+    /// replaced.
+    restarted: Option<f64>,
+    /// Fluid steps taken by this engine.
+    steps: u64,
+    /// Time the erosion accumulation started (s): the first fluid time, or the restart's.
+    start_time: Option<f64>,
+    /// Sum over the sub-steps of the last fluid step of the coupled fluid forces on the bodies
+    /// that deposited (N), and the sub-step count.
+    coupled_force_sum: Vec3,
+    last_sub_steps: u32,
+    /// Cell weights of the previous sub-step by body id (ascending), for `weightUpdate fluidStep`.
+    weight_ids: Vec<u64>,
+    weights: Vec<Option<CellWeights>>,
+}
+
+impl DemEngine {
+    /// Reads `case/constant/demProperties` and `case/constant/polyMesh` and builds the run;
+    /// `n_cells` is the cell count the C ABI reported (checked against the mesh).
+    pub fn new(case: &Path, n_cells: usize) -> Result<Self, EngineError> {
+        let config = DemConfig::read(case).map_err(|e| EngineError::Config(e.to_string()))?;
+        let path = case.join("constant").join("demProperties");
+        let models = match config.fluid {
+            FluidSpec::OpenFoam { models } => models,
+            FluidSpec::Uniform { .. } | FluidSpec::None => {
+                return Err(EngineError::Config(format!(
+                    "{}: `engine dem;` takes its fluid from OpenFOAM: `fluid {{ type openfoam; forces {{ ... }} }}` (or no `type`); `uniform` and `none` are for `erodem dem` only",
+                    path.display()
+                )))
+            }
+        };
+        let run = build_world(case, &config).map_err(|e| EngineError::Config(e.to_string()))?;
+        if run.mesh.n_cells() != n_cells {
+            return Err(EngineError::Config(format!(
+                "{}: the mesh has {} cells but the owner file states {n_cells}; re-run the mesher",
+                case.join("constant/polyMesh").display(),
+                run.mesh.n_cells()
+            )));
+        }
+        let fluid = FoamFluid::new(run.mesh.clone(), models, config.coupling.force_update).map_err(|e| EngineError::Config(e.to_string()))?;
+        Ok(Self {
+            case: case.to_path_buf(),
+            sources: SourceAccumulator::new(n_cells),
+            solid: vec![0.0; n_cells],
+            cell_velocity: vec![Vec3::zeros(); n_cells],
+            coupling: config.coupling,
+            run,
+            fluid,
+            output: None,
+            primed: false,
+            restarted: None,
+            steps: 0,
+            start_time: None,
+            coupled_force_sum: Vec3::zeros(),
+            last_sub_steps: 0,
+            weight_ids: Vec::new(),
+            weights: Vec::new(),
+        })
+    }
+
+    /// The DEM run (state, pipeline, configuration).
+    pub fn run(&self) -> &DemRun {
+        &self.run
+    }
+
+    /// The fluid hook (fields of the last step, per-body records of the last sub-step).
+    pub fn fluid(&self) -> &FoamFluid {
+        &self.fluid
+    }
+
+    /// DEM sub-steps for a fluid step of `dt` (s): `coupling.subSteps`, else
+    /// ceil(dt / timeStep) (a ratio within 1e-9 of an integer counts as that integer).
+    pub fn sub_steps(&self, dt: f64) -> u32 {
+        match self.coupling.sub_steps {
+            Some(n) => n,
+            None => ((dt / self.run.config.time_step) * (1.0 - 1e-9)).ceil().max(1.0) as u32,
+        }
+    }
+
+    /// Mean over the sub-steps of the last fluid step of the summed fluid forces on the bodies
+    /// whose reaction went to the fluid (drag, lift, explicit virtual mass, dynamic pressure
+    /// gradient; N). The force on the fluid, sum_c V_c (S_exp - K_sl u_c), is minus this.
+    pub fn mean_coupled_force(&self) -> Vec3 {
+        self.coupled_force_sum / self.last_sub_steps.max(1) as f64
+    }
+
+    fn mesh(&self) -> &Arc<Mesh> {
+        &self.run.mesh
+    }
+
+    /// Spreads each body's exchange of the last sub-step over cells (`last`: also its volume,
+    /// for alpha_f at the final positions).
+    fn deposit(&mut self, last: bool) {
+        let w = &self.run.world;
+        let b = &w.bodies;
+        let records = self.fluid.records();
+        let matched = match_ids(&b.ids, records);
+        let mesh = &**self.mesh();
+        let scheme = self.coupling.void_fraction;
+        // Held weights (weightUpdate fluidStep): those of the body's first sub-step, except at
+        // the last sub-step, whose weights give alpha_f at the final positions.
+        let hold = self.coupling.weight_update == ForceUpdate::FluidStep && !last;
+        let held = if hold { match_sorted(&b.ids, &self.weight_ids) } else { vec![None; b.len()] };
+        let previous = &self.weights;
+        let weights: Vec<Option<CellWeights>> = (0..b.len())
+            .into_par_iter()
+            .with_min_len(16)
+            .map(|i| {
+                let r = &records[matched[i]?];
+                if r.cell == u32::MAX {
+                    return None;
+                }
+                if let Some(k) = held[i] {
+                    if previous[k].is_some() {
+                        return previous[k].clone();
+                    }
+                }
+                body_weights(mesh, scheme, &w.templates[b.template[i] as usize].clump, &b.position[i], &b.orientation[i], r.cell as usize)
+            })
+            .collect();
+        // Deposited in body order: independent of the thread count.
+        for (i, wt) in weights.iter().enumerate() {
+            let (Some(wt), Some(j)) = (wt, matched[i]) else { continue };
+            let ex = &records[j].exchange;
+            self.sources.deposit(wt, ex, &self.cell_velocity);
+            self.coupled_force_sum += records[j].coupled_force;
+            if last {
+                for &(c, f) in &wt.cells {
+                    self.solid[c as usize] += f * ex.volume;
+                }
+            }
+        }
+        self.sources.end_sub_step();
+        self.weight_ids.clone_from(&self.run.world.bodies.ids);
+        self.weights = weights;
+    }
+
+    fn drain_messages(&mut self) {
+        for m in self.run.world.messages.drain(..) {
+            eprintln!("erodem: {m}");
+        }
+    }
+}
+
+/// For each id of `ids` (ascending), its index in `known` (ascending), by one merge walk.
+fn match_sorted(ids: &[u64], known: &[u64]) -> Vec<Option<usize>> {
+    let mut j = 0;
+    ids.iter()
+        .map(|&id| {
+            while j < known.len() && known[j] < id {
+                j += 1;
+            }
+            (j < known.len() && known[j] == id).then_some(j)
+        })
+        .collect()
+}
+
+/// Cell weights of a body (clump `clump` at `x` with orientation `q`) whose centre is in
+/// `cell`: each sub-sphere located from that cell.
+fn body_weights(mesh: &Mesh, scheme: VolumeScheme, clump: &crate::particles::ClumpTemplate, x: &Vec3, q: &crate::math::Quat, cell: usize) -> Option<CellWeights> {
+    let r = q.to_rotation_matrix();
+    let spheres = clump.centres.iter().zip(&clump.radii).map(move |(l, &radius)| {
+        let c = x + r * l;
+        (c, radius, mesh.locate_near(&c, cell))
+    });
+    CellWeights::of_body(mesh, scheme, spheres)
+}
+
+impl CoupledEngine for DemEngine {
+    fn n_cells(&self) -> usize {
+        self.solid.len()
+    }
+
+    fn n_particles(&self) -> usize {
+        self.run.world.bodies.len()
+    }
+
+    fn time(&self) -> f64 {
+        self.run.world.time
+    }
+
+    fn step(&mut self, fluid: &FluidState<'_>, out: &mut CouplingFields) -> Result<(), EngineError> {
+        let input = FluidFieldsInput { u: fluid.u, p: fluid.p, grad_p: fluid.grad_p, curl_u: fluid.curl_u, du_dt: fluid.dudt, alpha: fluid.alpha };
+        // The sampler keeps p and grad p kinematic, as OpenFOAM hands them over; mu = rho nu.
+        self.fluid.update(&input, fluid.rho, fluid.rho * fluid.nu).map_err(particle)?;
+        for (c, u) in self.cell_velocity.iter_mut().enumerate() {
+            *u = Vec3::new(fluid.u[3 * c], fluid.u[3 * c + 1], fluid.u[3 * c + 2]);
+        }
+        self.start_time.get_or_insert(fluid.time);
+        let n = self.sub_steps(fluid.dt);
+        let run = &mut self.run;
+        run.params.dt = fluid.dt / n as f64;
+        // The particles' clock follows the fluid's (their own sum of sub-steps drifts by ulps).
+        run.world.time = fluid.time;
+        if !self.primed {
+            // The forces of the initial state, now with the fluid (build_world had none).
+            run.pipeline.prime(&mut run.world, &run.params, &mut self.fluid).map_err(particle)?;
+            self.primed = true;
+        }
+        self.sources.clear();
+        self.coupled_force_sum = Vec3::zeros();
+        self.weight_ids.clear();
+        self.weights.clear();
+        self.last_sub_steps = n;
+        self.solid.iter_mut().for_each(|s| *s = 0.0);
+        for k in 0..n {
+            let run = &mut self.run;
+            run.pipeline.step(&mut run.world, &run.params, &mut self.fluid).map_err(particle)?;
+            self.deposit(k + 1 == n);
+            self.drain_messages();
+        }
+        let w = &mut self.run.world;
+        w.time = fluid.time + fluid.dt;
+        w.stats.time = w.time;
+        self.steps += 1;
+
+        let mesh = self.run.mesh.clone();
+        let fields = self.sources.finish(&*mesh);
+        for c in 0..self.solid.len() {
+            out.alpha[c] = 1.0 - self.solid[c] / mesh.cell_volume(c);
+            out.ksl[c] = fields.ksl[c];
+            out.sexp[3 * c..3 * c + 3].copy_from_slice(fields.sexp[c].as_slice());
+        }
+        let overfull: Vec<usize> = out.alpha.iter().enumerate().filter(|(_, &a)| a <= 0.0).map(|(c, _)| c).collect();
+        if let Some(&c) = overfull.first() {
+            return Err(EngineError::Particle(format!(
+                "t = {:e} s: {} cell(s) hold more solid than their volume (alpha_f <= 0), first cell {c} (alpha_f {:.4}, volume {:.3e} m3); use `coupling {{ voidFraction divided; }}`, a coarser mesh or fewer particles",
+                w.time,
+                overfull.len(),
+                out.alpha[c],
+                mesh.cell_volume(c)
+            )));
+        }
+        Ok(())
+    }
+
+    fn write(&mut self, time_name: &str) -> Result<(), EngineError> {
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| EngineError::Io { path: path.clone(), source }
+        };
+        if self.output.is_none() {
+            let out = match self.restarted {
+                Some(t) => DemOutput::resume(&self.case, t),
+                None => DemOutput::create(&self.case),
+            };
+            self.output = Some(out.map_err(particle)?);
+        }
+        if let Some(out) = &mut self.output {
+            out.write(&self.run.world).map_err(particle)?;
+        }
+        let start = self.start_time.unwrap_or(self.run.world.time);
+        let duration = self.run.world.time - start;
+        write_erosion(&mut self.run, &self.case, time_name, duration, "erodem").map_err(particle)?;
+        let dir = self.case.join(time_name).join(RESTART_DIR);
+        write_state(&self.run, &dir).map_err(particle)?;
+        let engine = dir.join(ENGINE_FILE);
+        let text = format!(
+            "FoamFile {{ version 2.0; format ascii; class dictionary; object {ENGINE_FILE}; }}\n// time the erosion accumulation started [s]\nstartTime {};\n",
+            crate::foam::format_scalar(start)
+        );
+        std::fs::write(&engine, text).map_err(io(&engine))?;
+        Ok(())
+    }
+
+    fn restart(&mut self, time_name: &str) -> Result<(), EngineError> {
+        if self.steps > 0 {
+            return Err(EngineError::Config(format!("restart from `{time_name}` after {} steps: restart only before the first step", self.steps)));
+        }
+        let dir = self.case.join(time_name).join(RESTART_DIR);
+        if !dir.is_dir() {
+            let initial = self.run.world.bodies.len();
+            eprintln!("erodem: no restart state in {}: starting fresh with {initial} particle(s) from initialParticles", dir.display());
+            return Ok(());
+        }
+        let engine = dir.join(ENGINE_FILE);
+        let start = crate::foam::read_dictionary(&engine).and_then(|d| d.scalar("startTime")).map_err(|e| EngineError::Config(e.to_string()))?;
+        read_state(&mut self.run, &dir).map_err(|e| EngineError::Config(e.to_string()))?;
+        // The restored forces belong to the restored state: no priming; the hook's cell hints
+        // are searched afresh (the same cells: `locate` and `locate_from` agree).
+        self.fluid.clear_records();
+        self.primed = true;
+        self.restarted = Some(self.run.world.time);
+        self.start_time = Some(start);
+        eprintln!(
+            "erodem: restarted from {}: {} particle(s) at t = {:e} s, erosion accumulated since {start:e} s",
+            dir.display(),
+            self.run.world.bodies.len(),
+            self.run.world.time
+        );
+        Ok(())
+    }
+}
