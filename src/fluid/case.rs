@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use super::bc::{BoundaryField, FaceKind};
 use super::piso::{FluidSolver, StepReport};
 use super::settings::FluidSettings;
+use super::turbulence::RealizableKE;
 use super::FluidError;
 use crate::foam::{read_vol_scalar_field, read_vol_vector_field, Field, FieldData, ScalarField, VectorField};
 use crate::math::Vec3;
@@ -19,6 +20,59 @@ pub struct FluidCase {
     pub solver: FluidSolver,
     u_file: VectorField,
     p_file: ScalarField,
+    /// k, epsilon, nut files of a turbulent case.
+    turb_files: Option<[ScalarField; 3]>,
+}
+
+/// Patch types accepted per field.
+const U_TYPES: &[&str] = &["fixedValue", "zeroGradient", "noSlip", "inletOutlet"];
+const P_TYPES: &[&str] = &["fixedValue", "zeroGradient"];
+const K_TYPES: &[&str] = &[
+    "fixedValue",
+    "zeroGradient",
+    "inletOutlet",
+    "kqRWallFunction",
+    "turbulentIntensityKineticEnergyInlet",
+];
+const EPS_TYPES: &[&str] = &[
+    "fixedValue",
+    "zeroGradient",
+    "inletOutlet",
+    "epsilonWallFunction",
+    "turbulentMixingLengthDissipationRateInlet",
+];
+const NUT_TYPES: &[&str] = &["calculated", "nutkWallFunction", "fixedValue", "zeroGradient"];
+
+/// A copy of `file` whose boundary lists every patch of the mesh by name (patterns resolved)
+/// with the current face values `values` (boundary faces, `[f − n_internal]`).
+fn with_values<T: crate::foam::FieldValue + Copy>(
+    file: &Field<T>,
+    mesh: &Mesh,
+    internal: Vec<T>,
+    values: &[T],
+    time: &str,
+) -> Field<T> {
+    let mut out = file.clone();
+    out.internal = FieldData::Nonuniform(internal);
+    out.header.location = Some(time.to_string());
+    let ni = mesh.n_internal_faces();
+    out.boundary = Vec::new();
+    for patch in mesh.patches() {
+        match file.patch(&patch.name) {
+            Some(e) if patch.kind != "empty" && e.kind != "empty" => {
+                let mut pf = e.clone();
+                pf.name = patch.name.clone();
+                pf.is_pattern = false;
+                let has_value = !matches!(e.kind.as_str(), "zeroGradient" | "noSlip" | "kqRWallFunction_novalue");
+                pf.value = has_value.then(|| FieldData::Nonuniform(values[patch.start - ni..patch.start - ni + patch.n_faces].to_vec()));
+                out.boundary.push(pf);
+            }
+            _ => {
+                out.add_patch(&patch.name, "empty", None);
+            }
+        }
+    }
+    out
 }
 
 /// OpenFOAM's name for time `t` with `precision` significant digits (`0.5`, `1e-05`).
@@ -60,14 +114,47 @@ impl FluidCase {
         };
         let u = u_file.internal.values(n).map_err(|m| size_err(&u_path, m))?;
         let p = p_file.internal.values(n).map_err(|m| size_err(&p_path, m))?;
-        let u_bc = BoundaryField::from_field(&mesh, &u_file, &u_path.display().to_string(), Some(Vec3::zeros()))?;
-        let p_bc = BoundaryField::from_field(&mesh, &p_file, &p_path.display().to_string(), None)?;
-        let solver = FluidSolver::new(mesh, settings, u, u_bc, p, p_bc)?;
+        let u_bc = BoundaryField::from_field(&mesh, &u_file, &u_path.display().to_string(), Some(Vec3::zeros()), U_TYPES)?;
+        let p_bc = BoundaryField::from_field(&mesh, &p_file, &p_path.display().to_string(), None, P_TYPES)?;
+        let turb = settings.turbulence.clone();
+        let mut turb_files = None;
+        let mut model = None;
+        if let Some(ts) = turb {
+            let read = |name: &str, types: &[&str]| -> Result<(ScalarField, Vec<f64>, BoundaryField<f64>), FluidError> {
+                let path = tdir.join(name);
+                let file = read_vol_scalar_field(&path)?;
+                let cells = file.internal.values(n).map_err(|m| size_err(&path, m))?;
+                let bc = BoundaryField::from_field(&mesh, &file, &path.display().to_string(), None, types)?;
+                Ok((file, cells, bc))
+            };
+            let (kf, k, k_bc) = read("k", K_TYPES)?;
+            let (ef, eps, eps_bc) = read("epsilon", EPS_TYPES)?;
+            let (nf, _, nut_bc) = read("nut", NUT_TYPES)?;
+            let geo = super::fv::FvGeometry::new(&mesh, settings.sn_grad);
+            model = Some(RealizableKE::new(
+                &mesh,
+                &geo,
+                k,
+                k_bc,
+                eps,
+                eps_bc,
+                nut_bc,
+                ts.coeffs,
+                (ts.k_solver, ts.eps_solver),
+                ts.bounded,
+            ));
+            turb_files = Some([kf, ef, nf]);
+        }
+        let mut solver = FluidSolver::new(mesh, settings, u, u_bc, p, p_bc)?;
+        if let Some(m) = model {
+            solver.set_turbulence(m);
+        }
         Ok(Self {
             dir: dir.to_path_buf(),
             solver,
             u_file,
             p_file,
+            turb_files,
         })
     }
 
@@ -108,14 +195,14 @@ impl FluidCase {
         let dir = self.dir.join(self.time_name());
         std::fs::create_dir_all(&dir).map_err(|e| crate::foam::FoamError::io("create", &dir, e))?;
         let s = &self.solver;
-        let mut u = self.u_file.clone();
-        u.internal = FieldData::Nonuniform(s.u.clone());
-        u.header.location = Some(self.time_name());
-        u.write(&dir.join("U"))?;
-        let mut p = self.p_file.clone();
-        p.internal = FieldData::Nonuniform(s.p.clone());
-        p.header.location = Some(self.time_name());
-        p.write(&dir.join("p"))?;
+        let t = self.time_name();
+        with_values(&self.u_file, &s.mesh, s.u.clone(), &s.u_bc.values, &t).write(&dir.join("U"))?;
+        with_values(&self.p_file, &s.mesh, s.p.clone(), &s.p_bc.values, &t).write(&dir.join("p"))?;
+        if let (Some([kf, ef, nf]), Some(m)) = (&self.turb_files, &s.turbulence) {
+            with_values(kf, &s.mesh, m.k.clone(), &m.k_bc.values, &t).write(&dir.join("k"))?;
+            with_values(ef, &s.mesh, m.epsilon.clone(), &m.eps_bc.values, &t).write(&dir.join("epsilon"))?;
+            with_values(nf, &s.mesh, m.nut.clone(), &m.nut_bc.values, &t).write(&dir.join("nut"))?;
+        }
         self.phi_field().write(&dir.join("phi"))?;
         Ok(dir)
     }

@@ -10,7 +10,7 @@
 use rayon::prelude::*;
 
 use super::bc::{BoundaryField, FaceKind};
-use super::fv::{grad_vector, FvGeometry};
+use super::fv::FvGeometry;
 use super::ldu::{LduMatrix, LduTopology, CHUNK};
 use super::settings::{Convection, ViscousForm};
 use crate::math::{Mat3, Vec3};
@@ -18,6 +18,9 @@ use crate::mesh::Mesh;
 
 /// The inputs of one momentum assembly.
 pub struct MomentumInputs<'a> {
+    /// ∇U of `u_old` with the case's `grad(U)` scheme (cells), when the Laplacian is corrected
+    /// or the dev2 stress is on (else may be empty).
+    pub grad_u: &'a [Mat3],
     /// Velocity at the start of the step (m/s) and its boundary values.
     pub u_old: &'a [Vec3],
     /// Boundary values of `u_old`.
@@ -32,16 +35,28 @@ pub struct MomentumInputs<'a> {
     pub ksl: &'a [f64],
     /// S_exp (N/m³) per cell.
     pub sexp: &'a [Vec3],
-    /// ν (m²/s), ρ (kg/m³), Δt (s).
-    pub nu: f64,
+    /// Effective viscosity ν + ν_t (m²/s) per cell (ν alone for laminar flow).
+    pub nu_eff: &'a [f64],
+    /// ν + ν_t on every boundary face (`[f − n_internal]`): the wall function's ν_t on walls.
+    pub nu_eff_b: &'a [f64],
     /// Fluid density (kg/m³).
     pub rho: f64,
     /// Time step (s).
     pub dt: f64,
     /// Convection scheme.
     pub convection: Convection,
+    /// `bounded Gauss ...`: `− fvm::Sp(fvc::div(αφ), U)` added (removes the continuity error's
+    /// contribution to convection, as OpenFOAM's boundedConvectionScheme).
+    pub bounded: bool,
+    /// Explicit face corrections of higher-order convection (`linearUpwindV`): face value minus
+    /// upwind value per internal face (empty for linear/upwind).
+    pub conv_corr: &'a [Vec3],
     /// Viscous term form.
     pub viscous: ViscousForm,
+}
+
+fn topo_owner(mesh: &Mesh, f: usize) -> usize {
+    mesh.owner()[f] as usize
 }
 
 /// `dev2(A) = A − (2/3) tr(A) I`.
@@ -60,13 +75,10 @@ pub fn assemble(mesh: &Mesh, geo: &FvGeometry, topo: &LduTopology, inp: &Momentu
     let ni = geo.n_internal;
     let nf = mesh.n_faces();
     let sf = mesh.face_areas();
-    let alpha_nu: Vec<f64> = inp.alpha.iter().map(|a| a * inp.nu).collect();
+    let alpha_nu: Vec<f64> = inp.alpha.iter().zip(inp.nu_eff).map(|(a, nu)| a * nu).collect();
     let need_grad = geo.corrected() || inp.viscous == ViscousForm::Full;
-    let grad_u: Vec<Mat3> = if need_grad {
-        grad_vector(mesh, geo, topo, inp.u_old, inp.u_bc)
-    } else {
-        Vec::new()
-    };
+    let grad_u: &[Mat3] = inp.grad_u;
+    assert!(!need_grad || grad_u.len() == mesh.n_cells(), "momentum: grad U not given");
 
     // Boundary values of grad U, as gaussGrad corrects them: the cell's gradient with its
     // normal part replaced by the patch's snGrad.
@@ -92,7 +104,7 @@ pub fn assemble(mesh: &Mesh, geo: &FvGeometry, topo: &LduTopology, inp: &Momentu
             let flux = inp.alpha_phi[f];
             let w = match inp.convection {
                 Convection::Linear => geo.weights[f],
-                Convection::Upwind => {
+                Convection::Upwind | Convection::LinearUpwindV => {
                     if flux >= 0.0 {
                         1.0
                     } else {
@@ -105,6 +117,10 @@ pub fn assemble(mesh: &Mesh, geo: &FvGeometry, topo: &LduTopology, inp: &Momentu
             let conv_lower = -w * flux;
             let conv_upper = conv_lower + flux;
             let mut explicit = Vec3::zeros();
+            if !inp.conv_corr.is_empty() {
+                // fvm::div's explicit part: source −= φ_f · correction_f (out of the owner).
+                explicit -= inp.conv_corr[f] * flux;
+            }
             if need_grad {
                 let gf = geo.interp(f, grad_u[o], grad_u[n]);
                 if geo.corrected() {
@@ -127,10 +143,12 @@ pub fn assemble(mesh: &Mesh, geo: &FvGeometry, topo: &LduTopology, inp: &Momentu
         .map(|f| {
             let c = mesh.owner()[f] as usize;
             let flux = inp.alpha_phi[f];
-            let gamma_mag_sf = alpha_nu[c] * geo.mag_sf[f];
+            // α on the boundary is zero-gradient; ν_eff the patch value (wall function on walls).
+            let alpha_nu_b = inp.alpha[c] * inp.nu_eff_b[f - ni];
+            let gamma_mag_sf = alpha_nu_b * geo.mag_sf[f];
             let mut extra = Vec3::zeros();
             if inp.viscous == ViscousForm::Full && inp.u_bc.kind(f) != FaceKind::Empty {
-                extra = s_dot_t(&sf[f], &stress(&grad_b(f), alpha_nu[c]));
+                extra = s_dot_t(&sf[f], &stress(&grad_b(f), alpha_nu_b));
             }
             match inp.u_bc.kind(f) {
                 FaceKind::Fixed => {
@@ -168,6 +186,14 @@ pub fn assemble(mesh: &Mesh, geo: &FvGeometry, topo: &LduTopology, inp: &Momentu
                 } else {
                     d += bface[f - ni].0;
                     b += bface[f - ni].1;
+                }
+            }
+            if inp.bounded {
+                // − fvm::Sp(Σ_f αφ_f / V, U): the diagonal loses the net outflow.
+                for &f in mesh.cell_faces(c) {
+                    let f = f as usize;
+                    let out = if topo_owner(mesh, f) == c { inp.alpha_phi[f] } else { -inp.alpha_phi[f] };
+                    d -= out;
                 }
             }
             d += v * inp.ksl[c] / inp.rho;

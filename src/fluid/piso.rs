@@ -10,9 +10,11 @@ use super::fv::{gauss_sum, grad_scalar, FvGeometry};
 use super::krylov::{bicgstab, pcg, Preconditioner, SolveStats};
 use super::ldu::{LduMatrix, LduTopology, CHUNK};
 use super::momentum::{assemble, MomentumInputs};
-use super::settings::FluidSettings;
+use super::gradient::{grad_u, linear_upwind_v_correction};
+use super::settings::{Convection, FluidSettings, ViscousForm};
+use super::turbulence::{FlowState, RealizableKE, TurbulenceReport};
 use super::FluidError;
-use crate::math::Vec3;
+use crate::math::{Mat3, Vec3};
 use crate::mesh::Mesh;
 
 /// What one time step did.
@@ -28,6 +30,8 @@ pub struct StepReport {
     pub continuity_error: f64,
     /// Largest Courant number `½ Δt Σ|φ|/V` at the start of the step.
     pub courant_max: f64,
+    /// The k and ε solves, when turbulent.
+    pub turbulence: Option<TurbulenceReport>,
 }
 
 /// The fluid state and everything needed to advance it.
@@ -55,6 +59,8 @@ pub struct FluidSolver {
     pub ksl: Vec<f64>,
     /// Explicit particle source S_exp per cell (N/m³).
     pub sexp: Vec<Vec3>,
+    /// The turbulence model (None: laminar).
+    pub turbulence: Option<RealizableKE>,
     /// Current time (s).
     pub time: f64,
     /// Time steps taken.
@@ -120,12 +126,41 @@ impl FluidSolver {
             alpha_old: vec![1.0; n],
             ksl: vec![0.0; n],
             sexp: vec![Vec3::zeros(); n],
+            turbulence: None,
             time,
             steps: 0,
             solve_dirs,
         };
         s.phi = s.flux(&s.u, &s.u_bc);
         Ok(s)
+    }
+
+    /// Turns on the turbulence model and computes its ν_t from the current fields
+    /// (pimpleFoam's `turbulence->validate()`).
+    pub fn set_turbulence(&mut self, mut model: RealizableKE) {
+        let g = self.grad_u(&self.u, &self.u_bc);
+        model.correct_nut(&FlowState {
+            mesh: &self.mesh,
+            geo: &self.geo,
+            topo: &self.topo,
+            u: &self.u,
+            u_bc: &self.u_bc,
+            grad_u: &g,
+            phi: &self.phi,
+            nu: self.settings.nu,
+            dt: self.settings.dt,
+        });
+        self.turbulence = Some(model);
+    }
+
+    /// The face geometry.
+    pub fn geometry(&self) -> &FvGeometry {
+        &self.geo
+    }
+
+    /// ∇U with the case's `grad(U)` scheme.
+    pub fn grad_u(&self, u: &[Vec3], bc: &BoundaryField<Vec3>) -> Vec<Mat3> {
+        grad_u(&self.mesh, &self.geo, &self.topo, u, bc, self.settings.grad_u)
     }
 
     /// `S_f · U_f` on every face (linear interpolation inside, boundary values outside, 0 on empty faces).
@@ -188,8 +223,18 @@ impl FluidSolver {
         let vol = self.mesh.cell_volumes().to_vec();
         let mut report = StepReport::default();
 
+        // Mixed (inletOutlet) patches follow the flux at the start of the step, as the
+        // fvMatrix constructor's updateCoeffs.
+        let (phi0, u0) = (self.phi.clone(), self.u.clone());
+        self.u_bc.update_mixed(&phi0, &u0, |_, _, _| None);
         let u_old = self.u.clone();
         let u_old_bc = self.u_bc.clone();
+        let need_grad = self.geo.corrected() || st.viscous == ViscousForm::Full || st.convection == Convection::LinearUpwindV;
+        let grad_u0 = if need_grad { self.grad_u(&u_old, &u_old_bc) } else { Vec::new() };
+        let (nu_eff, nu_eff_b) = match &self.turbulence {
+            Some(t) => t.nu_eff(st.nu),
+            None => (vec![st.nu; n], vec![st.nu; self.mesh.n_faces() - ni]),
+        };
         let phi_old = self.phi.clone();
         let alpha_bc = self.u_bc.zero_gradient_like(&self.alpha);
         let alpha_f = self.geo.interpolate(&self.topo, &self.alpha, &alpha_bc);
@@ -200,6 +245,11 @@ impl FluidSolver {
             .map(|(s, v)| 0.5 * s / v * dt)
             .fold(0.0, f64::max);
 
+        let conv_corr = if st.convection == Convection::LinearUpwindV {
+            linear_upwind_v_correction(&self.mesh, &self.geo, &u_old, &grad_u0, &alpha_phi)
+        } else {
+            Vec::new()
+        };
         let (m, b) = assemble(
             &self.mesh,
             &self.geo,
@@ -212,10 +262,14 @@ impl FluidSolver {
                 alpha_old: &self.alpha_old,
                 ksl: &self.ksl,
                 sexp: &self.sexp,
-                nu: st.nu,
+                grad_u: &grad_u0,
+                nu_eff: &nu_eff,
+                nu_eff_b: &nu_eff_b,
                 rho: st.rho,
                 dt,
                 convection: st.convection,
+                bounded: st.bounded_u,
+                conv_corr: &conv_corr,
                 viscous: st.viscous,
             },
         );
@@ -245,8 +299,8 @@ impl FluidSolver {
         let u_old_f = self.flux(&u_old, &u_old_bc);
         let ddt_corr: Vec<f64> = (0..self.mesh.n_faces())
             .map(|f| {
-                let kind = self.u_bc.kind(f);
-                if kind == FaceKind::Fixed || kind == FaceKind::Empty {
+                // ddtCouplingCoeff is zero where U's patch fixes its value (fixesValue()).
+                if f >= ni && (self.u_bc.fixes[f - ni] || self.u_bc.kind(f) == FaceKind::Empty) {
                     return 0.0;
                 }
                 let corr = phi_old[f] - u_old_f[f];
@@ -271,8 +325,13 @@ impl FluidSolver {
                     h * (r_au[c] / vol[c])
                 })
                 .collect();
+            // constrainHbyA: U's values on patches that are not assignable (fixed for good).
             let mut hbya_bc = self.u_bc.clone();
-            hbya_bc.correct(&hbya);
+            for k in 0..hbya_bc.values.len() {
+                if !hbya_bc.fixes[k] {
+                    hbya_bc.values[k] = hbya[hbya_bc.owners[k] as usize];
+                }
+            }
             let flux_h = self.flux(&hbya, &hbya_bc);
             let phi_hbya: Vec<f64> = (0..self.mesh.n_faces())
                 .map(|f| flux_h[f] + r_au_f[f] * ddt_corr[f])
@@ -314,6 +373,24 @@ impl FluidSolver {
                 .enumerate()
                 .for_each(|(c, u)| *u = hbya[c] - gp[c] * r_au[c]);
             self.u_bc.correct(&self.u);
+        }
+
+        if self.turbulence.is_some() {
+            let g = self.grad_u(&self.u, &self.u_bc);
+            let fs = FlowState {
+                mesh: &self.mesh,
+                geo: &self.geo,
+                topo: &self.topo,
+                u: &self.u,
+                u_bc: &self.u_bc,
+                grad_u: &g,
+                phi: &self.phi,
+                nu: st.nu,
+                dt,
+            };
+            if let Some(t) = self.turbulence.as_mut() {
+                report.turbulence = Some(t.correct(&fs));
+            }
         }
 
         // Continuity error of the volume-averaged equation.

@@ -14,6 +14,22 @@ pub enum Convection {
     Linear,
     /// `Gauss upwind`: first-order upwind.
     Upwind,
+    /// `Gauss linearUpwindV grad(U)`: upwind plus the limited explicit linear extrapolation
+    /// from the upwind cell (`gradient::linear_upwind_v_correction`), with the `grad(U)` scheme.
+    LinearUpwindV,
+}
+
+/// Turbulence settings from `constant/turbulenceProperties`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TurbulenceSettings {
+    /// realizableKE coefficients.
+    pub coeffs: super::turbulence::KeCoeffs,
+    /// `div(phi,k)` and `div(phi,epsilon)` are `bounded Gauss upwind` (else `Gauss upwind`).
+    pub bounded: bool,
+    /// Linear-solver controls of k and ε (`kFinal`/`epsilonFinal` under PIMPLE).
+    pub k_solver: SolverControls,
+    /// ε's.
+    pub eps_solver: SolverControls,
 }
 
 /// How the viscous term is written.
@@ -60,6 +76,13 @@ pub struct FluidSettings {
     pub u_solver: SolverControls,
     /// `div(phi,U)`.
     pub convection: Convection,
+    /// `div(phi,U)` starts with `bounded`.
+    pub bounded_u: bool,
+    /// `gradSchemes grad(U)` (or `default`): used by the Laplacian correction, the dev2 stress,
+    /// linearUpwindV and the turbulence model, as OpenFOAM's `fvc::grad(U)`.
+    pub grad_u: super::gradient::GradScheme,
+    /// `RAS realizableKE` (None: laminar).
+    pub turbulence: Option<TurbulenceSettings>,
     /// Laplacian surface-normal gradient.
     pub sn_grad: SnGrad,
     /// Viscous term form (Laplacian for a `PISO` dictionary as icoFoam, Full for `PIMPLE`).
@@ -202,16 +225,51 @@ impl FluidSettings {
         let conv = words(div, "div(phi,U)")
             .or_else(|| words(div, "default"))
             .unwrap_or_default();
-        let convection = match conv.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+        let cw: Vec<&str> = conv.iter().map(String::as_str).collect();
+        let (bounded_u, cw) = match cw.split_first() {
+            Some((&"bounded", rest)) => (true, rest.to_vec()),
+            _ => (false, cw),
+        };
+        let convection = match cw[..] {
             ["Gauss", "linear"] => Convection::Linear,
             ["Gauss", "upwind"] => Convection::Upwind,
+            ["Gauss", "linearUpwindV", "grad(U)"] => Convection::LinearUpwindV,
             _ => {
                 return Err(case_err(
                     &sc_path,
-                    format!("div(phi,U) `{}`: use `Gauss linear` or `Gauss upwind`", conv.join(" ")),
+                    format!(
+                        "div(phi,U) `{}`: use one of `Gauss linear`, `Gauss upwind`, `Gauss linearUpwindV grad(U)` (each optionally after `bounded`)",
+                        conv.join(" ")
+                    ),
                 ))
             }
         };
+        let grad = sc.sub_dict("gradSchemes")?;
+        let gtok = grad
+            .tokens("grad(U)")
+            .or_else(|_| grad.tokens("default"))
+            .map(|t| t.to_vec())
+            .unwrap_or_default();
+        let gw: Vec<String> = gtok
+            .iter()
+            .filter_map(|t| if let Token::Word(w) = t { Some(w.clone()) } else { None })
+            .collect();
+        let gk = gtok.iter().find_map(|t| match t {
+            Token::Scalar(v) => Some(*v),
+            Token::Label(v) => Some(*v as f64),
+            _ => None,
+        });
+        let grad_u = super::gradient::GradScheme::parse(&gw.iter().map(String::as_str).collect::<Vec<_>>(), gk)
+            .ok_or_else(|| {
+                case_err(
+                    &sc_path,
+                    format!(
+                        "gradSchemes grad(U) `{}`: use `Gauss linear` or `cellLimited Gauss linear <k in 0..1>`",
+                        gw.join(" ")
+                    ),
+                )
+            })?;
+        let turbulence = read_turbulence(case, div, solvers, pimple, &sc_path, &fs_path)?;
         let lap = sc.sub_dict("laplacianSchemes")?;
         let lw = words(lap, "default").unwrap_or_default();
         let sn_grad = match lw.iter().map(String::as_str).collect::<Vec<_>>()[..] {
@@ -250,8 +308,80 @@ impl FluidSettings {
             p_final_solver,
             u_solver,
             convection,
+            bounded_u,
+            grad_u,
+            turbulence,
             sn_grad,
             viscous,
         })
     }
+}
+
+/// `constant/turbulenceProperties`: `simulationType laminar` (or no file) gives None; `RAS`
+/// with `RASModel realizableKE` the model's settings; anything else is refused.
+fn read_turbulence(
+    case: &Path,
+    div: &Dictionary,
+    solvers: &Dictionary,
+    pimple: bool,
+    sc_path: &Path,
+    fs_path: &Path,
+) -> Result<Option<TurbulenceSettings>, FluidError> {
+    let path = case.join("constant/turbulenceProperties");
+    if !path.exists() {
+        return Ok(None);
+    }
+    let d = read_dictionary(&path)?;
+    match d.opt_word("simulationType")?.unwrap_or("laminar") {
+        "laminar" => return Ok(None),
+        "RAS" => {}
+        other => return Err(case_err(&path, format!("simulationType `{other}`: use laminar or RAS"))),
+    }
+    let ras = d.sub_dict("RAS")?;
+    let model = ras.word("RASModel")?;
+    if model != "realizableKE" {
+        return Err(case_err(&path, format!("RASModel `{model}`: only realizableKE is supported")));
+    }
+    if ras.opt_bool("turbulence")? == Some(false) {
+        return Err(case_err(&path, "RAS turbulence off: use simulationType laminar instead"));
+    }
+    let mut coeffs = super::turbulence::KeCoeffs::default();
+    if let Some(c) = ras.opt_sub_dict("realizableKECoeffs")? {
+        coeffs.a0 = c.opt_scalar("A0")?.unwrap_or(coeffs.a0);
+        coeffs.c2 = c.opt_scalar("C2")?.unwrap_or(coeffs.c2);
+        coeffs.sigma_k = c.opt_scalar("sigmak")?.unwrap_or(coeffs.sigma_k);
+        coeffs.sigma_eps = c.opt_scalar("sigmaEps")?.unwrap_or(coeffs.sigma_eps);
+    }
+    let mut bounded = None;
+    for key in ["div(phi,k)", "div(phi,epsilon)"] {
+        let w = words(div, key).unwrap_or_default();
+        let b = match w.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+            ["bounded", "Gauss", "upwind"] => true,
+            ["Gauss", "upwind"] => false,
+            _ => {
+                return Err(case_err(
+                    sc_path,
+                    format!("{key} `{}`: use `bounded Gauss upwind` or `Gauss upwind`", w.join(" ")),
+                ))
+            }
+        };
+        if bounded.is_some_and(|x| x != b) {
+            return Err(case_err(sc_path, "div(phi,k) and div(phi,epsilon) must both be bounded or neither"));
+        }
+        bounded = Some(b);
+    }
+    let controls = |name: &str| {
+        let fin = format!("{name}Final");
+        if pimple && solvers.contains(&fin) {
+            solver_controls(solvers, &fin, fs_path)
+        } else {
+            solver_controls(solvers, name, fs_path)
+        }
+    };
+    Ok(Some(TurbulenceSettings {
+        coeffs,
+        bounded: bounded.unwrap_or(false),
+        k_solver: controls("k")?,
+        eps_solver: controls("epsilon")?,
+    }))
 }
