@@ -65,3 +65,64 @@ fn realizable_ke_matches_pimplefoam_with_the_elbow_schemes() {
         assert!(x < 1e-6, "{d:?}");
     }
 }
+
+/// The shipped elbow (coarse mesh, 29,920 cells, 4 m/s) set up for a pimpleFoam run of
+/// `steps` steps of 1e-4 s from rest, every solve to 1e-11 (p, PCG) or 1e-12 (U, k, ε).
+fn elbow_case(of: &common::OpenFoam, steps: usize) -> tempfile::TempDir {
+    let case = of.elbow("coarse");
+    let p = case.path();
+    common::copy_tree(&p.join("0.orig"), &p.join("0"));
+    let end = steps as f64 * 1e-4;
+    let cd = std::fs::read_to_string(p.join("system/controlDict.pimple")).unwrap();
+    let cd = cd[..cd.find("functions").unwrap()]
+        .replace("writePrecision  10;", "writePrecision  17;")
+        .replace("endTime         0.01;", &format!("endTime         {end};"))
+        .replace("writeInterval   0.01;", &format!("writeInterval   {end};"));
+    std::fs::write(p.join("system/controlDict"), cd).unwrap();
+    let sc = std::fs::read_to_string(p.join("system/fvSchemes")).unwrap();
+    assert!(sc.contains("#include \"fvSchemes.simple\""));
+    std::fs::write(p.join("system/fvSchemes"), sc.replace("fvSchemes.simple", "fvSchemes.pimple")).unwrap();
+    let fs = std::fs::read_to_string(p.join("system/fvSolution")).unwrap();
+    let fs = fs
+        .replace("solver          GAMG;", "solver          PCG; preconditioner DIC;")
+        .replace("smoother        GaussSeidel;", "")
+        .replace("tolerance       1e-7;\n        relTol          0.05;", "tolerance       1e-11; maxIter 5000;\n        relTol          0;")
+        .replace("tolerance       1e-7;\n        relTol          0.1;", "tolerance       1e-12; maxIter 5000;\n        relTol          0;");
+    assert_eq!(fs.matches("maxIter 5000").count(), 2, "fvSolution layout changed");
+    std::fs::write(p.join("system/fvSolution"), fs).unwrap();
+    case
+}
+
+#[test]
+fn realizable_ke_matches_pimplefoam_on_the_coarse_elbow() {
+    let Some(of) = common::openfoam("fluid_turbulent elbow") else { return };
+    let foam = elbow_case(&of, 5);
+    let rust = tempfile::tempdir().unwrap();
+    common::copy_tree(foam.path(), rust.path());
+    of.run(foam.path(), "pimpleFoam", &[]);
+    let mut case = FluidCase::read(rust.path()).expect("read elbow");
+    assert_eq!(case.run(|_| {}).expect("run"), 5);
+    let n = case.solver.mesh.n_cells();
+    let (a, b) = (rust.path().join("0.0005"), foam.path().join("0.0005"));
+    let vec_rel = |name: &str| {
+        let ua = read_vol_vector_field(&a.join(name)).unwrap().internal.values(n).unwrap();
+        let ub = read_vol_vector_field(&b.join(name)).unwrap().internal.values(n).unwrap();
+        let scale = ub.iter().map(|v| v.amax()).fold(0.0, f64::max);
+        ua.iter().zip(&ub).map(|(x, y)| (x - y).amax()).fold(0.0, f64::max) / scale
+    };
+    let sc_rel = |name: &str| {
+        let x = read_vol_scalar_field(&a.join(name)).unwrap().internal.values(n).unwrap();
+        let y = read_vol_scalar_field(&b.join(name)).unwrap().internal.values(n).unwrap();
+        rel_max_diff(&x, &y)
+    };
+    let d = [vec_rel("U"), sc_rel("p"), sc_rel("k"), sc_rel("epsilon"), sc_rel("nut")];
+    println!("elbow: relative max differences U {:.2e} p {:.2e} k {:.2e} epsilon {:.2e} nut {:.2e}", d[0], d[1], d[2], d[3], d[4]);
+    // Measured: U 1.3e-6, p 7.0e-6, k 1.6e-7, ε 1.1e-7, ν_t 3.8e-4. The solves stop at 1e-11/1e-12
+    // normalised residuals (different Krylov methods: ours DIC-PCG / Jacobi-BiCGStab, OpenFOAM's
+    // DIC-PCG / symGaussSeidel), so the fields agree to about 1e-6. ν_t is worse in the
+    // uniform core of the starting flow: there |S| → 0 and realizableKE's W = (S·S):S/(|S|³ + 1e-15)
+    // amplifies round-off-level gradient differences (both codes); the largest ν_t differences
+    // are in those cells.
+    assert!(d[0] < 1e-5 && d[1] < 5e-5 && d[2] < 1e-5 && d[3] < 1e-5, "{d:?}");
+    assert!(d[4] < 3e-3, "{d:?}");
+}

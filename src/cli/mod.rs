@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 pub mod drag;
 pub mod inspect;
 pub mod locate;
+pub mod run;
 
 /// An error that ends a subcommand: printed as one line `erodem: <message>`, exit code 1.
 #[derive(Debug, thiserror::Error)]
@@ -40,6 +41,8 @@ pub enum Command {
     Locate(locate::Args),
     /// Run the particles of a case (DEM only: no fluid or a uniform one), writing postProcessing/dem/.
     Dem(dem::Args),
+    /// Run a case's transient with the Rust fluid (and its particles), writing time folders.
+    Run(run::Args),
 }
 
 /// Parses the process arguments, runs the subcommand and returns the exit code.
@@ -61,5 +64,6 @@ fn run(command: Command) -> Result<(), CliError> {
         Command::Inspect(a) => inspect::run(&a),
         Command::Locate(a) => locate::run(&a),
         Command::Dem(a) => dem::run(&a),
+        Command::Run(a) => run::run(&a),
     }
 }

@@ -17,6 +17,7 @@ pub mod momentum;
 mod piso;
 mod settings;
 pub mod turbulence;
+pub mod wall_dist;
 
 pub use bc::{BcRule, BoundaryField, FaceKind, PatchBc, KNOWN_TYPES};
 pub use case::{time_name, FluidCase};

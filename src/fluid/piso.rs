@@ -153,6 +153,11 @@ impl FluidSolver {
         self.turbulence = Some(model);
     }
 
+    /// ∇p (m/s², kinematic) per cell, Gauss linear (`fvc::grad(p)` with the default scheme).
+    pub fn grad_p(&self) -> Vec<Vec3> {
+        grad_scalar(&self.mesh, &self.geo, &self.topo, &self.p, &self.p_bc)
+    }
+
     /// The face geometry.
     pub fn geometry(&self) -> &FvGeometry {
         &self.geo

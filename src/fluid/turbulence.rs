@@ -89,6 +89,18 @@ pub struct RealizableKE {
     wall_faces: Vec<(usize, f64, f64)>,
     /// (Cμ, κ, E, y⁺_lam) of the `nutkWallFunction` (one set for all walls).
     log_law: (f64, f64, f64, f64),
+    /// Wall distance of each face of a `wall` patch (`nearWallDist`), mesh face id → m.
+    y_wall: std::collections::HashMap<usize, f64>,
+}
+
+/// `y` of wall face `f`: OpenFOAM's nearWallDist on `wall` patches, else the normal distance
+/// of the owner's centre (OpenFOAM would give 0 there: wall functions need `wall` patches).
+fn wall_y(mesh: &Mesh, geo: &FvGeometry, y_wall: &std::collections::HashMap<usize, f64>, f: usize) -> f64 {
+    y_wall.get(&f).copied().unwrap_or_else(|| {
+        let c = mesh.owner()[f] as usize;
+        let n = mesh.face_areas()[f] / geo.mag_sf[f].max(1e-300);
+        n.dot(&(mesh.face_centres()[f] - mesh.cell_centres()[c])).abs()
+    })
 }
 
 /// OpenFOAM's `nutWallFunction::yPlusLam`: the intersection of the viscous and log layers.
@@ -198,14 +210,12 @@ impl RealizableKE {
                 }
             }
         }
+        let y_wall = super::wall_dist::near_wall_dist(mesh);
         let wall_faces = faces
             .into_iter()
             .map(|f| {
                 let c = mesh.owner()[f] as usize;
-                // nearWallDist on a plane wall: the normal distance of the cell centre.
-                let n = mesh.face_areas()[f] / geo.mag_sf[f].max(1e-300);
-                let y = n.dot(&(mesh.face_centres()[f] - mesh.cell_centres()[c])).abs();
-                (f, y, 1.0 / count[c] as f64)
+                (f, wall_y(mesh, geo, &y_wall, f), 1.0 / count[c] as f64)
             })
             .collect::<Vec<_>>();
         // epsilonWallFunction's constructor: zero gradient at start-up.
@@ -229,6 +239,7 @@ impl RealizableKE {
             bounded,
             wall_faces,
             log_law,
+            y_wall,
         }
     }
 
@@ -258,8 +269,7 @@ impl RealizableKE {
                 self.nut_bc.values[b] = match p.rule {
                     BcRule::Empty => 0.0,
                     BcRule::NutkWall { .. } => {
-                        let n = s.mesh.face_areas()[f] / s.geo.mag_sf[f].max(1e-300);
-                        let y = n.dot(&(s.mesh.face_centres()[f] - s.mesh.cell_centres()[c])).abs();
+                        let y = wall_y(s.mesh, s.geo, &self.y_wall, f);
                         let yp = cmu.powf(0.25) * y * self.k[c].sqrt() / s.nu;
                         if ypl < yp {
                             s.nu * (yp * kappa / (e * yp).ln() - 1.0)
