@@ -54,6 +54,42 @@ fn run_writes_time_folders_openfoam_reads() {
     assert!(err.contains("particles from constant/demProperties"), "{err}");
 }
 
+/// The coupled loop with the `dem` engine: 1 mm spheres injected at the inlet with the fluid's
+/// velocity, 500 DEM sub-steps per fluid step. The engine's void fraction reaches the fluid
+/// (alpha < 1 in the inlet cells) and its output lands in the time folder. (The channel is 2D:
+/// spheres that drift through the empty front and back are counted as lost, as the DEM says.)
+#[test]
+fn run_drives_the_dem_engine() {
+    let Some(of) = common::openfoam("fluid_run_cli dem") else { return };
+    let case = of.repo_case("tests/fluid_turbulent/channel");
+    of.run(case.path(), "blockMesh", &[]);
+    std::fs::write(
+        case.path().join("constant/demProperties"),
+        "FoamFile { version 2.0; format ascii; class dictionary; object demProperties; }
+engine dem;
+timeStep 1e-5;
+endTime 1;
+particles { shape sphere; diameter 1e-3; density 2500; }
+injection { patch inlet; massFlowRate 0.01; velocity fluid; seed 3; }
+outlets (outlet);
+fluid { type openfoam; }
+coupling { subSteps 500; }
+output { interval 0.01; }
+",
+    )
+    .unwrap();
+    let out = erodem(&["run", case.path().to_str().unwrap(), "--fluid", "rust", "--end-time", "0.03"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    let alpha = erodem::foam::read_vol_scalar_field(&case.path().join("0.03/alpha")).unwrap();
+    let alpha = alpha.internal.values(640).unwrap();
+    let min = alpha.iter().cloned().fold(1.0, f64::min);
+    assert!(min < 0.999 && min > 0.5, "min alpha {min}");
+    for f in ["erosionRate", "impacts", "U", "k"] {
+        assert!(case.path().join("0.03").join(f).is_file(), "{f} not written: {err}");
+    }
+}
+
 #[test]
 fn unsupported_boundary_condition_is_refused_with_the_list() {
     let Some(of) = common::openfoam("fluid_run_cli errors") else { return };

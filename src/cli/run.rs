@@ -152,6 +152,7 @@ fn run_case(args: &Args) -> Result<(), CliError> {
             }
             let dir = case.write().map_err(ferr)?;
             if let Some(e) = engine.as_mut() {
+                write_alpha(&case, &dir).map_err(|e| CliError::new(e.to_string()))?;
                 e.write(&case.time_name()).map_err(eerr)?;
             }
             if !tty {
@@ -173,6 +174,19 @@ fn run_case(args: &Args) -> Result<(), CliError> {
         if simulated > 0.0 { wall / simulated } else { 0.0 }
     );
     Ok(())
+}
+
+/// `alpha` (the void fraction α_f of the step, volScalarField, zeroGradient patches), as
+/// demPimpleFoam writes it.
+fn write_alpha(case: &FluidCase, dir: &std::path::Path) -> Result<(), crate::foam::FoamError> {
+    use crate::foam::{Field, FieldData};
+    let s = &case.solver;
+    let mut f: Field<f64> = Field::new("volScalarField", "alpha", [0.0; 7], FieldData::Nonuniform(s.alpha.clone()));
+    f.header.location = Some(case.time_name());
+    for patch in s.mesh.patches() {
+        f.add_patch(&patch.name, if patch.kind == "empty" { "empty" } else { "zeroGradient" }, None);
+    }
+    f.write(&dir.join("alpha"))
 }
 
 /// One progress line: on a terminal rewritten in place, else every 10th step and write steps.
