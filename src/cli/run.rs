@@ -192,8 +192,13 @@ fn write_alpha(case: &FluidCase, dir: &std::path::Path) -> Result<(), crate::foa
 /// One progress line: on a terminal rewritten in place, else every 10th step and write steps.
 fn progress(r: &StepReport, k: usize, n: usize, wall: f64, tty: bool, written: bool) {
     let p_iter: usize = r.p.iter().map(|s| s.iterations).sum();
+    let u_iter: usize = r.u.iter().map(|s| s.iterations).sum();
+    let turb = match &r.turbulence {
+        Some(t) => format!(" k/epsilon {}/{}", t.k.iterations, t.epsilon.iterations),
+        None => String::new(),
+    };
     let line = format!(
-        "t = {:.6} s  step {k}/{n}  Co max {:.3}  p iterations {p_iter}  continuity {:.2e}  wall {:.1} s",
+        "t = {:.6} s  step {k}/{n}  Co max {:.3}  iterations p {p_iter} U {u_iter}{turb}  continuity {:.2e}  wall {:.1} s",
         r.time, r.courant_max, r.continuity_error, wall
     );
     if tty {
