@@ -517,3 +517,39 @@ fn bound(mesh: &Mesh, psi: &mut [f64], min: f64) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// y⁺_lam is where the viscous (u⁺ = y⁺) and log (u⁺ = ln(E y⁺)/κ) laws meet: checked
+    /// against a bisection of y = ln(E y)/κ; OpenFOAM prints 11.53 for κ 0.41, E 9.8.
+    #[test]
+    fn y_plus_lam_is_the_intersection_of_the_two_laws() {
+        let (kappa, e) = (0.41, 9.8);
+        let (mut lo, mut hi) = (2.0f64, 100.0f64);
+        for _ in 0..200 {
+            let m = 0.5 * (lo + hi);
+            if (e * m).ln() / kappa > m {
+                lo = m;
+            } else {
+                hi = m;
+            }
+        }
+        // Ten fixed-point iterations from 11 (OpenFOAM's) leave about 1e-6.
+        assert!((y_plus_lam(kappa, e) - lo).abs() < 1e-5, "{} vs {lo}", y_plus_lam(kappa, e));
+        assert!((y_plus_lam(kappa, e) - 11.53).abs() < 0.005);
+    }
+
+    /// In pure shear (∇U with only ∂u/∂y = γ) realizableKE's W is 0, so A_s = √6 cos(π/6) and
+    /// U* = γ: C_μ = 1/(A0 + √6 cos(π/6) γ k/ε) (Shih et al. 1995, eq. for C_μ).
+    #[test]
+    fn cmu_in_simple_shear() {
+        let gamma = 3.0;
+        let mut g = Mat3::zeros();
+        g[(1, 0)] = gamma; // (∇U)_ij = ∂_i U_j: ∂u/∂y
+        let (k, eps) = (0.5, 0.7);
+        let expected = 1.0 / (4.0 + 6f64.sqrt() * (std::f64::consts::PI / 6.0).cos() * gamma * k / eps);
+        assert!((r_cmu(4.0, &g, k, eps) - expected).abs() < 1e-14);
+    }
+}

@@ -110,3 +110,42 @@ pub fn near_wall_dist(mesh: &Mesh) -> HashMap<usize, f64> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The closest point against a dense sampling of the triangle (barycentric grid).
+    #[test]
+    fn nearest_point_matches_sampling() {
+        let (a, b, c) = (Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.2, 0.9, 0.1));
+        for p in [
+            Vec3::new(0.3, 0.3, 0.5),
+            Vec3::new(-1.0, -1.0, 0.0),
+            Vec3::new(2.0, 0.1, -0.3),
+            Vec3::new(0.5, -0.7, 0.2),
+            Vec3::new(0.1, 2.0, 0.0),
+            Vec3::new(0.9, 0.9, 0.0),
+        ] {
+            let q = nearest_on_triangle(p, a, b, c);
+            let n = 400;
+            let mut best = f64::INFINITY;
+            for i in 0..=n {
+                for j in 0..=(n - i) {
+                    let (u, v) = (i as f64 / n as f64, j as f64 / n as f64);
+                    best = best.min((p - (a + (b - a) * u + (c - a) * v)).norm());
+                }
+            }
+            // The sampling's spacing is 1/400 of the edges: it can only be slightly worse.
+            assert!((p - q).norm() <= best + 1e-12 && best - (p - q).norm() < 5e-3, "{p:?}");
+        }
+    }
+
+    /// A planar square: the distance of a point above its interior is the height.
+    #[test]
+    fn planar_face_distance_is_the_normal_distance() {
+        let pts = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
+        assert!((face_distance(Vec3::new(0.3, 0.6, 0.25), &pts) - 0.25).abs() < 1e-15);
+        assert!((face_centre(&pts) - Vec3::new(0.5, 0.5, 0.0)).norm() < 1e-15);
+    }
+}
