@@ -244,6 +244,19 @@ impl FluidSettings {
                 ))
             }
         };
+        for key in ["div((nuEff*dev2(T(grad(U)))))"] {
+            if let Some(w) = words(div, key) {
+                if w != ["Gauss", "linear"] {
+                    return Err(case_err(&sc_path, format!("{key} `{}`: only `Gauss linear` is supported", w.join(" "))));
+                }
+            }
+        }
+        if let Some(interp) = sc.opt_sub_dict("interpolationSchemes")? {
+            let w = words(interp, "default").unwrap_or_default();
+            if !w.is_empty() && w != ["linear"] {
+                return Err(case_err(&sc_path, format!("interpolationSchemes default `{}`: only `linear` is supported", w.join(" "))));
+            }
+        }
         let grad = sc.sub_dict("gradSchemes")?;
         let gtok = grad
             .tokens("grad(U)")
