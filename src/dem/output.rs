@@ -42,28 +42,40 @@ impl DemOutput {
         Ok(Self { dir, csv, pvd: PvdSeries::new(), written: 0 })
     }
 
-    /// Like [`create`](Self::create), but continues the series an earlier run left (after a
-    /// restart): rows are appended to an existing `particles.csv`, the entries of an existing
-    /// `particles.pvd` are kept and the `.vtp` numbering goes on after them.
-    pub fn append(case: &Path) -> Result<Self, DemError> {
+    /// Continues the output of a run resumed at `time` (s, the restored `DemWorld::time`):
+    /// `particles.csv` keeps its header and the rows up to `time` (rows of later times, from a
+    /// run that went past it, are dropped) and is appended to; the `particles.pvd` series keeps
+    /// its entries up to `time` and continues its file numbering. Missing files start afresh.
+    pub fn resume(case: &Path, time: f64) -> Result<Self, DemError> {
         let dir = case.join("postProcessing").join("dem");
+        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
         let path = dir.join("particles.csv");
-        if !path.is_file() {
-            return Self::create(case);
-        }
-        let file = std::fs::OpenOptions::new().append(true).open(&path).map_err(io(&path))?;
-        let mut pvd = PvdSeries::new();
-        let pvd_path = dir.join("particles.pvd");
-        if let Ok(text) = std::fs::read_to_string(&pvd_path) {
-            for line in text.lines() {
-                let attr = |name: &str| line.split(&format!("{name}=\"")).nth(1).and_then(|r| r.split('"').next());
-                if let (Some(t), Some(f)) = (attr("timestep").and_then(|t| t.parse::<f64>().ok()), attr("file")) {
-                    pvd.push(t, f.to_string());
+        let mut kept = format!("{CSV_HEADER}\n");
+        if let Ok(text) = std::fs::read_to_string(&path) {
+            for line in text.lines().skip(1) {
+                let t = line.split(',').next().and_then(|t| t.parse::<f64>().ok());
+                if t.is_some_and(|t| t <= time) {
+                    kept.push_str(line);
+                    kept.push('\n');
                 }
             }
         }
-        let written = pvd.entries.len();
-        Ok(Self { dir, csv: BufWriter::new(file), pvd, written })
+        std::fs::write(&path, kept).map_err(io(&path))?;
+        let csv = BufWriter::new(std::fs::OpenOptions::new().append(true).open(&path).map_err(io(&path))?);
+        let mut pvd = PvdSeries::new();
+        let mut written = 0;
+        if let Ok(text) = std::fs::read_to_string(dir.join("particles.pvd")) {
+            for (t, file) in text.lines().filter_map(pvd_entry) {
+                if t <= time {
+                    // Names are particles_<k>.vtp: continue after the highest k kept.
+                    let k = file.strip_prefix("particles_").and_then(|f| f.strip_suffix(".vtp")).and_then(|k| k.parse::<usize>().ok());
+                    written = written.max(k.map_or(0, |k| k + 1));
+                    pvd.push(t, file);
+                }
+            }
+        }
+        written = written.max(pvd.entries.len());
+        Ok(Self { dir, csv, pvd, written })
     }
 
     /// The output folder.
@@ -121,4 +133,18 @@ pub fn write_erosion(run: &mut DemRun, case: &Path, time_name: &str, duration: f
     stats.simulated_time = duration;
     crate::erosion::write_summary(case, time_name, &stats, written.profiles.as_ref())?;
     Ok(())
+}
+
+/// (time, file) of a `<DataSet timestep="..." ... file="..."/>` line of a series written by
+/// [`PvdSeries::write`].
+fn pvd_entry(line: &str) -> Option<(f64, String)> {
+    let attr = |name: &str| {
+        let start = line.find(&format!("{name}=\""))? + name.len() + 2;
+        let len = line[start..].find('"')?;
+        Some(&line[start..start + len])
+    };
+    if !line.trim_start().starts_with("<DataSet") {
+        return None;
+    }
+    Some((attr("timestep")?.parse().ok()?, attr("file")?.to_string()))
 }

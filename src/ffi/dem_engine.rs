@@ -25,12 +25,17 @@ use crate::coupling::source::SourceAccumulator;
 use crate::coupling::void_fraction::{CellLocator, CellWeights, VolumeScheme};
 use crate::dem::output::{write_erosion, DemOutput};
 use crate::dem::foam_fluid::match_ids;
-use crate::dem::{build_world, CouplingSpec, DemConfig, DemError, DemRun, FluidSpec, FoamFluid};
+use crate::dem::{build_world, read_state, write_state, ForceUpdate, CouplingSpec, DemConfig, DemError, DemRun, FluidSpec, FoamFluid};
 use crate::math::Vec3;
 use crate::mesh::Mesh;
 
-/// Where the engine keeps its restart state inside a time directory.
+/// Where the engine keeps its restart state inside a time directory: `dem.state`
+/// (`dem::restart`) and [`ENGINE_FILE`].
 pub const RESTART_DIR: &str = "uniform/erodem";
+
+/// The engine's own restart entries (a dictionary): `startTime`, the time the erosion
+/// accumulation started (s).
+pub const ENGINE_FILE: &str = "engine";
 
 fn particle(e: DemError) -> EngineError {
     EngineError::Particle(e.to_string())
@@ -50,12 +55,20 @@ pub struct DemEngine {
     output: Option<DemOutput>,
     /// Forces of the initial state computed with the fluid (at the first step).
     primed: bool,
-    /// State read by `restart`: output files are continued, not replaced.
-    restarted: bool,
+    /// Time of the state read by `restart` (s): output files are continued from it, not
+    /// replaced.
+    restarted: Option<f64>,
     /// Fluid steps taken by this engine.
     steps: u64,
     /// Time the erosion accumulation started (s): the first fluid time, or the restart's.
     start_time: Option<f64>,
+    /// Sum over the sub-steps of the last fluid step of the coupled fluid forces on the bodies
+    /// that deposited (N), and the sub-step count.
+    coupled_force_sum: Vec3,
+    last_sub_steps: u32,
+    /// Cell weights of the previous sub-step by body id (ascending), for `weightUpdate fluidStep`.
+    weight_ids: Vec<u64>,
+    weights: Vec<Option<CellWeights>>,
 }
 
 impl DemEngine {
@@ -92,9 +105,13 @@ impl DemEngine {
             fluid,
             output: None,
             primed: false,
-            restarted: false,
+            restarted: None,
             steps: 0,
             start_time: None,
+            coupled_force_sum: Vec3::zeros(),
+            last_sub_steps: 0,
+            weight_ids: Vec::new(),
+            weights: Vec::new(),
         })
     }
 
@@ -117,6 +134,13 @@ impl DemEngine {
         }
     }
 
+    /// Mean over the sub-steps of the last fluid step of the summed fluid forces on the bodies
+    /// whose reaction went to the fluid (drag, lift, explicit virtual mass, dynamic pressure
+    /// gradient; N). The force on the fluid, sum_c V_c (S_exp - K_sl u_c), is minus this.
+    pub fn mean_coupled_force(&self) -> Vec3 {
+        self.coupled_force_sum / self.last_sub_steps.max(1) as f64
+    }
+
     fn mesh(&self) -> &Arc<Mesh> {
         &self.run.mesh
     }
@@ -130,6 +154,11 @@ impl DemEngine {
         let matched = match_ids(&b.ids, records);
         let mesh = &**self.mesh();
         let scheme = self.coupling.void_fraction;
+        // Held weights (weightUpdate fluidStep): those of the body's first sub-step, except at
+        // the last sub-step, whose weights give alpha_f at the final positions.
+        let hold = self.coupling.weight_update == ForceUpdate::FluidStep && !last;
+        let held = if hold { match_sorted(&b.ids, &self.weight_ids) } else { vec![None; b.len()] };
+        let previous = &self.weights;
         let weights: Vec<Option<CellWeights>> = (0..b.len())
             .into_par_iter()
             .with_min_len(16)
@@ -137,6 +166,11 @@ impl DemEngine {
                 let r = &records[matched[i]?];
                 if r.cell == u32::MAX {
                     return None;
+                }
+                if let Some(k) = held[i] {
+                    if previous[k].is_some() {
+                        return previous[k].clone();
+                    }
                 }
                 body_weights(mesh, scheme, &w.templates[b.template[i] as usize].clump, &b.position[i], &b.orientation[i], r.cell as usize)
             })
@@ -146,6 +180,7 @@ impl DemEngine {
             let (Some(wt), Some(j)) = (wt, matched[i]) else { continue };
             let ex = &records[j].exchange;
             self.sources.deposit(wt, ex, &self.cell_velocity);
+            self.coupled_force_sum += records[j].coupled_force;
             if last {
                 for &(c, f) in &wt.cells {
                     self.solid[c as usize] += f * ex.volume;
@@ -153,6 +188,8 @@ impl DemEngine {
             }
         }
         self.sources.end_sub_step();
+        self.weight_ids.clone_from(&self.run.world.bodies.ids);
+        self.weights = weights;
     }
 
     fn drain_messages(&mut self) {
@@ -160,6 +197,19 @@ impl DemEngine {
             eprintln!("erodem: {m}");
         }
     }
+}
+
+/// For each id of `ids` (ascending), its index in `known` (ascending), by one merge walk.
+fn match_sorted(ids: &[u64], known: &[u64]) -> Vec<Option<usize>> {
+    let mut j = 0;
+    ids.iter()
+        .map(|&id| {
+            while j < known.len() && known[j] < id {
+                j += 1;
+            }
+            (j < known.len() && known[j] == id).then_some(j)
+        })
+        .collect()
 }
 
 /// Cell weights of a body (clump `clump` at `x` with orientation `q`) whose centre is in
@@ -205,6 +255,10 @@ impl CoupledEngine for DemEngine {
             self.primed = true;
         }
         self.sources.clear();
+        self.coupled_force_sum = Vec3::zeros();
+        self.weight_ids.clear();
+        self.weights.clear();
+        self.last_sub_steps = n;
         self.solid.iter_mut().for_each(|s| *s = 0.0);
         for k in 0..n {
             let run = &mut self.run;
@@ -243,7 +297,10 @@ impl CoupledEngine for DemEngine {
             move |source| EngineError::Io { path: path.clone(), source }
         };
         if self.output.is_none() {
-            let out = if self.restarted { DemOutput::append(&self.case) } else { DemOutput::create(&self.case) };
+            let out = match self.restarted {
+                Some(t) => DemOutput::resume(&self.case, t),
+                None => DemOutput::create(&self.case),
+            };
             self.output = Some(out.map_err(particle)?);
         }
         if let Some(out) = &mut self.output {
@@ -253,9 +310,13 @@ impl CoupledEngine for DemEngine {
         let duration = self.run.world.time - start;
         write_erosion(&mut self.run, &self.case, time_name, duration, "erodem").map_err(particle)?;
         let dir = self.case.join(time_name).join(RESTART_DIR);
-        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-        let engine = dir.join("engine");
-        std::fs::write(&engine, format!("startTime {};\n", crate::foam::format_scalar(start))).map_err(io(&engine))?;
+        write_state(&self.run, &dir).map_err(particle)?;
+        let engine = dir.join(ENGINE_FILE);
+        let text = format!(
+            "FoamFile {{ version 2.0; format ascii; class dictionary; object {ENGINE_FILE}; }}\n// time the erosion accumulation started [s]\nstartTime {};\n",
+            crate::foam::format_scalar(start)
+        );
+        std::fs::write(&engine, text).map_err(io(&engine))?;
         Ok(())
     }
 
@@ -269,6 +330,21 @@ impl CoupledEngine for DemEngine {
             eprintln!("erodem: no restart state in {}: starting fresh with {initial} particle(s) from initialParticles", dir.display());
             return Ok(());
         }
-        Err(EngineError::Config(format!("{}: restart state not supported yet (this build cannot read it); start from a time without uniform/erodem", dir.display())))
+        let engine = dir.join(ENGINE_FILE);
+        let start = crate::foam::read_dictionary(&engine).and_then(|d| d.scalar("startTime")).map_err(|e| EngineError::Config(e.to_string()))?;
+        read_state(&mut self.run, &dir).map_err(|e| EngineError::Config(e.to_string()))?;
+        // The restored forces belong to the restored state: no priming; the hook's cell hints
+        // are searched afresh (the same cells: `locate` and `locate_from` agree).
+        self.fluid.clear_records();
+        self.primed = true;
+        self.restarted = Some(self.run.world.time);
+        self.start_time = Some(start);
+        eprintln!(
+            "erodem: restarted from {}: {} particle(s) at t = {:e} s, erosion accumulated since {start:e} s",
+            dir.display(),
+            self.run.world.bodies.len(),
+            self.run.world.time
+        );
+        Ok(())
     }
 }
