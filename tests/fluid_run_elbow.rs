@@ -1,0 +1,97 @@
+//! The full coupled case without OpenFOAM's fluid: `erodem run --fluid rust` with `engine dem;`
+//! on the coarse elbow (the run of tests/coupled_engine.rs, with the Rust fluid in place of
+//! demPimpleFoam): from a short simpleFoam start (OpenFOAM only prepares the mesh and the start
+//! field), 10 fluid steps of 1e-4 s with 7 cylinder clumps placed in the bend flying into its
+//! outer wall, 20 DEM sub-steps per fluid step. Checks the files of both writes, that the bend
+//! erodes (finite, above zero), that no field holds a NaN, and that the α_f the Rust run wrote
+//! holds the 7 clumps' volume.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use common::elbow_flow::{write_dem_properties, SHAPE};
+
+/// As tests/coupled_engine.rs: clumps at bend angles 30°..60°, 13 mm off the centreline
+/// towards the outer wall, flying outwards at 5 m/s and along the bend at 3 m/s.
+fn bend_particles() -> String {
+    let r_bend = 4.0 * 0.034;
+    let mut s = String::from("initialParticles\n(\n");
+    for (k, deg) in (30..=60).step_by(5).enumerate() {
+        let th = (deg as f64).to_radians();
+        let (out, along) = ([th.sin(), 0.0, -th.cos()], [th.cos(), 0.0, th.sin()]);
+        let centre = [r_bend * th.sin(), 0.0, r_bend - r_bend * th.cos()];
+        let y = if k % 2 == 0 { 0.003 } else { -0.003 };
+        let p: Vec<f64> = (0..3).map(|i| centre[i] + 0.013 * out[i]).collect();
+        let v: Vec<f64> = (0..3).map(|i| 5.0 * out[i] + 3.0 * along[i]).collect();
+        s.push_str(&format!("    {{ position ({} {y} {}); velocity ({} 0 {}); axis (0 1 0); }}\n", p[0], p[2], v[0], v[2]));
+    }
+    s.push_str(");\n");
+    s
+}
+
+fn bend_values(path: &Path) -> Vec<f64> {
+    let f = erodem::foam::read_field::<f64>(path).unwrap();
+    match f.patch("bend").expect("bend patch entry").value.as_ref().expect("bend value") {
+        erodem::foam::FieldData::Nonuniform(v) => v.clone(),
+        erodem::foam::FieldData::Uniform(v) => vec![*v],
+    }
+}
+
+#[test]
+fn rust_fluid_runs_clumps_into_the_bend() {
+    let Some(foam) = common::openfoam("fluid_run_elbow") else { return };
+    let case = foam.elbow("coarse");
+    let dir = case.path();
+    common::copy_tree(&dir.join("0.orig"), &dir.join("0"));
+    let switch = |mode: &str, end: &str| {
+        let status = Command::new("bash")
+            .arg("-c")
+            .arg(format!(". ./caseFunctions && write_switch {mode} {end}"))
+            .current_dir(dir)
+            .status()
+            .unwrap();
+        assert!(status.success());
+    };
+    switch("simple", "30");
+    foam.run(dir, "simpleFoam", &[]);
+    for f in ["U", "p", "k", "epsilon", "nut"] {
+        std::fs::copy(dir.join("30").join(f), dir.join("0").join(f)).unwrap();
+    }
+    std::fs::remove_dir_all(dir.join("30")).unwrap();
+    switch("pimple", "0.001");
+    let control = dir.join("system/controlDict");
+    let text = std::fs::read_to_string(&control).unwrap().replace("writeInterval   0.001;", "writeInterval   0.0005;");
+    std::fs::write(&control, text).unwrap();
+    write_dem_properties(dir, &format!("coupling {{ subSteps 20; forceUpdate subStep; voidFraction divided; }}\n{SHAPE}{}", bend_particles()));
+
+    let out = Command::new(env!("CARGO_BIN_EXE_erodem")).args(["run", dir.to_str().unwrap(), "--fluid", "rust"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    println!("{}", String::from_utf8_lossy(&out.stdout));
+    assert!(err.contains("10 steps") && err.contains("realizable k-epsilon"), "{err}");
+    for t in ["0.0005", "0.001"] {
+        let time = dir.join(t);
+        for f in ["erosionRate", "erosionDepth", "En", "Et", "impacts", "uniform/erodem/dem.state", "alpha", "U", "p", "k", "epsilon", "nut"] {
+            assert!(time.join(f).is_file(), "{t}/{f} missing: {err}");
+        }
+        for f in ["alpha", "U", "p", "k", "epsilon", "nut", "erosionRate", "En"] {
+            let text = std::fs::read_to_string(time.join(f)).unwrap();
+            assert!(!text.contains("nan") && !text.contains("inf"), "{t}/{f} holds a NaN or inf");
+        }
+        assert!(dir.join("postProcessing/erosion").join(t).join("summary.json").is_file());
+    }
+    let rate = bend_values(&dir.join("0.001/erosionRate"));
+    let max = rate.iter().copied().fold(0.0, f64::max);
+    assert!(rate.iter().all(|v| v.is_finite() && *v >= 0.0) && max > 0.0, "bend erosion rate: max {max:e}");
+    // Volume balance: the α_f written at 0.001 s (our writer keeps 17 digits) holds the 7 clumps.
+    let mesh = erodem::mesh::Mesh::read(dir).unwrap();
+    let alpha = erodem::foam::read_vol_scalar_field(&dir.join("0.001/alpha")).unwrap().internal.values(mesh.n_cells()).unwrap();
+    let solid: f64 = alpha.iter().zip(mesh.cell_volumes()).map(|(a, v)| (1.0 - a) * v).sum();
+    let config = erodem::dem::DemConfig::read(dir).unwrap();
+    let clump = erodem::dem::particle_template(&config).unwrap().1.volume;
+    let volume_error = ((solid - 7.0 * clump) / (7.0 * clump)).abs();
+    println!("bend erosion rate max {max:e}; solid volume error {volume_error:e}");
+    assert!(volume_error < 1e-9, "solid {solid:e} vs 7 clumps {:e}", 7.0 * clump);
+}
