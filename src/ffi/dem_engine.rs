@@ -192,6 +192,33 @@ impl DemEngine {
         self.weights = weights;
     }
 
+    /// One log line per fluid step with both balances of the fields just returned (issue 6
+    /// §3): the force on the fluid, sum_c V_c (S_exp - K_sl u_c), against minus the mean
+    /// coupled force on the bodies, relative to the larger magnitude; the solid volume
+    /// sum_c (1 - alpha_f) V_c against the bodies' volume. Both are round-off sized when the
+    /// exchange is right; `tests/coupled_elbow.rs` reads them from a real run's log.
+    fn log_balances(&self, out: &CouplingFields) {
+        let mesh = &*self.run.mesh;
+        let mut on_fluid = Vec3::zeros();
+        let mut solid = 0.0;
+        for c in 0..out.alpha.len() {
+            let v = mesh.cell_volume(c);
+            let u = self.cell_velocity[c];
+            on_fluid += v * (Vec3::new(out.sexp[3 * c], out.sexp[3 * c + 1], out.sexp[3 * c + 2]) - out.ksl[c] * u);
+            solid += (1.0 - out.alpha[c]) * v;
+        }
+        let on_bodies = self.mean_coupled_force();
+        let scale = on_fluid.norm().max(on_bodies.norm());
+        let momentum = if scale > 0.0 { (on_fluid + on_bodies).norm() / scale } else { 0.0 };
+        let w = &self.run.world;
+        let bodies: f64 = w.bodies.template.iter().map(|&k| w.templates[k as usize].shape.volume).sum();
+        let volume = if bodies > 0.0 { (solid - bodies).abs() / bodies } else { solid.abs() };
+        eprintln!(
+            "erodem: balance t = {:.6e} s: force on fluid ({:.6e} {:.6e} {:.6e}) N, on particles ({:.6e} {:.6e} {:.6e}) N, momentum error {momentum:.2e}; solid volume {solid:.6e} m3, particles {bodies:.6e} m3, volume error {volume:.2e}",
+            w.time, on_fluid.x, on_fluid.y, on_fluid.z, on_bodies.x, on_bodies.y, on_bodies.z
+        );
+    }
+
     fn drain_messages(&mut self) {
         for m in self.run.world.messages.drain(..) {
             eprintln!("erodem: {m}");
@@ -278,6 +305,8 @@ impl CoupledEngine for DemEngine {
             out.ksl[c] = fields.ksl[c];
             out.sexp[3 * c..3 * c + 3].copy_from_slice(fields.sexp[c].as_slice());
         }
+        self.log_balances(out);
+        let w = &self.run.world;
         let overfull: Vec<usize> = out.alpha.iter().enumerate().filter(|(_, &a)| a <= 0.0).map(|(c, _)| c).collect();
         if let Some(&c) = overfull.first() {
             return Err(EngineError::Particle(format!(
