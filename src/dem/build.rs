@@ -29,6 +29,10 @@ pub struct DemRun {
     pub erosion_faces: Vec<WallFace>,
     /// Whether the erosion profile warnings were shown already (once per run).
     pub erosion_warned: bool,
+    /// Bulk flow velocity U (m/s) and fluid dynamic viscosity mu (Pa s) for the run's Stokes
+    /// number in summary.json: |U| of a uniform fluid; the coupled engine sets it from the
+    /// inlet flux at each write; `None` leaves St out.
+    pub stokes_flow: Option<(f64, f64)>,
 }
 
 impl DemRun {
@@ -155,5 +159,9 @@ pub fn build_world_from_mesh(mesh: Mesh, config: &DemConfig) -> Result<DemRun, D
     let params = DemParams { dt: config.time_step, gravity: config.gravity };
     let mut pipeline = DemPipeline::new();
     pipeline.prime(&mut world, &params, fluid.as_mut())?;
-    Ok(DemRun { world, pipeline, params, fluid, config: config.clone(), mesh, erosion_faces: all_faces, erosion_warned: false })
+    let stokes_flow = match config.fluid {
+        FluidSpec::Uniform { u, mu, .. } => Some((u.norm(), mu)),
+        _ => None,
+    };
+    Ok(DemRun { world, pipeline, params, fluid, config: config.clone(), mesh, erosion_faces: all_faces, erosion_warned: false, stokes_flow })
 }

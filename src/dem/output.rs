@@ -131,8 +131,27 @@ pub fn write_erosion(run: &mut DemRun, case: &Path, time_name: &str, duration: f
     }
     let mut stats = w.stats.run_statistics();
     stats.simulated_time = duration;
+    stats.stokes = stokes_report(run);
     crate::erosion::write_summary(case, time_name, &stats, written.profiles.as_ref())?;
     Ok(())
+}
+
+/// The run's Stokes number St = rho_p d² U / (18 mu D) (PHYSICS.md, paper §3.2): d is the
+/// cylinder diameter for clumps (the paper's d) and the sphere diameter for spheres, U and mu
+/// from [`DemRun::stokes_flow`], D = 2 x the pipe radius of the bend geometry. `None` without a
+/// bend or a flow velocity.
+fn stokes_report(run: &DemRun) -> Option<crate::erosion::StokesReport> {
+    let bend = run.world.bend.as_ref()?;
+    let (u, mu) = run.stokes_flow?;
+    if !(u.is_finite() && u > 0.0 && mu.is_finite() && mu > 0.0) {
+        return None;
+    }
+    let p = &run.config.particles;
+    let d = match p.shape {
+        super::ShapeKind::Sphere => crate::coupling::StokesDiameter::VolumeEquivalent(p.diameter),
+        super::ShapeKind::Cylinder => crate::coupling::StokesDiameter::CylinderDiameter(p.diameter),
+    };
+    Some(crate::erosion::StokesReport::new(p.material.density, d, u, mu, 2.0 * bend.pipe_radius))
 }
 
 /// (time, file) of a `<DataSet timestep="..." ... file="..."/>` line of a series written by

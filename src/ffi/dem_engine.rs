@@ -69,6 +69,8 @@ pub struct DemEngine {
     /// Cell weights of the previous sub-step by body id (ascending), for `weightUpdate fluidStep`.
     weight_ids: Vec<u64>,
     weights: Vec<Option<CellWeights>>,
+    /// Fluid dynamic viscosity of the last step, rho nu (Pa s), for the Stokes number.
+    fluid_mu: f64,
 }
 
 impl DemEngine {
@@ -112,6 +114,7 @@ impl DemEngine {
             last_sub_steps: 0,
             weight_ids: Vec::new(),
             weights: Vec::new(),
+            fluid_mu: 0.0,
         })
     }
 
@@ -219,6 +222,27 @@ impl DemEngine {
         );
     }
 
+    /// Bulk velocity (m/s) through the injection patch (else a patch named `inlet`): the
+    /// area-weighted mean of the inflow component -U·n of the cells owning its faces, in the
+    /// fluid of the last step. `None` before the first step or without such a patch.
+    fn inlet_bulk_velocity(&self) -> Option<f64> {
+        if self.steps == 0 {
+            return None;
+        }
+        let mesh = &*self.run.mesh;
+        let name = self.run.config.injection.as_ref().map_or("inlet", |i| i.patch.as_str());
+        let k = mesh.patch_index(name).ok()?;
+        let patch = &mesh.patches()[k];
+        let (mut flux, mut area) = (0.0, 0.0);
+        for f in patch.start..patch.start + patch.n_faces {
+            let s = mesh.face_areas()[f];
+            let u = self.cell_velocity[mesh.owner()[f] as usize];
+            flux -= u.dot(&s);
+            area += s.norm();
+        }
+        (area > 0.0).then(|| flux / area)
+    }
+
     fn drain_messages(&mut self) {
         for m in self.run.world.messages.drain(..) {
             eprintln!("erodem: {m}");
@@ -267,6 +291,7 @@ impl CoupledEngine for DemEngine {
         let input = FluidFieldsInput { u: fluid.u, p: fluid.p, grad_p: fluid.grad_p, curl_u: fluid.curl_u, du_dt: fluid.dudt, alpha: fluid.alpha };
         // The sampler keeps p and grad p kinematic, as OpenFOAM hands them over; mu = rho nu.
         self.fluid.update(&input, fluid.rho, fluid.rho * fluid.nu).map_err(particle)?;
+        self.fluid_mu = fluid.rho * fluid.nu;
         for (c, u) in self.cell_velocity.iter_mut().enumerate() {
             *u = Vec3::new(fluid.u[3 * c], fluid.u[3 * c + 1], fluid.u[3 * c + 2]);
         }
@@ -337,6 +362,7 @@ impl CoupledEngine for DemEngine {
         }
         let start = self.start_time.unwrap_or(self.run.world.time);
         let duration = self.run.world.time - start;
+        self.run.stokes_flow = self.inlet_bulk_velocity().map(|u| (u, self.fluid_mu));
         write_erosion(&mut self.run, &self.case, time_name, duration, "erodem").map_err(particle)?;
         let dir = self.case.join(time_name).join(RESTART_DIR);
         write_state(&self.run, &dir).map_err(particle)?;
