@@ -78,7 +78,7 @@ fn vector(case: &Path, time: &str, name: &str) -> VectorField {
 }
 
 /// Every value of a field (internal and patch values) is finite.
-fn assert_finite<T: Clone>(name: &str, f: &erodem::foam::Field<T>, n_cells: usize, finite: impl Fn(&T) -> bool) {
+fn assert_finite<T: erodem::foam::FieldValue>(name: &str, f: &erodem::foam::Field<T>, n_cells: usize, finite: impl Fn(&T) -> bool) {
     let internal = f.internal.values(n_cells).unwrap_or_else(|e| panic!("{name}: {e}"));
     assert!(internal.iter().all(&finite), "{name}: non-finite internal value");
     for p in &f.boundary {
@@ -135,7 +135,7 @@ fn coupled_elbow_runs_and_balances() {
     // Erosion on the bend: finite, never negative, above zero somewhere.
     let rate = scalar(&case, time, "erosionRate");
     let bend = rate.patch("bend").and_then(|p| p.value.clone()).expect("erosionRate has bend values");
-    let faces = mesh.patches()[mesh.patch_index("bend").unwrap()].size;
+    let faces = mesh.patches()[mesh.patch_index("bend").unwrap()].n_faces;
     let bend = bend.values(faces).unwrap();
     let max = bend.iter().cloned().fold(0.0, f64::max);
     assert!(bend.iter().all(|v| v.is_finite() && *v >= 0.0), "bend erosion rate negative or not finite");
