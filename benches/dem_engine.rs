@@ -2,14 +2,19 @@
 //! - dense: spheres d 1 mm, rho 3000, E 2.5e8 Pa (G = E/(2(1+nu)) = 1e8 Pa), nu 0.25, e 0.5,
 //!   friction 0.6, rolling 0.05, dt 1e-6 s, gravity -z, on a 1.2 mm simple-cubic lattice with
 //!   ±50 µm x-y jitter in a walled box (walls = the box mesh's triangles): 40 × 40 × 20 in
-//!   48 × 48 × 30 mm and 20 × 20 × 20 in 24 × 24 × 24 mm. (a) loading: the steps right after
-//!   release; (b) a settled-like bed: the same lattice at 1 mm - 10 nm spacing resting on the
-//!   floor (every neighbour touching, about 6 contacts per sphere, forces below the weight; not
-//!   a bed settled by a run, which would take ~1e5 steps).
+//!   48 × 48 × 30 mm and 20 × 20 × 20 in 24 × 24 × 24 mm. (a) loading: the first 20,000 steps
+//!   after release, timed at 1 thread and again (a second run from release) at 2 threads;
+//!   (b) settled: the 2-thread run goes on until the bed has settled (the criterion of
+//!   [`settled`]), then 20,000 steps are timed at 1 thread and 20,000 more at 2 threads.
 //! - dilute: 13,000 Ar = 2 clumps (143 spheres) in flight along the inlet leg of the coarse
 //!   elbow (blockMesh; skipped without OpenFOAM), a few at the wall.
 //!
-//! Step counts scale with ERODEM_BENCH_SCALE (default 1; the figures in docs/dem.md name theirs).
+//! Environment (the defaults are the real decks):
+//! - `ERODEM_BENCH_SCALE` scales the timed step counts (default 1);
+//! - `ERODEM_BENCH_SETTLE_MAX` caps the settling steps (default 400,000; 0 times the "settled"
+//!   phase right after loading, for a quick or profiled run);
+//! - `ERODEM_BENCH_ONLY` = comma list of `8000`, `32000`, `dilute` (default all);
+//! - `ERODEM_BENCH_THREADS` = comma list of thread counts (default `1,2`).
 
 mod common;
 
@@ -38,7 +43,9 @@ fn config(text: &str) -> DemConfig {
     DemConfig::from_dictionary(&parse_dictionary(text.as_bytes(), Path::new("demProperties")).unwrap()).unwrap()
 }
 
-fn dense_run(n: [usize; 3], box_mm: [f64; 3], spacing: f64, jitter: f64, allow_overlap: bool) -> DemRun {
+/// The jittered 1.2 mm lattice at rest in its box, primed (no sphere touches another or a wall).
+fn dense_run(n: [usize; 3], box_mm: [f64; 3]) -> DemRun {
+    let (spacing, jitter) = (1.2e-3, 50e-6);
     let mesh = Mesh::new(box_mesh(Vec3::zeros(), vec3(box_mm[0], box_mm[1], box_mm[2]) * 1e-3, [4, 4, 4], "wall")).unwrap();
     let mut run = build_world_from_mesh(mesh, &config(DECK)).unwrap();
     let mut rng = common::XorShift(0x2545F4914F6CDD1D);
@@ -54,10 +61,7 @@ fn dense_run(n: [usize; 3], box_mm: [f64; 3], spacing: f64, jitter: f64, allow_o
             }
         }
     }
-    let primed = run.pipeline.prime(&mut run.world, &run.params, run.fluid.as_mut());
-    // The bed starts with 10 nm overlaps on purpose (contact forces below the weight); the
-    // forces are computed before the overlap is reported.
-    assert!(allow_overlap || primed.is_ok(), "{primed:?}");
+    run.pipeline.prime(&mut run.world, &run.params, run.fluid.as_mut()).unwrap();
     run
 }
 
@@ -76,7 +80,7 @@ fn time_steps(label: &str, run: &mut DemRun, steps: usize, threads: usize, spher
     let s = run.world.stats.seconds;
     let split = |a: f64, b: f64| (a - b) / wall * 100.0;
     println!(
-        "{label}: {threads} thread(s), {steps} steps, {n} bodies: {:.3e} body-steps/s per core ({:.3e} sphere-steps/s per core), {:.2} contacts per body (2 pairs + walls); time split %: neighbour {:.0}, particle contacts {:.0}, walls {:.0}, integration {:.0}, sphere positions {:.0}, gravity/fluid {:.0}, other {:.0}",
+        "{label}: {threads} thread(s), {steps} steps, {n} bodies, {wall:.1} s: {:.3e} body-steps/s per core ({:.3e} sphere-steps/s per core), {:.2} contacts per body (2 pairs + walls); time split %: neighbour {:.0}, particle contacts {:.0}, walls {:.0}, integration {:.0}, sphere positions {:.0}, gravity/fluid {:.0}, other {:.0}",
         n as f64 * steps as f64 / wall / threads as f64,
         (n * spheres_per_body) as f64 * steps as f64 / wall / threads as f64,
         contacts as f64 / steps as f64 / n as f64,
@@ -94,21 +98,62 @@ fn pool(threads: usize) -> rayon::ThreadPool {
     rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
 }
 
-fn dense(label: &str, n: [usize; 3], box_mm: [f64; 3], loading_steps: usize, settled_steps: usize) {
-    for threads in [1, 2] {
-        pool(threads).install(|| {
-            let mut run = dense_run(n, box_mm, 1.2e-3, 50e-6, false);
-            time_steps(&format!("{label} loading (first {loading_steps} steps after release)"), &mut run, loading_steps, threads, 1);
-            let mut bed = dense_run(n, box_mm, 1.0e-3 - 1e-8, 0.0, true);
-            // Let the lattice take its load first (gravity compresses the contacts).
-            for _ in 0..200 {
-                bed.step().unwrap();
+fn env_list(key: &str, default: &str) -> Vec<String> {
+    std::env::var(key).unwrap_or_else(|_| default.to_string()).split(',').map(|s| s.trim().to_string()).collect()
+}
+
+fn threads() -> Vec<usize> {
+    env_list("ERODEM_BENCH_THREADS", "1,2").iter().filter_map(|s| s.parse().ok()).collect()
+}
+
+/// The settling criterion: the mean kinetic energy per sphere has dropped below 1e-3 m g d
+/// (an rms speed of sqrt(2e-3 g d) = 4.4 mm/s, against the ~0.3 m/s at which the top layers
+/// land), checked every 1,000 steps.
+fn settled(run: &DemRun) -> bool {
+    let n = run.world.bodies.len().max(1) as f64;
+    let m = run.world.bodies.inertia[0].mass;
+    run.world.kinetic_energy() / n < 1e-3 * m * 9.81 * 1e-3
+}
+
+fn dense(label: &str, n: [usize; 3], box_mm: [f64; 3], loading_steps: usize, settled_steps: usize, settle_max: usize) {
+    let spheres = n[0] * n[1] * n[2];
+    let mut runs: Vec<(usize, DemRun)> = Vec::new();
+    for t in threads() {
+        let mut run = dense_run(n, box_mm);
+        pool(t).install(|| time_steps(&format!("{label} loading (first {loading_steps} steps after release)"), &mut run, loading_steps, t, 1));
+        runs.push((t, run));
+    }
+    if let [(_, a), (_, b), ..] = &runs[..] {
+        let same = a.world.bodies.position == b.world.bodies.position && a.world.bodies.velocity == b.world.bodies.velocity;
+        println!("{label}: positions and velocities after loading bit-identical between thread counts: {same}");
+    }
+    let Some((t_last, mut run)) = runs.pop() else { return };
+    drop(runs);
+    let t0 = Instant::now();
+    let mut settle = 0;
+    pool(t_last).install(|| {
+        while settle < settle_max && !settled(&run) {
+            for _ in 0..1000 {
+                run.step().unwrap();
             }
-            time_steps(&format!("{label} settled-like bed"), &mut bed, settled_steps, threads, 1);
-        });
+            settle += 1000;
+        }
+    });
+    let ke = run.world.kinetic_energy() / spheres as f64 / (run.world.bodies.inertia[0].mass * 9.81 * 1e-3);
+    println!(
+        "{label}: {settle} steps after loading to settle at {t_last} thread(s) ({:.0} s): mean kinetic energy per sphere {ke:.2e} m g d ({}), simulated time {:.4} s",
+        t0.elapsed().as_secs_f64(),
+        if settled(&run) { "settled" } else { "NOT settled: step cap ERODEM_BENCH_SETTLE_MAX reached" },
+        run.world.time
+    );
+    for t in threads() {
+        pool(t).install(|| time_steps(&format!("{label} settled bed"), &mut run, settled_steps, t, 1));
     }
 }
 
+fn only(deck: &str) -> bool {
+    env_list("ERODEM_BENCH_ONLY", "8000,32000,dilute").iter().any(|d| d == deck)
+}
 
 fn dilute(steps: usize) {
     let Some(case) = common::elbow_mesh("coarse") else { return };
@@ -145,7 +190,7 @@ fn dilute(steps: usize) {
     base.pipeline.prime(&mut base.world, &base.params, base.fluid.as_mut()).unwrap();
     println!("dilute: {placed} clumps of 143 spheres in the inlet leg, up to x = {x:.3} m");
     let spheres = base.world.templates[0].clump.radii.len();
-    for threads in [1, 2] {
+    for threads in threads() {
         pool(threads).install(|| {
             let mut run = build_world_from_mesh(Mesh::read(case.path()).unwrap(), &config(&text)).unwrap();
             run.world.bodies = base.world.bodies.clone();
@@ -161,8 +206,15 @@ fn dilute(steps: usize) {
 fn main() {
     let s = scale();
     let steps = |n: f64| ((n * s).round() as usize).max(10);
-    println!("erodem DEM engine benchmark (ERODEM_BENCH_SCALE = {s}); figures per core = wall-clock rate / threads");
-    dense("dense 8,000", [20, 20, 20], [24.0, 24.0, 24.0], steps(20_000.0), steps(5_000.0));
-    dense("dense 32,000", [40, 40, 20], [48.0, 48.0, 30.0], steps(3_000.0), steps(1_500.0));
-    dilute(steps(100.0));
+    let settle_max: usize = std::env::var("ERODEM_BENCH_SETTLE_MAX").ok().and_then(|v| v.parse().ok()).unwrap_or(400_000);
+    println!("erodem DEM engine benchmark (ERODEM_BENCH_SCALE = {s}, settling cap {settle_max} steps); figures per core = wall-clock rate / threads");
+    if only("8000") {
+        dense("dense 8,000", [20, 20, 20], [24.0, 24.0, 24.0], steps(20_000.0), steps(20_000.0), settle_max);
+    }
+    if only("32000") {
+        dense("dense 32,000", [40, 40, 20], [48.0, 48.0, 30.0], steps(20_000.0), steps(20_000.0), settle_max);
+    }
+    if only("dilute") {
+        dilute(steps(100.0));
+    }
 }
