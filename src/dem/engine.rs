@@ -6,12 +6,12 @@
 //!    the previous check) each body is located from its last cell; bodies whose centre left
 //!    through an outlet are removed and counted, those that left elsewhere are removed, reported
 //!    and counted as lost;
-//! 2. kick(dt/2), drift(dt);
+//! 2. kick(dt/2), drift(dt) (one pass);
 //! 3. injection (new bodies appended, so no contact history moves);
 //! 4. forces: cleared, gravity m g, the fluid hook ([`BodyForces`]), sub-sphere world positions,
 //!    contacts (`ContactSystem::compute`), wall events into [`WallErosion`], the added mass of
 //!    the virtual-mass force folded into the translational force;
-//! 5. kick(dt/2);
+//! 5. kick(dt/2), the torque turned to the body frame by the rotation matrices of step 4;
 //! 6. bodies with a non-finite state are removed with a message and a count.
 //!
 //! The pipeline owns only scratch memory, reused from step to step; in a step without
@@ -244,14 +244,18 @@ impl DemPipeline {
             removed += self.outflow(w);
         }
         let t1 = Instant::now();
-        integrator::kick(&mut w.bodies, 0.5 * dt);
-        integrator::drift(&mut w.bodies, dt);
+        integrator::kick_drift(&mut w.bodies, 0.5 * dt, dt);
         let t2 = Instant::now();
         let injected = self.inject(w, fluid, dt)?;
         let t3 = Instant::now();
         let contacts = self.forces(w, p, fluid, true)?;
         let t4 = Instant::now();
-        integrator::kick(&mut w.bodies, 0.5 * dt);
+        // `forces` built the rotation matrices of the orientations after the drift, one per body.
+        if self.rotation.len() == w.bodies.len() {
+            integrator::kick_rotated(&mut w.bodies, 0.5 * dt, &self.rotation);
+        } else {
+            integrator::kick(&mut w.bodies, 0.5 * dt);
+        }
         let t5 = Instant::now();
         removed += self.remove_non_finite(w);
         self.locate_due = contacts.rebuilt;
@@ -398,15 +402,6 @@ impl DemPipeline {
         let t1 = Instant::now();
         {
             let b = &w.bodies;
-            self.rotation
-                .par_iter_mut()
-                .zip(self.omega.par_iter_mut())
-                .enumerate()
-                .with_min_len(1024)
-                .for_each(|(i, (r, om))| {
-                    *r = b.orientation[i].to_rotation_matrix().into_inner();
-                    *om = *r * b.omega_body[i];
-                });
             // Between list rebuilds the contact system reads only the spheres of bodies in its
             // lists: free-flying bodies skip the placement (a rebuild places all).
             let all = !self.active_valid || w.contacts.will_rebuild(&b.position);
@@ -414,23 +409,36 @@ impl DemPipeline {
                 self.active.clear();
                 self.active.resize(n, true);
             }
-            let (rot, centres, templates, tpl, active) = (&self.rotation, &b.position, &w.templates, &b.template, &self.active);
+            let (centres, templates, tpl, active) = (&b.position, &w.templates, &b.template, &self.active);
+            // One rotation matrix per body per step: it places the sub-spheres, turns omega to
+            // the world frame here and the torque to the body frame in the closing kick.
+            let rotate = |i: usize, r: &mut Mat3, om: &mut Vec3| {
+                *r = b.orientation[i].to_rotation_matrix().into_inner();
+                *om = *r * b.omega_body[i];
+            };
             if templates.len() == 1 {
-                // One template: each body owns a fixed-size chunk, filled by one tight loop.
+                // One template: each body owns a fixed-size chunk, filled by one tight loop
+                // in the same pass that builds its rotation.
                 let local = &templates[0].clump.centres;
                 let k = local.len();
                 let per_task = (4096 / k).max(1);
-                self.sphere_position.par_chunks_mut(k).zip(rot.par_iter().zip(centres.par_iter().zip(active.par_iter()))).with_min_len(per_task).for_each(
-                    |(xs, (r, (c, &on)))| {
-                        if on {
+                self.sphere_position
+                    .par_chunks_mut(k)
+                    .zip(self.rotation.par_iter_mut().zip(self.omega.par_iter_mut()))
+                    .enumerate()
+                    .with_min_len(per_task)
+                    .for_each(|(i, (xs, (r, om)))| {
+                        rotate(i, r, om);
+                        if active[i] {
+                            let c = centres[i];
                             for (x, l) in xs.iter_mut().zip(local) {
-                                *x = c + r * l;
+                                *x = c + *r * l;
                             }
                         }
-                    },
-                );
+                    });
             } else {
-                let (sb, sl) = (&self.sphere_body, &self.sphere_local);
+                self.rotation.par_iter_mut().zip(self.omega.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(i, (r, om))| rotate(i, r, om));
+                let (rot, sb, sl) = (&self.rotation, &self.sphere_body, &self.sphere_local);
                 self.sphere_position.par_iter_mut().enumerate().with_min_len(4096).for_each(|(s, x)| {
                     let i = sb[s] as usize;
                     if active[i] {

@@ -14,7 +14,7 @@
 //! on the chunking, so results are bit-identical for any thread count.
 
 use super::body_set::{BodyInertia, BodySet};
-use crate::math::{Quat, Vec3};
+use crate::math::{Mat3, Quat, Vec3};
 use rayon::prelude::*;
 
 /// Bodies per parallel work item: large enough that scheduling costs little.
@@ -38,6 +38,28 @@ pub fn kick(bodies: &mut BodySet, h: f64) {
         });
 }
 
+/// [`kick`] with the torque taken to the body frame by `rotation[i]`, the body-to-world matrix
+/// of body `i`'s current orientation (the caller's, e.g. the one that placed the sub-spheres):
+/// `R^T T` costs 15 flops against the quaternion's 30, and the matrix is built once per step.
+/// `rotation` must hold one matrix per body (the caller's contract; a shorter slice leaves the
+/// bodies beyond it unkicked, so callers check the length first).
+pub fn kick_rotated(bodies: &mut BodySet, h: f64, rotation: &[Mat3]) {
+    let BodySet { inertia, template, velocity, omega_body, force, torque, .. } = bodies;
+    let inertia: &[BodyInertia] = inertia;
+    velocity
+        .par_iter_mut()
+        .zip(omega_body.par_iter_mut())
+        .zip(force.par_iter().zip(torque.par_iter()))
+        .zip(template.par_iter().zip(rotation.par_iter()))
+        .with_min_len(CHUNK)
+        .for_each(|(((v, w), (f, t)), (&k, r))| {
+            let b = inertia[k as usize];
+            *v += f * (h / b.mass);
+            let t_body = r.tr_mul(t);
+            *w += t_body.component_div(&b.principal) * h;
+        });
+}
+
 /// Drift of length `dt` (s): positions with the current velocities, orientations and body-frame
 /// angular velocities by the NO_SQUISH free-rotor splitting.
 pub fn drift(bodies: &mut BodySet, dt: f64) {
@@ -49,27 +71,67 @@ pub fn drift(bodies: &mut BodySet, dt: f64) {
         .zip(velocity.par_iter().zip(omega_body.par_iter_mut()))
         .zip(template.par_iter())
         .with_min_len(CHUNK)
-        .for_each(|(((x, q), (v, w)), &k)| {
-            *x += v * dt;
-            let i = inertia[k as usize].principal;
-            if is_isotropic(&i) {
-                // Spheres: the free rotor's exact flow is one rotation about omega, which
-                // keeps omega in the body frame; five split rotations would cost 5× and be
-                // less exact.
-                let mut qq = *q * Quat::from_scaled_axis(*w * dt);
-                qq.renormalize();
-                *q = qq;
-                return;
-            }
-            let mut pi = w.component_mul(&i);
-            let mut qq = *q;
-            for (axis, frac) in [(2, 0.5), (1, 0.5), (0, 1.0), (1, 0.5), (2, 0.5)] {
-                free_rotation(&mut qq, &mut pi, &i, axis, frac * dt);
-            }
-            qq.renormalize();
-            *q = qq;
-            *w = pi.component_div(&i);
+        .for_each(|(((x, q), (v, w)), &k)| drift_one(x, q, v, w, &inertia[k as usize].principal, dt));
+}
+
+/// [`kick`] of length `h` followed by [`drift`] of length `dt`, in one pass over the bodies
+/// (bit-identical to the two calls: each body's arithmetic is the same, in the same order).
+pub fn kick_drift(bodies: &mut BodySet, h: f64, dt: f64) {
+    let BodySet { inertia, template, position, orientation, velocity, omega_body, force, torque, .. } = bodies;
+    let inertia: &[BodyInertia] = inertia;
+    position
+        .par_iter_mut()
+        .zip(orientation.par_iter_mut())
+        .zip(velocity.par_iter_mut().zip(omega_body.par_iter_mut()))
+        .zip(force.par_iter().zip(torque.par_iter()).zip(template.par_iter()))
+        .with_min_len(CHUNK)
+        .for_each(|(((x, q), (v, w)), ((f, t), &k))| {
+            let b = &inertia[k as usize];
+            *v += f * (h / b.mass);
+            let t_body = q.inverse_transform_vector(t);
+            *w += t_body.component_div(&b.principal) * h;
+            drift_one(x, q, v, w, &b.principal, dt);
         });
+}
+
+/// The drift of one body (see [`drift`]).
+#[inline]
+fn drift_one(x: &mut Vec3, q: &mut Quat, v: &Vec3, w: &mut Vec3, i: &Vec3, dt: f64) {
+    *x += v * dt;
+    if is_isotropic(i) {
+        // Spheres: the free rotor's exact flow is one rotation about omega, which keeps omega
+        // in the body frame; five split rotations would cost 5× and be less exact.
+        let mut qq = *q * small_rotation(&(*w * dt));
+        qq.renormalize();
+        *q = qq;
+        return;
+    }
+    let mut pi = w.component_mul(i);
+    let mut qq = *q;
+    for (axis, frac) in [(2, 0.5), (1, 0.5), (0, 1.0), (1, 0.5), (2, 0.5)] {
+        free_rotation(&mut qq, &mut pi, i, axis, frac * dt);
+    }
+    qq.renormalize();
+    *q = qq;
+    *w = pi.component_div(i);
+}
+
+/// The unit quaternion of the rotation vector `a` (angle |a| [rad] about a/|a|), like
+/// `Quat::from_scaled_axis`. For |a| < 0.04 rad (a DEM step turns a body by far less) the half
+/// angle's cosine and sin(|a|/2)/|a| come from their Taylor series in |a|², which need no sqrt,
+/// sin or cos: the first omitted terms, (|a|/2)^10/10! and (|a|/2)^8/(2·9!), are below 1e-20
+/// of the kept ones, so the result equals the trigonometric one to round-off.
+#[inline]
+fn small_rotation(a: &Vec3) -> Quat {
+    let h2 = 0.25 * a.norm_squared();
+    if h2 < 4e-4 {
+        // cos(h) and sin(h)/(2h), h = |a|/2, to h^8 and h^6.
+        let c = 1.0 - h2 * (1.0 / 2.0 - h2 * (1.0 / 24.0 - h2 * (1.0 / 720.0 - h2 * (1.0 / 40320.0))));
+        let s = 0.5 * (1.0 - h2 * (1.0 / 6.0 - h2 * (1.0 / 120.0 - h2 * (1.0 / 5040.0))));
+        Quat::new_unchecked(nalgebra::Quaternion::new(c, s * a.x, s * a.y, s * a.z))
+    } else {
+        Quat::from_scaled_axis(*a)
+    }
 }
 
 /// Principal moments equal to round-off (a sphere, or a clump with cubic symmetry).
@@ -140,5 +202,53 @@ mod tests {
         assert!(err < 1e-9, "orientation error {err} rad");
         let w = bodies.orientation[0].transform_vector(&bodies.omega_body[0]);
         assert!((w - omega_world).norm() < 1e-9 * omega_world.norm());
+    }
+
+    /// The series rotation against nalgebra's trigonometric one, across its range: equal to
+    /// a few round-offs (1e-15 on each component of a unit quaternion).
+    #[test]
+    fn small_rotation_matches_from_scaled_axis() {
+        for k in 0..200 {
+            let x = k as f64;
+            let dir = Vec3::new((0.7 * x).sin(), (1.3 * x).cos(), 0.5 - (0.11 * x).fract()).normalize();
+            let angle = 0.0399 * (k as f64 / 199.0).powi(3);
+            let a = dir * angle;
+            let (got, want) = (small_rotation(&a), Quat::from_scaled_axis(a));
+            assert!((got.coords - want.coords).amax() < 1e-15, "angle {angle}: {got:?} vs {want:?}");
+        }
+    }
+
+    /// The fused kick-drift and the rotation-matrix kick give the calls they replace: the
+    /// fused pass bit for bit, the matrix kick to round-off (1e-15 relative).
+    #[test]
+    fn fused_and_matrix_kicks_match_the_separate_calls() {
+        let mut a = BodySet::new(vec![BodyInertia::new(2e-6, Vec3::new(1e-12, 2e-12, 3e-12)).unwrap(), BodyInertia::new(1e-6, Vec3::repeat(1e-13)).unwrap()]);
+        for k in 0..50 {
+            let x = k as f64;
+            a.add(BodyInit {
+                template: k % 2,
+                position: Vec3::new(x, 0.0, 1.0) * 1e-3,
+                orientation: Quat::from_euler_angles(0.1 * x, -0.2 * x, 0.3),
+                velocity: Vec3::new(0.1, x.sin(), 0.0),
+                angular_velocity: Vec3::new(x.cos(), 20.0, -x) * 10.0,
+            })
+            .unwrap();
+        }
+        for (k, (f, t)) in a.force.iter_mut().zip(a.torque.iter_mut()).enumerate() {
+            *f = Vec3::new(1.0, -2.0, k as f64) * 1e-5;
+            *t = Vec3::new(-(k as f64), 3.0, 1.0) * 1e-9;
+        }
+        let mut b = a.clone();
+        kick(&mut a, 5e-7);
+        drift(&mut a, 1e-6);
+        kick_drift(&mut b, 5e-7, 1e-6);
+        assert_eq!((&a.position, &a.orientation, &a.velocity, &a.omega_body), (&b.position, &b.orientation, &b.velocity, &b.omega_body));
+        let rot: Vec<Mat3> = b.orientation.iter().map(|q| q.to_rotation_matrix().into_inner()).collect();
+        kick(&mut a, 5e-7);
+        kick_rotated(&mut b, 5e-7, &rot);
+        assert_eq!(a.velocity, b.velocity);
+        for (wa, wb) in a.omega_body.iter().zip(&b.omega_body) {
+            assert!((wa - wb).norm() <= 1e-15 * wa.norm(), "{wa} vs {wb}");
+        }
     }
 }
