@@ -14,7 +14,14 @@
 //! - `ERODEM_BENCH_SETTLE_MAX` caps the settling steps (default 400,000; 0 times the "settled"
 //!   phase right after loading, for a quick or profiled run);
 //! - `ERODEM_BENCH_ONLY` = comma list of `8000`, `32000`, `dilute` (default all);
-//! - `ERODEM_BENCH_THREADS` = comma list of thread counts (default `1,2`).
+//! - `ERODEM_BENCH_THREADS` = comma list of thread counts (default `1,2`);
+//! - `ERODEM_BENCH_BED` = a file prefix for profiling: the settled bed of each deck is written to
+//!   `PREFIX-N.txt` (N = sphere count) when missing, and read instead of loading and settling
+//!   when present (histories are not stored: the first steps rebuild them).
+//!
+//! Rates are printed per core from the wall clock and from the process CPU time (on this shared
+//! machine the wall clock also measures the neighbours' load; CPU time at 2 threads includes
+//! rayon's idle spinning).
 
 mod common;
 
@@ -65,9 +72,18 @@ fn dense_run(n: [usize; 3], box_mm: [f64; 3]) -> DemRun {
     run
 }
 
+/// CPU time of the whole process [s].
+fn cpu_time() -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes into the timespec we own.
+    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
 /// Times `steps` steps and prints the figures.
 fn time_steps(label: &str, run: &mut DemRun, steps: usize, threads: usize, spheres_per_body: usize) {
     let before = run.world.stats.seconds;
+    let c0 = cpu_time();
     let t0 = Instant::now();
     let mut contacts = 0usize;
     for _ in 0..steps {
@@ -76,13 +92,15 @@ fn time_steps(label: &str, run: &mut DemRun, steps: usize, threads: usize, spher
         contacts += 2 * r.contacts.particle_contacts + r.contacts.wall_contacts;
     }
     let wall = t0.elapsed().as_secs_f64();
+    let cpu = cpu_time() - c0;
     let n = run.world.bodies.len();
     let s = run.world.stats.seconds;
     let split = |a: f64, b: f64| (a - b) / wall * 100.0;
     println!(
-        "{label}: {threads} thread(s), {steps} steps, {n} bodies, {wall:.1} s: {:.3e} body-steps/s per core ({:.3e} sphere-steps/s per core), {:.2} contacts per body (2 pairs + walls); time split %: neighbour {:.0}, particle contacts {:.0}, walls {:.0}, integration {:.0}, sphere positions {:.0}, gravity/fluid {:.0}, other {:.0}",
+        "{label}: {threads} thread(s), {steps} steps, {n} bodies, {wall:.1} s wall, {cpu:.1} s CPU: {:.3e} body-steps/s per core ({:.3e} sphere-steps/s per core; by CPU time {:.3e}), {:.2} contacts per body (2 pairs + walls); time split %: neighbour {:.0}, particle contacts {:.0}, walls {:.0}, integration {:.0}, sphere positions {:.0}, gravity/fluid {:.0}, other {:.0}",
         n as f64 * steps as f64 / wall / threads as f64,
         (n * spheres_per_body) as f64 * steps as f64 / wall / threads as f64,
+        (n * spheres_per_body) as f64 * steps as f64 / cpu,
         contacts as f64 / steps as f64 / n as f64,
         split(s.neighbour, before.neighbour),
         split(s.particle_contacts, before.particle_contacts),
@@ -129,26 +147,63 @@ fn dense(label: &str, n: [usize; 3], box_mm: [f64; 3], loading_steps: usize, set
     }
     let Some((t_last, mut run)) = runs.pop() else { return };
     drop(runs);
-    let t0 = Instant::now();
-    let mut settle = 0;
-    pool(t_last).install(|| {
-        while settle < settle_max && !settled(&run) {
-            for _ in 0..1000 {
-                run.step().unwrap();
+    let cache = std::env::var("ERODEM_BENCH_BED").ok().map(|p| format!("{p}-{spheres}.txt"));
+    if let Some(text) = cache.as_ref().and_then(|c| std::fs::read_to_string(c).ok()) {
+        read_bed(&mut run, &text);
+        println!("{label}: settled bed read from {}", cache.as_deref().unwrap_or_default());
+    } else {
+        let t0 = Instant::now();
+        let mut settle = 0;
+        pool(t_last).install(|| {
+            while settle < settle_max && !settled(&run) {
+                for _ in 0..1000 {
+                    run.step().unwrap();
+                }
+                settle += 1000;
             }
-            settle += 1000;
+        });
+        let ke = run.world.kinetic_energy() / spheres as f64 / (run.world.bodies.inertia[0].mass * 9.81 * 1e-3);
+        println!(
+            "{label}: {settle} steps after loading to settle at {t_last} thread(s) ({:.0} s): mean kinetic energy per sphere {ke:.2e} m g d ({}), simulated time {:.4} s",
+            t0.elapsed().as_secs_f64(),
+            if settled(&run) { "settled" } else { "NOT settled: step cap ERODEM_BENCH_SETTLE_MAX reached" },
+            run.world.time
+        );
+        if let Some(c) = &cache {
+            std::fs::write(c, write_bed(&run)).unwrap();
         }
-    });
-    let ke = run.world.kinetic_energy() / spheres as f64 / (run.world.bodies.inertia[0].mass * 9.81 * 1e-3);
-    println!(
-        "{label}: {settle} steps after loading to settle at {t_last} thread(s) ({:.0} s): mean kinetic energy per sphere {ke:.2e} m g d ({}), simulated time {:.4} s",
-        t0.elapsed().as_secs_f64(),
-        if settled(&run) { "settled" } else { "NOT settled: step cap ERODEM_BENCH_SETTLE_MAX reached" },
-        run.world.time
-    );
+    }
     for t in threads() {
         pool(t).install(|| time_steps(&format!("{label} settled bed"), &mut run, settled_steps, t, 1));
     }
+}
+
+/// The bodies' state as text, one body a line (`{:?}` of f64 round-trips exactly).
+fn write_bed(run: &DemRun) -> String {
+    let b = &run.world.bodies;
+    let mut out = String::new();
+    for i in 0..b.len() {
+        let (x, q, v, w) = (b.position[i], b.orientation[i].coords, b.velocity[i], b.omega_body[i]);
+        let vals = [x.x, x.y, x.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, w.x, w.y, w.z];
+        out += &vals.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(" ");
+        out.push('\n');
+    }
+    out
+}
+
+/// Replaces the bodies' state by [`write_bed`]'s text and recomputes the forces.
+fn read_bed(run: &mut DemRun, text: &str) {
+    let b = &mut run.world.bodies;
+    for (i, line) in text.lines().enumerate() {
+        let v: Vec<f64> = line.split_whitespace().map(|s| s.parse().unwrap()).collect();
+        b.position[i] = vec3(v[0], v[1], v[2]);
+        b.orientation[i] = Quat::new_unchecked(nalgebra::Quaternion::new(v[6], v[3], v[4], v[5]));
+        b.velocity[i] = vec3(v[7], v[8], v[9]);
+        b.omega_body[i] = vec3(v[10], v[11], v[12]);
+    }
+    run.world.contacts.invalidate_lists();
+    // A settled bed overlaps by design: the forces are computed before the overlap is reported.
+    let _ = run.pipeline.prime(&mut run.world, &run.params, run.fluid.as_mut());
 }
 
 fn only(deck: &str) -> bool {
