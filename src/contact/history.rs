@@ -95,8 +95,18 @@ impl<K: Ord + Copy, V: Copy> HistoryTable<K, V> {
     /// Replaces the contents with the concatenated `chunks`, whose keys must be strictly
     /// ascending overall (checked in debug builds); reuses the allocation.
     pub fn refill_from_chunks(&mut self, chunks: &[Vec<(K, V)>]) {
+        self.refill_from_slices(chunks.iter().map(|c| &c[..]));
+    }
+
+    /// [`HistoryTable::refill_from_chunks`] from any sequence of slices (e.g. fields of
+    /// per-chunk scratch structs); reuses the allocation.
+    pub fn refill_from_slices<'a>(&mut self, chunks: impl Iterator<Item = &'a [(K, V)]> + Clone)
+    where
+        K: 'a,
+        V: 'a,
+    {
         self.entries.clear();
-        self.entries.reserve(chunks.iter().map(|c| c.len()).sum());
+        self.entries.reserve(chunks.clone().map(|c| c.len()).sum());
         for c in chunks {
             self.entries.extend_from_slice(c);
         }

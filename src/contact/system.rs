@@ -47,12 +47,21 @@ struct PairSum {
 }
 
 /// Wall contacts of a chunk of bodies: events and histories in (body, sphere) order, and one
-/// force/torque sum per body that touches a wall.
+/// force/torque sum per body that touches a wall; kept from step to step (cleared, not freed).
 #[derive(Default)]
 struct WallChunk {
     events: Vec<WallContactEvent>,
     hist: Vec<(WallKey, WallMemory)>,
     sums: Vec<(u32, Vec3, Vec3)>,
+    scratch: Vec<WallTouch>,
+}
+
+/// Particle-particle scratch of a chunk of candidate pairs, kept from step to step: the
+/// histories it produced (key order) and the lens list of sub-spheres.
+#[derive(Default)]
+struct PairChunk {
+    hist: Vec<(PairKey, Vec3)>,
+    lens: Vec<u32>,
 }
 
 /// The contact pipeline: walls, material coefficients, neighbour lists, contact histories.
@@ -75,6 +84,9 @@ pub struct ContactSystem {
     pair_history: HistoryTable<PairKey, Vec3>,
     wall_history: HistoryTable<WallKey, WallMemory>,
     events: Vec<WallContactEvent>,
+    /// Per-chunk scratch, reused: a step allocates only when a chunk outgrows its buffers.
+    pair_chunks: Vec<PairChunk>,
+    wall_chunks: Vec<WallChunk>,
     rebuilds: usize,
 }
 
@@ -116,6 +128,8 @@ impl ContactSystem {
             pair_history: HistoryTable::default(),
             wall_history: HistoryTable::default(),
             events: Vec::new(),
+            pair_chunks: Vec::new(),
+            wall_chunks: Vec::new(),
             rebuilds: 0,
         })
     }
@@ -278,45 +292,38 @@ impl ContactSystem {
         let mut sums = std::mem::take(&mut self.pair_sums);
         // Every slot is overwritten by its pair (no clearing pass over the buffer).
         sums.resize(self.pairs.pairs.len(), PairSum::default());
-        let history_chunks: Vec<Vec<(PairKey, Vec3)>> = self
-            .pairs
-            .pairs
-            .par_chunks(PAIR_CHUNK)
-            .zip(sums.par_chunks_mut(PAIR_CHUNK))
-            .map(|(chunk, out)| {
-                let mut hist = Vec::new();
-                let mut cursor = match chunk.first() {
-                    Some(&(i, j)) => self.pair_history.lower_bound(&PairKey { body_i: i, body_j: j, sphere_i: 0, sphere_j: 0 }),
-                    None => 0,
-                };
-                let mut lens = Vec::new();
-                for (&(i, j), sum) in chunk.iter().zip(out.iter_mut()) {
-                    self.body_pair(b, i as usize, j as usize, dt, &mut cursor, sum, &mut hist, &mut lens);
-                }
-                hist
-            })
-            .collect();
+        let mut pair_chunks = std::mem::take(&mut self.pair_chunks);
+        pair_chunks.resize_with(self.pairs.pairs.len().div_ceil(PAIR_CHUNK), PairChunk::default);
+        self.pairs.pairs.par_chunks(PAIR_CHUNK).zip(sums.par_chunks_mut(PAIR_CHUNK)).zip(pair_chunks.par_iter_mut()).for_each(|((chunk, out), buf)| {
+            buf.hist.clear();
+            let mut cursor = match chunk.first() {
+                Some(&(i, j)) => self.pair_history.lower_bound(&PairKey { body_i: i, body_j: j, sphere_i: 0, sphere_j: 0 }),
+                None => 0,
+            };
+            for (&(i, j), sum) in chunk.iter().zip(out.iter_mut()) {
+                self.body_pair(b, i as usize, j as usize, dt, &mut cursor, sum, buf);
+            }
+        });
         let t2 = std::time::Instant::now();
-        let wall_chunks: Vec<WallChunk> = if self.wall.is_empty() {
-            Vec::new()
+        let mut wall_chunks = std::mem::take(&mut self.wall_chunks);
+        if self.wall.is_empty() {
+            wall_chunks.clear();
         } else {
             // Fixed chunks of the bodies that have wall candidates, in ascending order.
-            self.wall_bodies
-                .par_chunks(WALL_CHUNK)
-                .map(|chunk| {
-                    let mut out = WallChunk::default();
-                    let mut scratch = Vec::new();
-                    let mut cursor = match chunk.first() {
-                        Some(&i) => self.wall_history.lower_bound(&WallKey { body: i, sphere: 0, feature: 0 }),
-                        None => 0,
-                    };
-                    for &i in chunk {
-                        self.body_walls(b, i as usize, dt, &mut cursor, &mut scratch, &mut out);
-                    }
-                    out
-                })
-                .collect()
-        };
+            wall_chunks.resize_with(self.wall_bodies.len().div_ceil(WALL_CHUNK), WallChunk::default);
+            self.wall_bodies.par_chunks(WALL_CHUNK).zip(wall_chunks.par_iter_mut()).for_each(|(chunk, out)| {
+                out.events.clear();
+                out.hist.clear();
+                out.sums.clear();
+                let mut cursor = match chunk.first() {
+                    Some(&i) => self.wall_history.lower_bound(&WallKey { body: i, sphere: 0, feature: 0 }),
+                    None => 0,
+                };
+                for &i in chunk {
+                    self.body_walls(b, i as usize, dt, &mut cursor, out);
+                }
+            });
+        }
         let t3 = std::time::Instant::now();
         // Gather per body over its pairs in ascending pair order (parallel over bodies).
         let (pairs, starts, index) = (&self.pairs.pairs, &self.body_pair_start, &self.body_pair_index);
@@ -335,7 +342,7 @@ impl ContactSystem {
                 }
             }
         });
-        let n_pair: usize = history_chunks.iter().map(|c| c.len()).sum();
+        let n_pair: usize = pair_chunks.iter().map(|c| c.hist.len()).sum();
         let t4 = std::time::Instant::now();
         let mut n_wall = 0;
         for c in &wall_chunks {
@@ -355,15 +362,15 @@ impl ContactSystem {
             rebuilt,
         };
         // Pair results come out in key order (sorted pairs, sub-spheres ascending).
-        self.pair_history.refill_from_chunks(&history_chunks);
+        self.pair_history.refill_from_slices(pair_chunks.iter().map(|c| &c.hist[..]));
+        self.pair_chunks = pair_chunks;
         self.pair_sums = sums;
         self.events.clear();
-        let mut hist = Vec::with_capacity(n_wall);
-        for c in wall_chunks {
+        for c in &wall_chunks {
             self.events.extend_from_slice(&c.events);
-            hist.push(c.hist);
         }
-        self.wall_history.refill_from_chunks(&hist);
+        self.wall_history.refill_from_slices(wall_chunks.iter().map(|c| &c.hist[..]));
+        self.wall_chunks = wall_chunks;
         stats.wall_seconds += t4.elapsed().as_secs_f64();
         Ok(stats)
     }
@@ -374,7 +381,8 @@ impl ContactSystem {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn body_pair(&self, b: &BodyView, i: usize, j: usize, dt: f64, cursor: &mut usize, sum: &mut PairSum, hist: &mut Vec<(PairKey, Vec3)>, lens: &mut Vec<u32>) {
+    fn body_pair(&self, b: &BodyView, i: usize, j: usize, dt: f64, cursor: &mut usize, sum: &mut PairSum, buf: &mut PairChunk) {
+        let PairChunk { hist, lens } = buf;
         *sum = PairSum::default();
         let (xi, xj) = (b.position[i], b.position[j]);
         let (rbi, rbj) = (b.bounding_radius[i], b.bounding_radius[j]);
@@ -451,7 +459,8 @@ impl ContactSystem {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn body_walls(&self, b: &BodyView, i: usize, dt: f64, cursor: &mut usize, scratch: &mut Vec<WallTouch>, out: &mut WallChunk) {
+    fn body_walls(&self, b: &BodyView, i: usize, dt: f64, cursor: &mut usize, out: &mut WallChunk) {
+        let WallChunk { events, hist, sums, scratch } = out;
         let all_cands = self.wall_lists.of(i);
         let xi = b.position[i];
         let (vi, wi) = (b.velocity[i], b.angular_velocity[i]);
@@ -542,8 +551,8 @@ impl ContactSystem {
                 );
                 body_force += k.force;
                 body_torque += arm.cross(&k.force) + k.rolling_torque_per_arm * arm.norm();
-                out.hist.push((WallKey { body: i as u32, sphere: local, feature: touch.feature }, WallMemory { displacement: disp, normal: touch.normal }));
-                out.events.push(WallContactEvent {
+                hist.push((WallKey { body: i as u32, sphere: local, feature: touch.feature }, WallMemory { displacement: disp, normal: touch.normal }));
+                events.push(WallContactEvent {
                     body: i as u32,
                     sphere: local,
                     triangle: touch.triangle,
@@ -560,12 +569,12 @@ impl ContactSystem {
                 });
             }
             // Keys of one sphere in feature order, so the table stays sorted.
-            let first = out.hist.len() - scratch.len();
-            out.hist[first..].sort_unstable_by_key(|e| e.0);
+            let first = hist.len() - scratch.len();
+            hist[first..].sort_unstable_by_key(|e| e.0);
             touched = true;
         }
         if touched {
-            out.sums.push((i as u32, body_force, body_torque));
+            sums.push((i as u32, body_force, body_torque));
         }
     }
 }

@@ -318,13 +318,17 @@ impl DemPipeline {
         let contacts = self.forces(w, p, fluid, true)?;
         let t4 = Instant::now();
         // `forces` built the rotation matrices of the orientations after the drift, one per body.
-        if self.rotation.len() == w.bodies.len() {
-            integrator::kick_rotated(&mut w.bodies, 0.5 * dt, &self.rotation);
+        // The closing kick checks that every state is finite in the same pass.
+        let finite = if self.rotation.len() == w.bodies.len() {
+            integrator::kick_rotated(&mut w.bodies, 0.5 * dt, &self.rotation)
         } else {
             integrator::kick(&mut w.bodies, 0.5 * dt);
-        }
+            false
+        };
         let t5 = Instant::now();
-        removed += self.remove_non_finite(w);
+        if !finite {
+            removed += self.remove_non_finite(w);
+        }
         w.track_bend_crossings();
         self.locate_due = contacts.rebuilt;
         w.time += dt;

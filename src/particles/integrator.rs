@@ -41,23 +41,31 @@ pub fn kick(bodies: &mut BodySet, h: f64) {
 /// [`kick`] with the torque taken to the body frame by `rotation[i]`, the body-to-world matrix
 /// of body `i`'s current orientation (the caller's, e.g. the one that placed the sub-spheres):
 /// `R^T T` costs 15 flops against the quaternion's 30, and the matrix is built once per step.
-/// `rotation` must hold one matrix per body (the caller's contract; a shorter slice leaves the
-/// bodies beyond it unkicked, so callers check the length first).
-pub fn kick_rotated(bodies: &mut BodySet, h: f64, rotation: &[Mat3]) {
-    let BodySet { inertia, template, velocity, omega_body, force, torque, .. } = bodies;
+/// `rotation` must hold one matrix per body (a shorter slice leaves the bodies beyond it
+/// unkicked, so callers check the length first).
+///
+/// Returns whether every body's state is finite after the kick (position, orientation,
+/// velocity, angular velocity, force, torque), checked in the same pass: `false` means some
+/// body must be found and removed (`BodySet::non_finite`).
+pub fn kick_rotated(bodies: &mut BodySet, h: f64, rotation: &[Mat3]) -> bool {
+    let BodySet { inertia, template, position, orientation, velocity, omega_body, force, torque, .. } = bodies;
     let inertia: &[BodyInertia] = inertia;
+    let finite = |v: &Vec3| v.x.is_finite() && v.y.is_finite() && v.z.is_finite();
     velocity
         .par_iter_mut()
         .zip(omega_body.par_iter_mut())
         .zip(force.par_iter().zip(torque.par_iter()))
         .zip(template.par_iter().zip(rotation.par_iter()))
+        .zip(position.par_iter().zip(orientation.par_iter()))
         .with_min_len(CHUNK)
-        .for_each(|(((v, w), (f, t)), (&k, r))| {
+        .map(|((((v, w), (f, t)), (&k, r)), (x, q))| {
             let b = inertia[k as usize];
             *v += f * (h / b.mass);
             let t_body = r.tr_mul(t);
             *w += t_body.component_div(&b.principal) * h;
-        });
+            finite(v) && finite(w) && finite(f) && finite(t) && finite(x) && q.coords.iter().all(|c| c.is_finite())
+        })
+        .reduce(|| true, |a, b| a && b)
 }
 
 /// Drift of length `dt` (s): positions with the current velocities, orientations and body-frame
@@ -245,7 +253,7 @@ mod tests {
         assert_eq!((&a.position, &a.orientation, &a.velocity, &a.omega_body), (&b.position, &b.orientation, &b.velocity, &b.omega_body));
         let rot: Vec<Mat3> = b.orientation.iter().map(|q| q.to_rotation_matrix().into_inner()).collect();
         kick(&mut a, 5e-7);
-        kick_rotated(&mut b, 5e-7, &rot);
+        assert!(kick_rotated(&mut b, 5e-7, &rot));
         assert_eq!(a.velocity, b.velocity);
         for (wa, wb) in a.omega_body.iter().zip(&b.omega_body) {
             assert!((wa - wb).norm() <= 1e-15 * wa.norm(), "{wa} vs {wb}");
