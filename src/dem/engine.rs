@@ -495,16 +495,18 @@ impl DemPipeline {
                 let k = local.len();
                 let per_task = (4096 / k).max(1);
                 self.sphere_position
-                    .par_chunks_mut(k)
-                    .zip(self.rotation.par_iter_mut().zip(self.omega.par_iter_mut()))
+                    .par_chunks_mut(per_task * k)
+                    .zip(self.rotation.par_chunks_mut(per_task).zip(self.omega.par_chunks_mut(per_task)))
                     .enumerate()
-                    .with_min_len(per_task)
-                    .for_each(|(i, (xs, (r, om)))| {
-                        rotate(i, r, om);
-                        if active[i] {
-                            let c = centres[i];
-                            for (x, l) in xs.iter_mut().zip(local) {
-                                *x = c + *r * l;
+                    .for_each(|(c, (xs, (rs, oms)))| {
+                        for (j, ((xs, r), om)) in xs.chunks_mut(k).zip(rs.iter_mut()).zip(oms.iter_mut()).enumerate() {
+                            let i = c * per_task + j;
+                            rotate(i, r, om);
+                            if active[i] {
+                                let c = centres[i];
+                                for (x, l) in xs.iter_mut().zip(local) {
+                                    *x = c + *r * l;
+                                }
                             }
                         }
                     });

@@ -49,21 +49,26 @@ pub fn kick(bodies: &mut BodySet, h: f64) {
 /// body must be found and removed (`BodySet::non_finite`).
 pub fn kick_rotated(bodies: &mut BodySet, h: f64, rotation: &[Mat3]) -> bool {
     let BodySet { inertia, template, position, orientation, velocity, omega_body, force, torque, .. } = bodies;
-    let inertia: &[BodyInertia] = inertia;
+    let (inertia, template, position, orientation, force, torque) = (&inertia[..], &template[..], &position[..], &orientation[..], &force[..], &torque[..]);
     let finite = |v: &Vec3| v.x.is_finite() && v.y.is_finite() && v.z.is_finite();
+    // Chunks of plain slices: the inner loop is one index loop (a zip of many parallel
+    // iterators costs a bounds test per array per body).
     velocity
-        .par_iter_mut()
-        .zip(omega_body.par_iter_mut())
-        .zip(force.par_iter().zip(torque.par_iter()))
-        .zip(template.par_iter().zip(rotation.par_iter()))
-        .zip(position.par_iter().zip(orientation.par_iter()))
-        .with_min_len(CHUNK)
-        .map(|((((v, w), (f, t)), (&k, r)), (x, q))| {
-            let b = inertia[k as usize];
-            *v += f * (h / b.mass);
-            let t_body = r.tr_mul(t);
-            *w += t_body.component_div(&b.principal) * h;
-            finite(v) && finite(w) && finite(f) && finite(t) && finite(x) && q.coords.iter().all(|c| c.is_finite())
+        .par_chunks_mut(CHUNK)
+        .zip(omega_body.par_chunks_mut(CHUNK))
+        .enumerate()
+        .map(|(c, (vs, ws))| {
+            let r = c * CHUNK..c * CHUNK + vs.len();
+            let (fs, ts, ks, rs, xs, qs) = (&force[r.clone()], &torque[r.clone()], &template[r.clone()], &rotation[r.clone()], &position[r.clone()], &orientation[r]);
+            let mut ok = true;
+            for (((v, w), (f, t)), ((&k, rot), (x, q))) in vs.iter_mut().zip(ws.iter_mut()).zip(fs.iter().zip(ts)).zip(ks.iter().zip(rs).zip(xs.iter().zip(qs))) {
+                let b = &inertia[k as usize];
+                *v += f * (h / b.mass);
+                let t_body = rot.tr_mul(t);
+                *w += t_body.component_div(&b.principal) * h;
+                ok &= finite(v) && finite(w) && finite(f) && finite(t) && finite(x) && q.coords.iter().all(|c| c.is_finite());
+            }
+            ok
         })
         .reduce(|| true, |a, b| a && b)
 }
@@ -86,19 +91,23 @@ pub fn drift(bodies: &mut BodySet, dt: f64) {
 /// (bit-identical to the two calls: each body's arithmetic is the same, in the same order).
 pub fn kick_drift(bodies: &mut BodySet, h: f64, dt: f64) {
     let BodySet { inertia, template, position, orientation, velocity, omega_body, force, torque, .. } = bodies;
-    let inertia: &[BodyInertia] = inertia;
+    let (inertia, template, force, torque) = (&inertia[..], &template[..], &force[..], &torque[..]);
+    // Chunks of plain slices, as in `kick_rotated`.
     position
-        .par_iter_mut()
-        .zip(orientation.par_iter_mut())
-        .zip(velocity.par_iter_mut().zip(omega_body.par_iter_mut()))
-        .zip(force.par_iter().zip(torque.par_iter()).zip(template.par_iter()))
-        .with_min_len(CHUNK)
-        .for_each(|(((x, q), (v, w)), ((f, t), &k))| {
-            let b = &inertia[k as usize];
-            *v += f * (h / b.mass);
-            let t_body = q.inverse_transform_vector(t);
-            *w += t_body.component_div(&b.principal) * h;
-            drift_one(x, q, v, w, &b.principal, dt);
+        .par_chunks_mut(CHUNK)
+        .zip(orientation.par_chunks_mut(CHUNK))
+        .zip(velocity.par_chunks_mut(CHUNK).zip(omega_body.par_chunks_mut(CHUNK)))
+        .enumerate()
+        .for_each(|(c, ((xs, qs), (vs, ws)))| {
+            let r = c * CHUNK..c * CHUNK + xs.len();
+            let (fs, ts, ks) = (&force[r.clone()], &torque[r.clone()], &template[r]);
+            for (((x, q), (v, w)), ((f, t), &k)) in xs.iter_mut().zip(qs.iter_mut()).zip(vs.iter_mut().zip(ws.iter_mut())).zip(fs.iter().zip(ts).zip(ks)) {
+                let b = &inertia[k as usize];
+                *v += f * (h / b.mass);
+                let t_body = q.inverse_transform_vector(t);
+                *w += t_body.component_div(&b.principal) * h;
+                drift_one(x, q, v, w, &b.principal, dt);
+            }
         });
 }
 
@@ -145,7 +154,7 @@ fn small_rotation(a: &Vec3) -> Quat {
 /// Principal moments equal to round-off (a sphere, or a clump with cubic symmetry).
 #[inline]
 fn is_isotropic(i: &Vec3) -> bool {
-    let (lo, hi) = (i.min(), i.max());
+    let (lo, hi) = (i.x.min(i.y).min(i.z), i.x.max(i.y).max(i.z));
     hi - lo <= 1e-12 * hi
 }
 
