@@ -390,7 +390,6 @@ impl ContactSystem {
             return;
         }
         let c = self.coeff(b.material[i], b.material[j]);
-        let m_star = harmonic(b.mass[i], b.mass[j]);
         let (si, sj) = (b.spheres(i), b.spheres(j));
         // Multi-sphere bodies: only spheres of j inside i's bounding sphere can touch i (the lens
         // where the bounding spheres overlap); list them once instead of testing all pairs.
@@ -435,6 +434,8 @@ impl ContactSystem {
                 let old = self.pair_history.seek(cursor, &key).copied();
                 sum.continued |= old.is_some();
                 let mut disp = old.unwrap_or_else(Vec3::zeros);
+                // Per contact, not per candidate pair: most candidates do not touch.
+                let m_star = harmonic(b.mass[i], b.mass[j]);
                 let k = hertz_mindlin(
                     c,
                     &KernelInput {

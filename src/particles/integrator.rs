@@ -112,7 +112,7 @@ pub fn kick_drift(bodies: &mut BodySet, h: f64, dt: f64) {
 }
 
 /// The drift of one body (see [`drift`]).
-#[inline]
+#[inline(always)]
 fn drift_one(x: &mut Vec3, q: &mut Quat, v: &Vec3, w: &mut Vec3, i: &Vec3, dt: f64) {
     *x += v * dt;
     if is_isotropic(i) {
