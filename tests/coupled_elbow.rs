@@ -175,12 +175,15 @@ fn coupled_elbow_runs_and_balances() {
     let moving = balances.iter().filter(|l| !l.contains("on particles (0.000000e0 0.000000e0 0.000000e0)")).count();
     assert!(moving > 0, "the particles never exchanged momentum with the fluid");
 
-    // Table 3 statistics.
+    // Table 3 statistics, and the Stokes number from the inlet flow (about 19.7 at 4 m/s:
+    // 3000 kg/m3 (1 mm)^2 4 m/s / (18 x 1.003e-3 Pa s x 34 mm)).
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(case.join("postProcessing/erosion").join(time).join("summary.json")).unwrap()).unwrap();
-    let st = &summary["statistics"];
+    let st = &summary; // summary.json keeps the statistics at the top level (docs/erosion.md)
     assert!(st["injected"].as_u64().unwrap() > 0, "no particle injected: {st}");
     assert!(st["particle_wall_collisions"].as_u64().unwrap() >= 1, "no wall collision counted: {st}");
+    let st_number = st["stokes"]["stokes_number"].as_f64().expect("summary.json has the Stokes number");
+    assert!((st_number / 19.71 - 1.0).abs() < 0.05, "St {st_number}: the inlet bulk velocity is 4 m/s within the cells' 1-2 %");
     assert!(stdout.contains("bend: maximum erosion rate"), "Allrun did not report the bend's erosion:\n{stdout}");
     assert!(log.lines().any(|l| l.starts_with("erodem:") && l.contains("DEM") && l.contains("exchange")), "no time split in the log");
 }
