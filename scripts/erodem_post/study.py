@@ -101,7 +101,10 @@ def execute(a, k, n, name, params, run_dir):
     t0 = time.time()
     with open(log, "w") as out:
         try:
-            proc = subprocess.Popen(argv, cwd=run_dir, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+            # A copied case's Allrun finds coupling-lib through ERODEM_ROOT (docs/elbow-case.md).
+            env = dict(os.environ)
+            env.setdefault("ERODEM_ROOT", os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+            proc = subprocess.Popen(argv, cwd=run_dir, stdout=out, stderr=subprocess.STDOUT, start_new_session=True, env=env)
         except OSError as e:
             raise PostError(f"cannot start the runner {argv[0]}: {e}") from None
         try:
