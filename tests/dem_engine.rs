@@ -69,11 +69,17 @@ fn balances_in_a_real_elbow_flow() {
         (20, "subStep", "centre", "subStep"),
         (1, "subStep", "divided", "subStep"),
         (20, "subStep", "divided", "fluidStep"),
+        // alpha_f smoothed over 2 mm (coupling::smoothing): the volume balance must still hold.
+        (20, "subStep", "divided smoothed", "fluidStep"),
     ];
     for (sub_steps, update, scheme, weights) in cases {
+        let (scheme_key, smoothing) = match scheme.split_once(' ') {
+            Some((s, _)) => (s, "voidFractionSmoothing 2e-3; "),
+            None => (scheme, ""),
+        };
         write_dem_properties(
             dir,
-            &format!("coupling {{ subSteps {sub_steps}; forceUpdate {update}; weightUpdate {weights}; voidFraction {scheme}; }}\n{SHAPE}{}", particles(40)),
+            &format!("coupling {{ subSteps {sub_steps}; forceUpdate {update}; weightUpdate {weights}; voidFraction {scheme_key}; {smoothing}}}\n{SHAPE}{}", particles(40)),
         );
         let mut e = engine(dir, flow.n);
         let mut out = CouplingFields::new(flow.n);
@@ -165,6 +171,11 @@ fn coupled_keys_defaults_and_refusals() {
     assert_eq!(c.coupling.void_fraction, erodem::coupling::void_fraction::VolumeScheme::Divided);
     assert!(matches!(c.fluid, FluidSpec::OpenFoam { .. }), "openfoam is the default fluid of engine dem");
     assert_eq!(c.coupling.weight_update, ForceUpdate::SubStep);
+    assert_eq!(c.coupling.void_fraction_smoothing, 0.0, "smoothing is off by default");
+    let c = read("engine dem;\ncoupling { subSteps 20; voidFractionSmoothing 2e-3; }").unwrap();
+    assert_eq!(c.coupling.void_fraction_smoothing, 2e-3);
+    let e = read("engine dem;\ncoupling { subSteps 20; voidFractionSmoothing -1e-3; }").unwrap_err();
+    assert!(e.contains("voidFractionSmoothing") && e.contains("length in m"), "{e}");
     let c = read("engine dem;\ntimeStep 5e-6;\ncoupling { forceUpdate fluidStep; weightUpdate fluidStep; voidFraction centre; }\nfluid { type openfoam; forces { drag SchillerNaumann; } }").unwrap();
     assert_eq!((c.coupling.sub_steps, c.coupling.force_update, c.time_step), (None, ForceUpdate::FluidStep, 5e-6));
     assert_eq!(c.coupling.weight_update, ForceUpdate::FluidStep);

@@ -18,6 +18,7 @@ pub mod inputs;
 pub mod lift;
 pub mod sampling;
 pub mod schiller_naumann;
+pub mod smoothing;
 pub mod source;
 pub mod stokes;
 pub mod void_fraction;

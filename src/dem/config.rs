@@ -140,6 +140,9 @@ pub struct CouplingSpec {
     pub weight_update: ForceUpdate,
     /// How a body's volume and forces are spread over cells.
     pub void_fraction: VolumeScheme,
+    /// `voidFractionSmoothing L` (m): the solid volume of alpha_f is spread by a conservative
+    /// diffusion with kernel standard deviation L (`coupling::smoothing`); 0 (default): off.
+    pub void_fraction_smoothing: f64,
 }
 
 /// Everything `constant/demProperties` holds.
@@ -307,7 +310,7 @@ fn fluid_models(d: Option<&Dictionary>, gravity: Vec3) -> Result<ForceModels, De
 }
 
 fn coupling_spec(c: &Dictionary) -> Result<CouplingSpec, DemError> {
-    c.reject_unknown(&["subSteps", "forceUpdate", "weightUpdate", "voidFraction"])?;
+    c.reject_unknown(&["subSteps", "forceUpdate", "weightUpdate", "voidFraction", "voidFractionSmoothing"])?;
     let sub_steps = match c.get("subSteps") {
         Some(e) => {
             let n = e.as_label()?;
@@ -330,7 +333,17 @@ fn coupling_spec(c: &Dictionary) -> Result<CouplingSpec, DemError> {
         None => VolumeScheme::default(),
         Some(w) => VolumeScheme::from_name(w).map_err(|m| c.entry("voidFraction").map(|e| e.error(m)).unwrap_or_else(|e| e))?,
     };
-    Ok(CouplingSpec { sub_steps, force_update, weight_update, void_fraction })
+    let void_fraction_smoothing = match c.get("voidFractionSmoothing") {
+        None => 0.0,
+        Some(e) => {
+            let l = e.as_scalar()?;
+            if !(l.is_finite() && (0.0..=1.0).contains(&l)) {
+                return Err(e.error(format!("must be a length in m in 0..1 (0: off; a few particle diameters, e.g. 2e-3), got {l}")).into());
+            }
+            l
+        }
+    };
+    Ok(CouplingSpec { sub_steps, force_update, weight_update, void_fraction, void_fraction_smoothing })
 }
 
 trait ErrorHere {

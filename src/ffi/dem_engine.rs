@@ -22,6 +22,7 @@ use rayon::prelude::*;
 use super::engine::{CoupledEngine, CouplingFields, EngineError, FluidState};
 use crate::coupling::sampling::FluidFieldsInput;
 use crate::coupling::source::SourceAccumulator;
+use crate::coupling::smoothing::VoidFractionSmoother;
 use crate::coupling::void_fraction::{CellLocator, CellWeights, VolumeScheme};
 use crate::dem::output::{write_erosion, DemOutput};
 use crate::dem::foam_fluid::match_ids;
@@ -50,6 +51,8 @@ pub struct DemEngine {
     sources: SourceAccumulator,
     /// Solid volume per cell (m³) at the bodies' final positions.
     solid: Vec<f64>,
+    /// `coupling.voidFractionSmoothing` > 0: spreads `solid` before alpha_f is formed.
+    smoother: Option<VoidFractionSmoother>,
     /// Fluid cell velocities of the current fluid step (m/s), for the source's u_w.
     cell_velocity: Vec<Vec3>,
     output: Option<DemOutput>,
@@ -99,6 +102,7 @@ impl DemEngine {
             case: case.to_path_buf(),
             sources: SourceAccumulator::new(n_cells),
             solid: vec![0.0; n_cells],
+            smoother: (config.coupling.void_fraction_smoothing > 0.0).then(|| VoidFractionSmoother::new(&run.mesh, config.coupling.void_fraction_smoothing)),
             cell_velocity: vec![Vec3::zeros(); n_cells],
             coupling: config.coupling,
             run,
@@ -300,6 +304,10 @@ impl CoupledEngine for DemEngine {
 
         let mesh = self.run.mesh.clone();
         let fields = self.sources.finish(&*mesh);
+        if let Some(s) = self.smoother.as_mut() {
+            // Output only: the same solid volume, spread over ~L (coupling::smoothing).
+            s.smooth_solid_volume(&mut self.solid);
+        }
         for c in 0..self.solid.len() {
             out.alpha[c] = 1.0 - self.solid[c] / mesh.cell_volume(c);
             out.ksl[c] = fields.ksl[c];
