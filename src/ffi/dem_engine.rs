@@ -69,6 +69,8 @@ pub struct DemEngine {
     /// Cell weights of the previous sub-step by body id (ascending), for `weightUpdate fluidStep`.
     weight_ids: Vec<u64>,
     weights: Vec<Option<CellWeights>>,
+    /// Wall-clock seconds spent in [`Self::deposit`] since the engine was built (s).
+    deposit_seconds: f64,
 }
 
 impl DemEngine {
@@ -112,6 +114,7 @@ impl DemEngine {
             last_sub_steps: 0,
             weight_ids: Vec::new(),
             weights: Vec::new(),
+            deposit_seconds: 0.0,
         })
     }
 
@@ -139,6 +142,13 @@ impl DemEngine {
     /// gradient; N). The force on the fluid, sum_c V_c (S_exp - K_sl u_c), is minus this.
     pub fn mean_coupled_force(&self) -> Vec3 {
         self.coupled_force_sum / self.last_sub_steps.max(1) as f64
+    }
+
+    /// Wall-clock seconds spent spreading the bodies' exchange over cells after each sub-step
+    /// (matching records to bodies, cell weights, sources) since the engine was built (s);
+    /// `benches/coupled_engine.rs` prints it next to the pipeline's `TimeSplit`.
+    pub fn deposit_seconds(&self) -> f64 {
+        self.deposit_seconds
     }
 
     fn mesh(&self) -> &Arc<Mesh> {
@@ -290,7 +300,9 @@ impl CoupledEngine for DemEngine {
         for k in 0..n {
             let run = &mut self.run;
             run.pipeline.step(&mut run.world, &run.params, &mut self.fluid).map_err(particle)?;
+            let t = std::time::Instant::now();
             self.deposit(k + 1 == n);
+            self.deposit_seconds += t.elapsed().as_secs_f64();
             self.drain_messages();
         }
         let w = &mut self.run.world;

@@ -1,0 +1,181 @@
+//! The coupled DEM engine's particle side (issue 6 §3b, issue 4 §4), printing figures (nothing
+//! asserted): `DemEngine::step` (`engine dem;`) on the coarse elbow (blockMesh; skipped without
+//! OpenFOAM) with the elbow Allrun's coupling defaults (`forceUpdate subStep; weightUpdate
+//! fluidStep; voidFraction divided;`, all fluid forces on, Haider-Levenspiel drag), DEM step
+//! 1e-6 s, and N = 1000 and 4000 Ar 2 clumps (143 spheres) in flight along the inlet leg.
+//!
+//! The fluid is analytic, for timing only: Poiseuille flow along +x about the inlet leg's axis
+//! (u_x = 2 U (1 - r²/R²), U = 4 m/s, R = 17 mm, zero outside the pipe radius), a uniform
+//! kinematic pressure gradient of that Poiseuille flow, -dp/dx = 4 nu U_max / R², the
+//! vorticity of the profile, DU/Dt = 0 (steady parallel flow), alpha 1.
+//!
+//! Sub-steps per fluid step: ERODEM_BENCH_SUBSTEPS (default 100; the lead's run has 500); one
+//! fluid step untimed (priming, first weights), then ERODEM_BENCH_STEPS (default 2) timed.
+//! Printed per thread count: clump-sub-steps/s and the split of the wall time into the
+//! pipeline's stages (neighbour, contacts, walls, integration, sphere positions, fluid forces =
+//! sampling + force models, pipeline bookkeeping) and the engine's own (deposit: cell weights +
+//! sources + matching; the rest of the engine: fields update, finish, balances).
+
+mod common;
+
+use std::time::Instant;
+
+use erodem::ffi::{CoupledEngine, CouplingFields, DemEngine, FluidState};
+use erodem::mesh::Mesh;
+
+const U_MEAN: f64 = 4.0;
+const R_PIPE: f64 = 0.017;
+const NU: f64 = 1.003e-3 / 998.2;
+
+fn env(name: &str, default: usize) -> usize {
+    std::env::var(name).ok().and_then(|s| s.parse().ok()).unwrap_or(default)
+}
+
+/// demProperties of the Allrun defaults (no injection: the clump count stays N) with `n`
+/// clumps on a lattice along the inlet leg.
+fn dem_properties(n: usize, sub_steps: usize) -> String {
+    let mut rng = common::XorShift(0x9E37_79B9_7F4A_7C15);
+    let rb = 1.12e-3; // bounding radius of the Ar 2 clump, d 1 mm, L 2 mm (sqrt(0.5² + 1²) mm)
+    let spacing = 2.0 * rb + 0.6e-3;
+    let r_max = R_PIPE - rb - 0.3e-3;
+    let mut s = String::from("initialParticles\n(\n");
+    let mut placed = 0;
+    let mut x = -0.505;
+    'fill: while x < -0.003 {
+        let m = (r_max / spacing).floor() as i32;
+        for j in -m..=m {
+            for k in -m..=m {
+                let (y, z) = (j as f64 * spacing, k as f64 * spacing);
+                if y * y + z * z > r_max * r_max {
+                    continue;
+                }
+                let u = 2.0 * U_MEAN * (1.0 - (y * y + z * z) / (R_PIPE * R_PIPE));
+                s.push_str(&format!(
+                    "{{ position ({x} {y} {z}); velocity ({} {} {}); axis ({} {} {}); }}\n",
+                    0.9 * u,
+                    0.3 * rng.signed(),
+                    0.3 * rng.signed(),
+                    rng.signed(),
+                    rng.signed(),
+                    rng.signed() + 1e-3
+                ));
+                placed += 1;
+                if placed == n {
+                    break 'fill;
+                }
+            }
+        }
+        x += spacing;
+    }
+    assert_eq!(placed, n, "the inlet leg holds fewer than {n} clumps on this lattice");
+    s.push_str(");\n");
+    format!(
+        "FoamFile {{ version 2.0; format ascii; class dictionary; object demProperties; }}
+engine dem;
+timeStep 1e-6;
+gravity (0 0 -9.81);
+coupling {{ subSteps {sub_steps}; forceUpdate subStep; weightUpdate fluidStep; voidFraction divided; }}
+particles {{ shape cylinder; aspectRatio 2; diameter 1e-3; density 3000; shearModulus 1e8; poissonsRatio 0.25; }}
+wall {{ patches (inletPipe bend outletPipe); shearModulus 2.5e10; poissonsRatio 0.32; density 7800; }}
+interactions {{ particleParticle {{ restitution 0.5; friction 0.6; rollingFriction 0.05; }}
+               particleWall {{ restitution 0.5; friction 0.4; rollingFriction 0.05; }} }}
+erosion {{ wearCoefficient 3e-3; hardness 1.275e9; }}
+outlets (outlet);
+fluid {{ forces {{ drag HaiderLevenspiel; }} }}
+{s}"
+    )
+}
+
+/// The analytic fluid of the module doc, flat as over the C ABI.
+struct Flow {
+    u: Vec<f64>,
+    p: Vec<f64>,
+    grad_p: Vec<f64>,
+    curl_u: Vec<f64>,
+    dudt: Vec<f64>,
+    alpha: Vec<f64>,
+}
+
+fn flow(mesh: &Mesh) -> Flow {
+    let n = mesh.n_cells();
+    let u_max = 2.0 * U_MEAN;
+    let g = 4.0 * NU * u_max / (R_PIPE * R_PIPE); // -dp/dx of Poiseuille flow (kinematic)
+    let mut f = Flow { u: vec![0.0; 3 * n], p: vec![0.0; n], grad_p: vec![0.0; 3 * n], curl_u: vec![0.0; 3 * n], dudt: vec![0.0; 3 * n], alpha: vec![1.0; n] };
+    for (c, x) in mesh.cell_centres().iter().enumerate() {
+        let r2 = (x.y * x.y + x.z * x.z).min(R_PIPE * R_PIPE);
+        f.u[3 * c] = u_max * (1.0 - r2 / (R_PIPE * R_PIPE));
+        f.p[c] = -g * x.x;
+        f.grad_p[3 * c] = -g;
+        f.curl_u[3 * c + 1] = -2.0 * u_max * x.z / (R_PIPE * R_PIPE);
+        f.curl_u[3 * c + 2] = 2.0 * u_max * x.y / (R_PIPE * R_PIPE);
+    }
+    f
+}
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
+}
+
+fn main() {
+    let sub_steps = env("ERODEM_BENCH_SUBSTEPS", 100);
+    let steps = env("ERODEM_BENCH_STEPS", 2);
+    println!("erodem coupled engine benchmark: {sub_steps} sub-steps of 1e-6 s per fluid step, {steps} timed fluid steps after one untimed; figures per core = wall-clock rate / threads");
+    let Some(dir) = common::elbow_mesh("coarse") else { return };
+    let case = dir.path();
+    let mesh = Mesh::read(case).unwrap();
+    let n_cells = mesh.n_cells();
+    let fl = flow(&mesh);
+    let dt = 1e-6 * sub_steps as f64;
+    let state = |time: f64| FluidState {
+        time,
+        dt,
+        n_cells,
+        u: &fl.u,
+        p: &fl.p,
+        grad_p: &fl.grad_p,
+        curl_u: &fl.curl_u,
+        dudt: &fl.dudt,
+        alpha: &fl.alpha,
+        rho: 998.2,
+        nu: NU,
+    };
+    for n in [1000, 4000] {
+        std::fs::write(case.join("constant/demProperties"), dem_properties(n, sub_steps)).unwrap();
+        for threads in [1, 2] {
+            pool(threads).install(|| {
+                let mut e = DemEngine::new(case, n_cells).unwrap_or_else(|e| panic!("{e}"));
+                let mut out = CouplingFields::new(n_cells);
+                e.step(&state(0.0), &mut out).unwrap();
+                let before = e.run().world.stats.seconds;
+                let deposit0 = e.deposit_seconds();
+                let t0 = Instant::now();
+                for k in 1..=steps {
+                    e.step(&state(k as f64 * dt), &mut out).unwrap();
+                }
+                let wall = t0.elapsed().as_secs_f64();
+                let s = e.run().world.stats.seconds;
+                let bodies = e.run().world.bodies.len();
+                let split = |a: f64, b: f64| (a - b) / wall * 100.0;
+                let pipeline = s.total() - before.total();
+                let deposit = e.deposit_seconds() - deposit0;
+                let clump_steps = (bodies * sub_steps * steps) as f64;
+                println!(
+                    "{n} clumps ({bodies} at the end), {threads} thread(s): {:.3e} clump-sub-steps/s ({:.3e} per core), {:.3} s per sub-step x 500 = {:.3} s per fluid step of 5e-4 s; time split %: neighbour {:.0}, particle contacts {:.0}, walls {:.0}, integration {:.0}, sphere positions {:.0}, fluid forces {:.0}, pipeline other {:.0}, deposit {:.0}, engine other {:.0}",
+                    clump_steps / wall,
+                    clump_steps / wall / threads as f64,
+                    wall / (sub_steps * steps) as f64,
+                    wall / (sub_steps * steps) as f64 * 500.0,
+                    split(s.neighbour, before.neighbour),
+                    split(s.particle_contacts, before.particle_contacts),
+                    split(s.wall_contacts, before.wall_contacts),
+                    split(s.integration, before.integration),
+                    split(s.sphere_positions, before.sphere_positions),
+                    split(s.fluid, before.fluid),
+                    split(s.bookkeeping, before.bookkeeping),
+                    deposit / wall * 100.0,
+                    (wall - pipeline - deposit) / wall * 100.0,
+                );
+            });
+        }
+    }
+}
