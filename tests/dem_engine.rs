@@ -92,13 +92,33 @@ fn balances_in_a_real_elbow_flow() {
         assert!(scale > 0.0);
         let err = (on_fluid + on_particles).norm() / scale;
         assert!(err < BALANCE, "{sub_steps} {update} {scheme}: force on fluid {on_fluid} vs on particles {on_particles}: {err:e}");
-        if sub_steps == 1 {
-            // One sub-step: the engine's mean is the plain sum of the hook's per-body records.
-            let direct: Vec3 = e.fluid().records().iter().map(|r| r.coupled_force).sum();
-            assert!((direct + on_fluid).norm() / scale < BALANCE);
+        // Virtual mass is on (the default, C_vm 0.5): the added mass is C_vm rho_f V_p
+        // (closed form; round-off), and the fluid gets the reaction to the whole
+        // m_a (Du_f/Dt - dv/dt), the implicit part -m_a dv/dt included (issue 4).
+        let vp = e.run().world.templates[0].shape.volume;
+        for r in e.fluid().records() {
+            assert!((r.added_mass - 0.5 * 998.2 * vp).abs() <= 1e-14 * r.added_mass, "added mass {:e}", r.added_mass);
         }
+        let implicit = e.mean_added_mass_force();
+        if sub_steps == 1 {
+            // One sub-step: the engine's mean is the plain sum of the hook's per-body records
+            // plus the implicit virtual mass. That part checked against the particles'
+            // equation of motion (m + m_a) dv/dt = F_fluid + m g (no contacts: the clumps are
+            // 3 mm apart, 2.24 mm across, and 3.9 mm or more from the wall), so
+            // -m_a dv/dt = -m_a (F_fluid + m g)/(m + m_a) per body; round-off (1e-12 of the sum
+            // of magnitudes) as the pipeline computes the same products in another order.
+            let direct: Vec3 = e.fluid().records().iter().map(|r| r.coupled_force).sum();
+            assert!((direct + implicit + on_fluid).norm() / scale < BALANCE);
+            let m = e.run().world.bodies.inertia[0].mass;
+            let g = e.run().config.gravity;
+            let expected: Vec3 = e.fluid().records().iter().map(|r| -r.added_mass * (r.force + m * g) / (m + r.added_mass)).sum();
+            let size: f64 = e.fluid().records().iter().map(|r| r.added_mass * (r.force + m * g).norm() / (m + r.added_mass)).sum();
+            assert!(implicit.norm() > 0.0 && (implicit - expected).norm() <= 1e-12 * size, "implicit virtual mass {implicit} vs {expected}");
+        }
+        // The explicit part of the last sub-step (the records) against the mean without the
+        // implicit part.
         let last: Vec3 = e.fluid().records().iter().map(|r| r.coupled_force).sum();
-        let held = (last - on_particles).norm() / scale;
+        let held = (last - (on_particles - implicit)).norm() / scale;
         if update == "fluidStep" {
             // Forces held over the fluid step: every sub-step's sum is the first one's.
             assert!(held < 1e-13, "fluidStep: last sub-step {last} vs mean {on_particles}");
@@ -112,8 +132,9 @@ fn balances_in_a_real_elbow_flow() {
         assert!(((solid - volume) / volume).abs() < BALANCE, "{scheme}: solid {solid:e} vs particles {volume:e}");
         let min_alpha = out.alpha.iter().copied().fold(1.0, f64::min);
         eprintln!(
-            "{sub_steps} sub-steps, forceUpdate {update}, weightUpdate {weights}, voidFraction {scheme}: |F| on fluid {:.4e} N, momentum error {err:.1e}, volume error {:.1e}, min alpha {min_alpha:.4}, {seconds:.3} s per fluid step",
+            "{sub_steps} sub-steps, forceUpdate {update}, weightUpdate {weights}, voidFraction {scheme}: |F| on fluid {:.4e} N (implicit virtual mass {:.3e} N), momentum error {err:.1e}, volume error {:.1e}, min alpha {min_alpha:.4}, {seconds:.3} s per fluid step",
             on_fluid.norm(),
+            implicit.norm(),
             ((solid - volume) / volume).abs()
         );
     }

@@ -62,6 +62,10 @@ pub struct FoamFluid {
     /// When the forces are evaluated.
     pub force_update: ForceUpdate,
     records: Vec<BodyRecord>,
+    /// Reused buffers of `add_forces`: the records being built, and the previous record of
+    /// each body when matched by id.
+    spare: Vec<BodyRecord>,
+    previous: Vec<Option<usize>>,
     /// Whether the records of the current fluid step may be held (FluidStep mode).
     holding: bool,
     updated: bool,
@@ -79,7 +83,7 @@ impl FoamFluid {
         let fields = FluidFields::new(&mesh).map_err(|e| DemError::Case(format!("fluid sampling: {e}")))?;
         let models = ForceModels { gravity: false, ..models };
         models.check()?;
-        Ok(Self { mesh, fields, models, rho: 998.2, mu: 1.003e-3, force_update, records: Vec::new(), holding: false, updated: false })
+        Ok(Self { mesh, fields, models, rho: 998.2, mu: 1.003e-3, force_update, records: Vec::new(), spare: Vec::new(), previous: Vec::new(), holding: false, updated: false })
     }
 
     /// Takes the fields of a new fluid step (kinematic p and grad p, as OpenFOAM's
@@ -159,25 +163,33 @@ impl BodyForces for FoamFluid {
             added_mass.fill(0.0);
             return Ok(FluidStepSums::default());
         }
-        let previous = match_ids(&bodies.ids, &self.records);
+        // The previous records by index when their ids are the first bodies' (nothing removed
+        // since, maybe bodies injected: appended; the common case), else by one merge walk; the
+        // new records go into a reused buffer (no allocation per sub-step).
+        let by_index = self.records.len() <= n && self.records.iter().zip(&bodies.ids).all(|(r, &id)| r.id == id);
+        if !by_index {
+            let previous = match_ids(&bodies.ids, &self.records);
+            self.previous.clear();
+            self.previous.extend(previous);
+        }
         let hold = self.holding && self.force_update == ForceUpdate::FluidStep;
+        let mut next = std::mem::take(&mut self.spare);
+        next.clear();
+        next.resize(n, outside(0, 0.0, Vec3::zeros()));
         let this = &*self;
-        let records = (0..n)
-            .into_par_iter()
-            .with_min_len(64)
-            .map(|i| {
-                let prev = previous[i].map(|j| &this.records[j]);
-                let x = bodies.position[i];
-                let hint = prev.map_or(u32::MAX, |r| r.cell);
-                let cell = if hint == u32::MAX { this.mesh.locate(&x) } else { this.mesh.locate_from(&x, hint as usize) };
-                match prev {
-                    // Held: the force of the body's first sub-step, at its current cell.
-                    Some(r) if hold && r.cell != u32::MAX => Ok(BodyRecord { cell: cell.map_or(u32::MAX, |c| c as u32), ..*r }),
-                    _ => this.body_record(bodies, shapes, i, cell),
-                }
-            })
-            .collect::<Result<Vec<_>, DemError>>()?;
-        self.records = records;
+        next.par_iter_mut().enumerate().with_min_len(64).try_for_each(|(i, slot)| {
+            let prev = if by_index { this.records.get(i) } else { this.previous[i].map(|j| &this.records[j]) };
+            let x = bodies.position[i];
+            let hint = prev.map_or(u32::MAX, |r| r.cell);
+            let cell = if hint == u32::MAX { this.mesh.locate(&x) } else { this.mesh.locate_from(&x, hint as usize) };
+            *slot = match prev {
+                // Held: the force of the body's first sub-step, at its current cell.
+                Some(r) if hold && r.cell != u32::MAX => BodyRecord { cell: cell.map_or(u32::MAX, |c| c as u32), ..*r },
+                _ => this.body_record(bodies, shapes, i, cell)?,
+            };
+            Ok::<(), DemError>(())
+        })?;
+        self.spare = std::mem::replace(&mut self.records, next);
         self.holding = true;
         let mut drag = 0.0;
         for (i, r) in self.records.iter().enumerate() {

@@ -24,7 +24,6 @@ use crate::coupling::sampling::FluidFieldsInput;
 use crate::coupling::source::SourceAccumulator;
 use crate::coupling::void_fraction::{CellLocator, CellWeights, VolumeScheme};
 use crate::dem::output::{write_erosion, DemOutput};
-use crate::dem::foam_fluid::match_ids;
 use crate::dem::{build_world, read_state, write_state, ForceUpdate, CouplingSpec, DemConfig, DemError, DemRun, FluidSpec, FoamFluid};
 use crate::math::Vec3;
 use crate::mesh::Mesh;
@@ -69,6 +68,14 @@ pub struct DemEngine {
     /// Cell weights of the previous sub-step by body id (ascending), for `weightUpdate fluidStep`.
     weight_ids: Vec<u64>,
     weights: Vec<Option<CellWeights>>,
+    /// Reused buffers of `deposit`: the next weights, records matched by id, held weights
+    /// matched by id.
+    spare_weights: Vec<Option<CellWeights>>,
+    matched: Vec<Option<usize>>,
+    held: Vec<Option<usize>>,
+    /// Sum over the sub-steps of the last fluid step of the implicit virtual-mass forces
+    /// -m_a dv/dt on the bodies that deposited (N; part of `coupled_force_sum`).
+    added_mass_force_sum: Vec3,
     /// Wall-clock seconds spent in [`Self::deposit`] since the engine was built (s).
     deposit_seconds: f64,
 }
@@ -114,6 +121,10 @@ impl DemEngine {
             last_sub_steps: 0,
             weight_ids: Vec::new(),
             weights: Vec::new(),
+            spare_weights: Vec::new(),
+            matched: Vec::new(),
+            held: Vec::new(),
+            added_mass_force_sum: Vec3::zeros(),
             deposit_seconds: 0.0,
         })
     }
@@ -138,10 +149,18 @@ impl DemEngine {
     }
 
     /// Mean over the sub-steps of the last fluid step of the summed fluid forces on the bodies
-    /// whose reaction went to the fluid (drag, lift, explicit virtual mass, dynamic pressure
-    /// gradient; N). The force on the fluid, sum_c V_c (S_exp - K_sl u_c), is minus this.
+    /// whose reaction went to the fluid (drag, lift, the whole virtual mass
+    /// m_a (Du_f/Dt - dv/dt), dynamic pressure gradient; N). The force on the fluid,
+    /// sum_c V_c (S_exp - K_sl u_c), is minus this.
     pub fn mean_coupled_force(&self) -> Vec3 {
         self.coupled_force_sum / self.last_sub_steps.max(1) as f64
+    }
+
+    /// The implicit virtual-mass part of [`Self::mean_coupled_force`]: mean over the sub-steps
+    /// of the last fluid step of sum -m_a dv/dt (N), dv/dt the acceleration the pipeline gave
+    /// each body at that sub-step.
+    pub fn mean_added_mass_force(&self) -> Vec3 {
+        self.added_mass_force_sum / self.last_sub_steps.max(1) as f64
     }
 
     /// Wall-clock seconds spent spreading the bodies' exchange over cells after each sub-step
@@ -157,40 +176,62 @@ impl DemEngine {
 
     /// Spreads each body's exchange of the last sub-step over cells (`last`: also its volume,
     /// for alpha_f at the final positions).
+    ///
+    /// Nothing is allocated per sub-step once the buffers have grown (issue 6 §3b): records
+    /// and held weights are matched to the bodies by index when their ids agree (no body
+    /// injected or removed since), by one merge walk into reused buffers otherwise; held
+    /// weights are moved, not cloned; only the bodies without usable weights are weighted.
     fn deposit(&mut self, last: bool) {
         let w = &self.run.world;
         let b = &w.bodies;
         let records = self.fluid.records();
-        let matched = match_ids(&b.ids, records);
+        let by_index = records.len() <= b.len() && records.iter().zip(&b.ids).all(|(r, &id)| r.id == id);
+        if !by_index {
+            match_into(&b.ids, records.iter().map(|r| r.id), &mut self.matched);
+        }
+        // Held weights (weightUpdate fluidStep): those at the body's position at the start of
+        // the fluid step (the previous step's final weights, or its first sub-step's for a
+        // body new in this step), except at the last sub-step, whose weights give alpha_f at
+        // the final positions.
+        let hold = self.coupling.weight_update == ForceUpdate::FluidStep && !last;
+        let mut weights = std::mem::take(&mut self.spare_weights);
+        weights.clear();
+        if hold && self.weight_ids == b.ids {
+            weights.append(&mut self.weights);
+        } else if hold {
+            match_into(&b.ids, self.weight_ids.iter().copied(), &mut self.held);
+            weights.extend(self.held.iter().map(|k| k.and_then(|k| self.weights[k].take())));
+        } else {
+            weights.resize(b.len(), None);
+        }
+        let matched = &self.matched;
+        let record = |i: usize| if by_index { records.get(i) } else { matched[i].map(|j| &records[j]) };
         let mesh = &**self.mesh();
         let scheme = self.coupling.void_fraction;
-        // Held weights (weightUpdate fluidStep): those of the body's first sub-step, except at
-        // the last sub-step, whose weights give alpha_f at the final positions.
-        let hold = self.coupling.weight_update == ForceUpdate::FluidStep && !last;
-        let held = if hold { match_sorted(&b.ids, &self.weight_ids) } else { vec![None; b.len()] };
-        let previous = &self.weights;
-        let weights: Vec<Option<CellWeights>> = (0..b.len())
-            .into_par_iter()
-            .with_min_len(16)
-            .map(|i| {
-                let r = &records[matched[i]?];
-                if r.cell == u32::MAX {
-                    return None;
-                }
-                if let Some(k) = held[i] {
-                    if previous[k].is_some() {
-                        return previous[k].clone();
-                    }
-                }
-                body_weights(mesh, scheme, &w.templates[b.template[i] as usize].clump, &b.position[i], &b.orientation[i], r.cell as usize)
-            })
-            .collect();
+        weights.par_iter_mut().enumerate().with_min_len(16).for_each(|(i, wt)| {
+            let Some(r) = record(i) else {
+                *wt = None;
+                return;
+            };
+            if r.cell == u32::MAX {
+                *wt = None;
+            } else if wt.is_none() {
+                *wt = body_weights(mesh, scheme, &w.templates[b.template[i] as usize].clump, &b.position[i], &b.orientation[i], r.cell as usize);
+            }
+        });
         // Deposited in body order: independent of the thread count.
         for (i, wt) in weights.iter().enumerate() {
-            let (Some(wt), Some(j)) = (wt, matched[i]) else { continue };
-            let ex = &records[j].exchange;
-            self.sources.deposit(wt, ex, &self.cell_velocity);
-            self.coupled_force_sum += records[j].coupled_force;
+            let (Some(wt), Some(r)) = (wt, record(i)) else { continue };
+            let mut ex = r.exchange;
+            // The implicit virtual-mass force -m_a dv/dt (issue 4): the pipeline integrates
+            // (m + m_a) dv/dt = F, so dv/dt = F m/(m + m_a) / m, the force it left on the body
+            // divided by m. Its reaction goes to the fluid with the explicit part's, so the
+            // fluid gets minus the whole m_a (Du_f/Dt - dv/dt) (docs/coupling.md).
+            let implicit = if r.added_mass > 0.0 { -r.added_mass / b.inertia[b.template[i] as usize].mass * b.force[i] } else { Vec3::zeros() };
+            ex.other_force += implicit;
+            self.sources.deposit(wt, &ex, &self.cell_velocity);
+            self.coupled_force_sum += r.coupled_force + implicit;
+            self.added_mass_force_sum += implicit;
             if last {
                 for &(c, f) in &wt.cells {
                     self.solid[c as usize] += f * ex.volume;
@@ -199,7 +240,27 @@ impl DemEngine {
         }
         self.sources.end_sub_step();
         self.weight_ids.clone_from(&self.run.world.bodies.ids);
-        self.weights = weights;
+        self.spare_weights = std::mem::replace(&mut self.weights, weights);
+    }
+
+    /// Weights of every body at its current position before the first sub-step of a fluid
+    /// step with `weightUpdate fluidStep`, when none are held from the previous step (the first
+    /// step, or after a restart): the same weights the previous step's last sub-step gave (its
+    /// cells located afresh: `locate` and `locate_from` agree), so a restart stays bit-exact.
+    fn prime_weights(&mut self) {
+        let w = &self.run.world;
+        let b = &w.bodies;
+        let mesh = &*self.run.mesh;
+        let scheme = self.coupling.void_fraction;
+        self.weights = (0..b.len())
+            .into_par_iter()
+            .with_min_len(16)
+            .map(|i| {
+                let cell = mesh.locate(&b.position[i])?;
+                body_weights(mesh, scheme, &w.templates[b.template[i] as usize].clump, &b.position[i], &b.orientation[i], cell)
+            })
+            .collect();
+        self.weight_ids.clone_from(&b.ids);
     }
 
     /// One log line per fluid step with both balances of the fields just returned (issue 6
@@ -236,17 +297,15 @@ impl DemEngine {
     }
 }
 
-/// For each id of `ids` (ascending), its index in `known` (ascending), by one merge walk.
-fn match_sorted(ids: &[u64], known: &[u64]) -> Vec<Option<usize>> {
-    let mut j = 0;
-    ids.iter()
-        .map(|&id| {
-            while j < known.len() && known[j] < id {
-                j += 1;
-            }
-            (j < known.len() && known[j] == id).then_some(j)
-        })
-        .collect()
+/// For each id of `ids` (ascending), its index in `known` (ascending), by one merge walk,
+/// into `out` (cleared; its allocation reused).
+fn match_into(ids: &[u64], known: impl Iterator<Item = u64>, out: &mut Vec<Option<usize>>) {
+    let mut known = known.enumerate().peekable();
+    out.clear();
+    out.extend(ids.iter().map(|&id| {
+        while known.next_if(|&(_, k)| k < id).is_some() {}
+        known.next_if(|&(_, k)| k == id).map(|(j, _)| j)
+    }));
 }
 
 /// Cell weights of a body (clump `clump` at `x` with orientation `q`) whose centre is in
@@ -293,8 +352,13 @@ impl CoupledEngine for DemEngine {
         }
         self.sources.clear();
         self.coupled_force_sum = Vec3::zeros();
-        self.weight_ids.clear();
-        self.weights.clear();
+        self.added_mass_force_sum = Vec3::zeros();
+        if self.coupling.weight_update != ForceUpdate::FluidStep {
+            self.weight_ids.clear();
+            self.weights.clear();
+        } else if self.weights.is_empty() && !self.run.world.bodies.is_empty() {
+            self.prime_weights();
+        }
         self.last_sub_steps = n;
         self.solid.iter_mut().for_each(|s| *s = 0.0);
         for k in 0..n {
