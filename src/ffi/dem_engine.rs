@@ -309,14 +309,20 @@ fn match_into(ids: &[u64], known: impl Iterator<Item = u64>, out: &mut Vec<Optio
 }
 
 /// Cell weights of a body (clump `clump` at `x` with orientation `q`) whose centre is in
-/// `cell`: each sub-sphere located from that cell.
+/// `cell`: each sub-sphere located from that cell, once (`CellWeights::of_body` walks its
+/// spheres twice: the total r³, then the weights).
 fn body_weights(mesh: &Mesh, scheme: VolumeScheme, clump: &crate::particles::ClumpTemplate, x: &Vec3, q: &crate::math::Quat, cell: usize) -> Option<CellWeights> {
     let r = q.to_rotation_matrix();
-    let spheres = clump.centres.iter().zip(&clump.radii).map(move |(l, &radius)| {
-        let c = x + r * l;
-        (c, radius, mesh.locate_near(&c, cell))
-    });
-    CellWeights::of_body(mesh, scheme, spheres)
+    let spheres: Vec<(Vec3, f64, Option<usize>)> = clump
+        .centres
+        .iter()
+        .zip(&clump.radii)
+        .map(|(l, &radius)| {
+            let c = x + r * l;
+            (c, radius, mesh.locate_near(&c, cell))
+        })
+        .collect();
+    CellWeights::of_body(mesh, scheme, spheres.iter().copied())
 }
 
 impl CoupledEngine for DemEngine {
