@@ -213,3 +213,41 @@ fn coupled_keys_defaults_and_refusals() {
     let e = erodem::ffi::select_engine(case.path()).err().expect("uniform refused");
     assert_eq!(erodem::ffi::FfiError::from(e).code(), erodem::ffi::sys::erodem_result::ERODEM_ERR_CASE);
 }
+
+/// `weightUpdate fluidStep` holds each body's cell weights from the start of the fluid step
+/// (the previous step's last sub-step); a restarted engine recomputes them from the restored
+/// positions with freshly located cells. On one thread, M + 1 steps straight equal M steps,
+/// write, restart, 1 step: the returned alpha_f, K_sl and S_exp bit for bit. Only the first
+/// step after the restart holds the recomputed weights (the fields do not act back on the
+/// particles here), so that is the step compared; weights taken at its first sub-step
+/// instead (30 µm further on) change K_sl and S_exp.
+#[test]
+fn held_weights_survive_a_restart() {
+    let Some(foam) = common::openfoam("held_weights_survive_a_restart") else { return };
+    let (case, flow) = solved_elbow(&foam, 20);
+    let dir = case.path();
+    write_dem_properties(dir, &format!("coupling {{ subSteps 10; weightUpdate fluidStep; voidFraction divided; }}\n{SHAPE}{}", particles(12)));
+    let (m, dt, t0) = (3usize, 1e-4, 20.0);
+    let drive = |e: &mut erodem::ffi::DemEngine, from: usize, to: usize| {
+        let mut out = CouplingFields::new(flow.n);
+        for k in from..to {
+            e.step(&flow.state(t0 + k as f64 * dt, dt), &mut out).unwrap_or_else(|err| panic!("{err}"));
+        }
+        out
+    };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    pool.install(|| {
+        let mut whole = engine(dir, flow.n);
+        let out_whole = drive(&mut whole, 0, m + 1);
+        let mut first = engine(dir, flow.n);
+        drive(&mut first, 0, m);
+        first.write("20.0003").unwrap();
+        drop(first);
+        let mut second = engine(dir, flow.n);
+        second.restart("20.0003").unwrap_or_else(|e| panic!("{e}"));
+        let out_second = drive(&mut second, m, m + 1);
+        assert!(out_whole.ksl.iter().any(|&k| k > 0.0));
+        assert_eq!(out_whole, out_second, "alpha, Ksl, Sexp of the last step");
+        assert_eq!(whole.mean_coupled_force(), second.mean_coupled_force());
+    });
+}
