@@ -13,25 +13,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-use common::elbow_flow::{write_dem_properties, SHAPE};
-
-/// Clumps in the bend at bend angles 30°..60°, 13 mm off the centreline towards the outer wall
-/// (2.9 mm from it), flying outwards at 5 m/s and along the bend at 3 m/s.
-fn bend_particles() -> String {
-    let r_bend = 4.0 * 0.034;
-    let mut s = String::from("initialParticles\n(\n");
-    for (k, deg) in (30..=60).step_by(5).enumerate() {
-        let th = (deg as f64).to_radians();
-        let (out, along) = ([th.sin(), 0.0, -th.cos()], [th.cos(), 0.0, th.sin()]);
-        let centre = [r_bend * th.sin(), 0.0, r_bend - r_bend * th.cos()];
-        let y = if k % 2 == 0 { 0.003 } else { -0.003 };
-        let p: Vec<f64> = (0..3).map(|i| centre[i] + 0.013 * out[i]).collect();
-        let v: Vec<f64> = (0..3).map(|i| 5.0 * out[i] + 3.0 * along[i]).collect();
-        s.push_str(&format!("    {{ position ({} {y} {}); velocity ({} 0 {}); axis (0 1 0); }}\n", p[0], p[2], v[0], v[2]));
-    }
-    s.push_str(");\n");
-    s
-}
+use common::elbow_flow::{bend_particles, bend_values, write_dem_properties, SHAPE};
 
 /// Runs `solver` in `case`; panics with the log on failure. Returns the log.
 fn run_solver(solver: &Path, case: &Path) -> String {
@@ -39,16 +21,6 @@ fn run_solver(solver: &Path, case: &Path) -> String {
     let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     assert!(out.status.success(), "demPimpleFoam failed:\n{log}");
     log
-}
-
-/// Sum and finiteness of the `bend` values of an erosion field file.
-fn bend_values(path: &Path) -> Vec<f64> {
-    let f = erodem::foam::read_field::<f64>(path).unwrap();
-    let bend = f.patch("bend").expect("bend patch entry");
-    match bend.value.as_ref().expect("bend value") {
-        erodem::foam::FieldData::Nonuniform(v) => v.clone(),
-        erodem::foam::FieldData::Uniform(v) => vec![*v],
-    }
 }
 
 #[test]

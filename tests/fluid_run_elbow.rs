@@ -8,36 +8,9 @@
 
 mod common;
 
-use std::path::Path;
 use std::process::Command;
 
-use common::elbow_flow::{write_dem_properties, SHAPE};
-
-/// As tests/coupled_engine.rs: clumps at bend angles 30°..60°, 13 mm off the centreline
-/// towards the outer wall, flying outwards at 5 m/s and along the bend at 3 m/s.
-fn bend_particles() -> String {
-    let r_bend = 4.0 * 0.034;
-    let mut s = String::from("initialParticles\n(\n");
-    for (k, deg) in (30..=60).step_by(5).enumerate() {
-        let th = (deg as f64).to_radians();
-        let (out, along) = ([th.sin(), 0.0, -th.cos()], [th.cos(), 0.0, th.sin()]);
-        let centre = [r_bend * th.sin(), 0.0, r_bend - r_bend * th.cos()];
-        let y = if k % 2 == 0 { 0.003 } else { -0.003 };
-        let p: Vec<f64> = (0..3).map(|i| centre[i] + 0.013 * out[i]).collect();
-        let v: Vec<f64> = (0..3).map(|i| 5.0 * out[i] + 3.0 * along[i]).collect();
-        s.push_str(&format!("    {{ position ({} {y} {}); velocity ({} 0 {}); axis (0 1 0); }}\n", p[0], p[2], v[0], v[2]));
-    }
-    s.push_str(");\n");
-    s
-}
-
-fn bend_values(path: &Path) -> Vec<f64> {
-    let f = erodem::foam::read_field::<f64>(path).unwrap();
-    match f.patch("bend").expect("bend patch entry").value.as_ref().expect("bend value") {
-        erodem::foam::FieldData::Nonuniform(v) => v.clone(),
-        erodem::foam::FieldData::Uniform(v) => vec![*v],
-    }
-}
+use common::elbow_flow::{bend_particles, bend_values, write_dem_properties, SHAPE};
 
 #[test]
 fn rust_fluid_runs_clumps_into_the_bend() {
