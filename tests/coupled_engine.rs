@@ -13,7 +13,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-use common::elbow_flow::{bend_particles, bend_values, write_dem_properties, SHAPE};
+use common::elbow_flow::{bend_case, bend_values};
 
 /// Runs `solver` in `case`; panics with the log on failure. Returns the log.
 fn run_solver(solver: &Path, case: &Path) -> String {
@@ -27,25 +27,8 @@ fn run_solver(solver: &Path, case: &Path) -> String {
 fn dem_pimple_foam_runs_clumps_into_the_bend() {
     let Some(foam) = common::openfoam("dem_pimple_foam_runs_clumps_into_the_bend") else { return };
     let solver = common::coupling_lib::build_coupling_lib();
-    let case = foam.elbow("coarse");
+    let case = bend_case(&foam);
     let dir = case.path();
-    common::copy_tree(&dir.join("0.orig"), &dir.join("0"));
-    // A short steady start (the transient's initial field), then the pimple switch files.
-    let switch = |mode: &str, end: &str| {
-        let status = Command::new("bash").arg("-c").arg(format!(". ./caseFunctions && write_switch {mode} {end}")).current_dir(dir).status().unwrap();
-        assert!(status.success());
-    };
-    switch("simple", "30");
-    foam.run(dir, "simpleFoam", &[]);
-    for f in ["U", "p", "k", "epsilon", "nut"] {
-        std::fs::copy(dir.join("30").join(f), dir.join("0").join(f)).unwrap();
-    }
-    std::fs::remove_dir_all(dir.join("30")).unwrap();
-    switch("pimple", "0.001");
-    let control = dir.join("system/controlDict");
-    let text = std::fs::read_to_string(&control).unwrap().replace("writeInterval   0.001;", "writeInterval   0.0005;");
-    std::fs::write(&control, text).unwrap();
-    write_dem_properties(dir, &format!("coupling {{ subSteps 20; forceUpdate subStep; voidFraction divided; }}\n{SHAPE}{}", bend_particles()));
 
     let started = Instant::now();
     let log = run_solver(&solver, dir);

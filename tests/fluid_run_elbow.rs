@@ -10,34 +10,13 @@ mod common;
 
 use std::process::Command;
 
-use common::elbow_flow::{bend_particles, bend_values, write_dem_properties, SHAPE};
+use common::elbow_flow::{bend_case, bend_values};
 
 #[test]
 fn rust_fluid_runs_clumps_into_the_bend() {
     let Some(foam) = common::openfoam("fluid_run_elbow") else { return };
-    let case = foam.elbow("coarse");
+    let case = bend_case(&foam);
     let dir = case.path();
-    common::copy_tree(&dir.join("0.orig"), &dir.join("0"));
-    let switch = |mode: &str, end: &str| {
-        let status = Command::new("bash")
-            .arg("-c")
-            .arg(format!(". ./caseFunctions && write_switch {mode} {end}"))
-            .current_dir(dir)
-            .status()
-            .unwrap();
-        assert!(status.success());
-    };
-    switch("simple", "30");
-    foam.run(dir, "simpleFoam", &[]);
-    for f in ["U", "p", "k", "epsilon", "nut"] {
-        std::fs::copy(dir.join("30").join(f), dir.join("0").join(f)).unwrap();
-    }
-    std::fs::remove_dir_all(dir.join("30")).unwrap();
-    switch("pimple", "0.001");
-    let control = dir.join("system/controlDict");
-    let text = std::fs::read_to_string(&control).unwrap().replace("writeInterval   0.001;", "writeInterval   0.0005;");
-    std::fs::write(&control, text).unwrap();
-    write_dem_properties(dir, &format!("coupling {{ subSteps 20; forceUpdate subStep; voidFraction divided; }}\n{SHAPE}{}", bend_particles()));
 
     let out = Command::new(env!("CARGO_BIN_EXE_erodem")).args(["run", dir.to_str().unwrap(), "--fluid", "rust"]).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
