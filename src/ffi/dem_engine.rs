@@ -71,8 +71,6 @@ pub struct DemEngine {
     /// Cell weights of the previous sub-step by body id (ascending), for `weightUpdate fluidStep`.
     weight_ids: Vec<u64>,
     weights: Vec<Option<CellWeights>>,
-    /// Fluid dynamic viscosity of the last step, rho nu (Pa s), for the Stokes number.
-    fluid_mu: f64,
     /// Reused buffers of `deposit`: the next weights, records matched by id, held weights
     /// matched by id.
     spare_weights: Vec<Option<CellWeights>>,
@@ -127,7 +125,6 @@ impl DemEngine {
             last_sub_steps: 0,
             weight_ids: Vec::new(),
             weights: Vec::new(),
-            fluid_mu: 0.0,
             spare_weights: Vec::new(),
             matched: Vec::new(),
             held: Vec::new(),
@@ -370,7 +367,6 @@ impl CoupledEngine for DemEngine {
         let input = FluidFieldsInput { u: fluid.u, p: fluid.p, grad_p: fluid.grad_p, curl_u: fluid.curl_u, du_dt: fluid.dudt, alpha: fluid.alpha };
         // The sampler keeps p and grad p kinematic, as OpenFOAM hands them over; mu = rho nu.
         self.fluid.update(&input, fluid.rho, fluid.rho * fluid.nu).map_err(particle)?;
-        self.fluid_mu = fluid.rho * fluid.nu;
         for (c, u) in self.cell_velocity.iter_mut().enumerate() {
             *u = Vec3::new(fluid.u[3 * c], fluid.u[3 * c + 1], fluid.u[3 * c + 2]);
         }
@@ -452,7 +448,7 @@ impl CoupledEngine for DemEngine {
         }
         let start = self.start_time.unwrap_or(self.run.world.time);
         let duration = self.run.world.time - start;
-        self.run.stokes_flow = self.inlet_bulk_velocity().map(|u| (u, self.fluid_mu));
+        self.run.stokes_flow = self.inlet_bulk_velocity().map(|u| (u, self.fluid.mu));
         write_erosion(&mut self.run, &self.case, time_name, duration, "erodem").map_err(particle)?;
         let dir = self.case.join(time_name).join(RESTART_DIR);
         write_state(&self.run, &dir).map_err(particle)?;
