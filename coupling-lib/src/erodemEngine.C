@@ -6,6 +6,7 @@
 #include "fvc.H"
 
 #include <chrono>
+#include <ctime>
 #include <iomanip>
 #include <sstream>
 #include <type_traits>
@@ -19,6 +20,14 @@ namespace
     double seconds(std::chrono::steady_clock::time_point since)
     {
         return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+    }
+
+    // CPU time of the calling thread [s] (POSIX CLOCK_THREAD_CPUTIME_ID)
+    double threadCpuSeconds()
+    {
+        timespec ts;
+        if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) return 0;
+        return double(ts.tv_sec) + 1e-9*double(ts.tv_nsec);
     }
 
     const double* cells(const Foam::volScalarField& f)
@@ -57,7 +66,8 @@ Foam::erodemEngine::erodemEngine(const fvMesh& mesh)
     mesh_(mesh),
     engine_(nullptr),
     alphaNext_(mesh.nCells(), 1.0),
-    fluidClock_()
+    fluidClock_(),
+    fluidCpuMark_(threadCpuSeconds())
 {
     const uint32_t loaded = erodem_abi_version();
     if (loaded != ERODEM_ABI_VERSION)
@@ -106,6 +116,7 @@ void Foam::erodemEngine::step
 )
 {
     const double fluidSeconds = fluidClock_.timeIncrement();
+    const double fluidCpu = threadCpuSeconds() - fluidCpuMark_;
     const auto fieldsStart = std::chrono::steady_clock::now();
 
     // Fluid quantities the particle forces need (kinematic, as the solver's p).
@@ -162,6 +173,7 @@ void Foam::erodemEngine::step
         << " s, particles " << figures.n_particles
         << std::fixed << std::setprecision(4)
         << ", wall s: fluid " << fluidSeconds
+        << " (cpu " << fluidCpu << ")"
         << ", DEM " << figures.dem_seconds
         << ", exchange " << exchange
         << " (" << std::setprecision(2) << (total > 0 ? 100.0*exchange/total : 0.0) << "%)"
@@ -171,6 +183,7 @@ void Foam::erodemEngine::step
     Info<< split.str().c_str() << endl;
 
     fluidClock_.timeIncrement();
+    fluidCpuMark_ = threadCpuSeconds();
 }
 
 

@@ -48,6 +48,11 @@ class erodemEngine
         //- Wall time between engine steps (the fluid step, writes) [s]
         clockTime fluidClock_;
 
+        //- CPU time of the calling (fluid) thread at the end of the last
+        //  engine step [s]: the fluid step's own CPU time, which the load of
+        //  other processes on the machine does not inflate as it does wall time
+        double fluidCpuMark_;
+
     // Private member functions
 
         //- FatalError with Rust's message unless result is ERODEM_OK

@@ -1,0 +1,1 @@
+../deflatedPCG.C
