@@ -79,17 +79,20 @@ fn elbow_case(of: &common::OpenFoam, steps: usize) -> tempfile::TempDir {
         .replace("endTime         0.01;", &format!("endTime         {end};"))
         .replace("writeInterval   0.01;", &format!("writeInterval   {end};"));
     std::fs::write(p.join("system/controlDict"), cd).unwrap();
-    let sc = std::fs::read_to_string(p.join("system/fvSchemes")).unwrap();
-    assert!(sc.contains("#include \"fvSchemes.simple\""));
-    std::fs::write(p.join("system/fvSchemes"), sc.replace("fvSchemes.simple", "fvSchemes.pimple")).unwrap();
-    let fs = std::fs::read_to_string(p.join("system/fvSolution")).unwrap();
+    of.pimple_schemes_and_solvers(p);
+    // Stock pimpleFoam without the coupling library: PCG for p (pFinal is `$p` there).
+    let path = p.join("system/fvSolution.pimple");
+    let fs = std::fs::read_to_string(&path).unwrap();
     let fs = fs
-        .replace("solver          GAMG;", "solver          PCG; preconditioner DIC;")
-        .replace("smoother        GaussSeidel;", "")
-        .replace("tolerance       1e-7;\n        relTol          0.05;", "tolerance       1e-11; maxIter 5000;\n        relTol          0;")
-        .replace("tolerance       1e-7;\n        relTol          0.1;", "tolerance       1e-12; maxIter 5000;\n        relTol          0;");
-    assert_eq!(fs.matches("maxIter 5000").count(), 2, "fvSolution layout changed");
-    std::fs::write(p.join("system/fvSolution"), fs).unwrap();
+        .replace("solver          deflatedPCG;", "solver          PCG;")
+        .replace("tolerance       1e-7;\n        relTol          0.05;", "tolerance       1e-11; maxIter 5000;\n        relTol          0;");
+    assert_eq!(fs.matches("maxIter 5000").count(), 1, "fvSolution.pimple layout changed");
+    std::fs::write(&path, fs).unwrap();
+    let path = p.join("system/fvSolution.solvers");
+    let fs = std::fs::read_to_string(&path).unwrap();
+    let fs = fs.replace("tolerance       1e-7;\n    relTol          0.1;", "tolerance       1e-12; maxIter 5000;\n    relTol          0;");
+    assert_eq!(fs.matches("maxIter 5000").count(), 1, "fvSolution.solvers layout changed");
+    std::fs::write(&path, fs).unwrap();
     case
 }
 

@@ -83,6 +83,19 @@ impl OpenFoam {
         case
     }
 
+    /// Points the elbow's committed fvSchemes and fvSolution switch files (written by
+    /// caseFunctions' `write_switch simple`) at their transient `.pimple` versions, as
+    /// `write_switch pimple` does, leaving controlDict to the caller.
+    pub fn pimple_schemes_and_solvers(&self, case: &Path) {
+        for file in ["fvSchemes", "fvSolution"] {
+            let path = case.join("system").join(file);
+            let text = std::fs::read_to_string(&path).unwrap();
+            let from = format!("#include \"{file}.simple\"");
+            assert!(text.contains(&from), "{file} is not the committed switch file");
+            std::fs::write(&path, text.replace(&from, &format!("#include \"{file}.pimple\""))).unwrap();
+        }
+    }
+
     /// Runs checkMesh in `case` and parses what it prints.
     pub fn check_mesh(&self, case: &Path) -> CheckMesh {
         CheckMesh::parse(&self.run(case, "checkMesh", &[]))
