@@ -10,7 +10,6 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 use std::time::Instant;
 
 /// Relative tolerance on each value, scaled by the largest magnitude in the file: a few ulps
@@ -139,14 +138,8 @@ fn dem_pimple_foam_stops_with_the_engines_message_when_demproperties_is_missing(
     text.push_str("\nrho             [1 -3 0 0 0 0 0] 998.2;\n");
     std::fs::write(&transport, text).unwrap();
     foam.run(case.path(), "blockMesh", &[]);
-    let out = Command::new(&solver)
-        .arg("-case")
-        .arg(case.path())
-        .env("WM_PROJECT_DIR", common::WM_PROJECT_DIR)
-        .output()
-        .unwrap();
-    let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    assert!(!out.status.success(), "demPimpleFoam ran without constant/demProperties:\n{log}");
+    let (ok, log) = foam.run_logged(&solver, case.path(), &[]);
+    assert!(!ok, "demPimpleFoam ran without constant/demProperties:\n{log}");
     assert!(log.contains("erodem_engine_new failed with ERODEM_ERR_CASE"), "{log}");
     assert!(log.contains("demProperties: not found"), "Rust's message reaches the FatalError:\n{log}");
 }
@@ -160,8 +153,7 @@ fn dem_pimple_foam_refuses_a_turbulence_model_whose_stress_it_would_drop() {
     let text = std::fs::read_to_string(&turbulence).unwrap().replace("kEpsilon;", "ShihQuadraticKE;");
     std::fs::write(&turbulence, text).unwrap();
     foam.run(case.path(), "blockMesh", &[]);
-    let out = Command::new(&solver).arg("-case").arg(case.path()).env("WM_PROJECT_DIR", common::WM_PROJECT_DIR).output().unwrap();
-    let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    assert!(!out.status.success(), "demPimpleFoam ran ShihQuadraticKE (nonlinear stress):\n{log}");
+    let (ok, log) = foam.run_logged(&solver, case.path(), &[]);
+    assert!(!ok, "demPimpleFoam ran ShihQuadraticKE (nonlinear stress):\n{log}");
     assert!(log.contains("turbulence model ShihQuadraticKE has a stress that is not linear-viscous"), "{log}");
 }

@@ -179,14 +179,8 @@ fn deflated_pcg_refuses_a_coarse_space_size_out_of_range_naming_the_key() {
     let Some(foam) = common::openfoam("deflated_pcg_refuses_a_bad_coarse_cells") else { return };
     let case = pimple_elbow(&foam);
     set_pressure_solver(case.path(), "deflatedPCG", "1e-7", "0.05", "        coarseCells     0;\n");
-    let out = Command::new("pimpleFoam")
-        .arg("-case")
-        .arg(case.path())
-        .env("WM_PROJECT_DIR", common::WM_PROJECT_DIR)
-        .output()
-        .unwrap();
-    let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    assert!(!out.status.success(), "pimpleFoam ran with coarseCells 0:\n{log}");
+    let (ok, log) = foam.run_logged("pimpleFoam", case.path(), &[]);
+    assert!(!ok, "pimpleFoam ran with coarseCells 0:\n{log}");
     assert!(log.contains("deflatedPCG for p: coarseCells 0 is outside 1..100000"), "{log}");
     assert!(log.contains("fvSolution"), "the error names the file:\n{log}");
 }

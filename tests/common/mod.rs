@@ -59,6 +59,21 @@ impl OpenFoam {
         stdout
     }
 
+    /// Runs an OpenFOAM application (a name on PATH or a path) in `case` with `args` before
+    /// `-case`, and returns whether it succeeded with its standard output and error together:
+    /// for the tests that expect a failure and read its message.
+    pub fn run_logged(&self, app: impl AsRef<std::ffi::OsStr>, case: &Path, args: &[&str]) -> (bool, String) {
+        let out = Command::new(app)
+            .args(args)
+            .arg("-case")
+            .arg(case)
+            .env("WM_PROJECT_DIR", WM_PROJECT_DIR)
+            .output()
+            .expect("start the application");
+        let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        (out.status.success(), log)
+    }
+
     /// Copies a tutorial case (path relative to [`TUTORIALS`]) into a fresh temporary folder,
     /// uncompressing any `.gz` files Debian's doc packaging compressed.
     pub fn tutorial(&self, rel: &str) -> tempfile::TempDir {
