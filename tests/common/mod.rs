@@ -38,16 +38,21 @@ pub fn openfoam(test: &str) -> Option<OpenFoam> {
 }
 
 impl OpenFoam {
-    /// Runs an OpenFOAM utility in `case`, panicking with its log if it fails.
-    /// Returns the utility's standard output.
-    pub fn run(&self, case: &Path, app: &str, args: &[&str]) -> String {
-        let out = Command::new(app)
+    /// Runs an OpenFOAM application (a name on PATH or a path) with `args` and `-case case`.
+    fn output(app: &std::ffi::OsStr, case: &Path, args: &[&str]) -> std::process::Output {
+        Command::new(app)
             .args(args)
             .arg("-case")
             .arg(case)
             .env("WM_PROJECT_DIR", WM_PROJECT_DIR)
             .output()
-            .unwrap_or_else(|e| panic!("cannot start {app}: {e}"));
+            .unwrap_or_else(|e| panic!("cannot start {}: {e}", app.to_string_lossy()))
+    }
+
+    /// Runs an OpenFOAM utility in `case`, panicking with its log if it fails.
+    /// Returns the utility's standard output.
+    pub fn run(&self, case: &Path, app: &str, args: &[&str]) -> String {
+        let out = Self::output(app.as_ref(), case, args);
         let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
         if !out.status.success() {
             panic!(
@@ -59,17 +64,11 @@ impl OpenFoam {
         stdout
     }
 
-    /// Runs an OpenFOAM application (a name on PATH or a path) in `case` with `args` before
-    /// `-case`, and returns whether it succeeded with its standard output and error together:
-    /// for the tests that expect a failure and read its message.
+    /// Runs an OpenFOAM application in `case` as [`Self::run`] does, and returns whether it
+    /// succeeded with its standard output and error together: for the tests that expect a
+    /// failure and read its message.
     pub fn run_logged(&self, app: impl AsRef<std::ffi::OsStr>, case: &Path, args: &[&str]) -> (bool, String) {
-        let out = Command::new(app)
-            .args(args)
-            .arg("-case")
-            .arg(case)
-            .env("WM_PROJECT_DIR", WM_PROJECT_DIR)
-            .output()
-            .expect("start the application");
+        let out = Self::output(app.as_ref(), case, args);
         let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
         (out.status.success(), log)
     }
