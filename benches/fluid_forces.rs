@@ -1,10 +1,13 @@
-//! Cost of the per-particle fluid forces, for each drag law: prints ns per particle.
-//! Run with `cargo bench --bench fluid_forces`. Inputs are from a seeded generator.
+//! Cost of the per-particle fluid forces, for each drag law: prints ns per particle, for
+//! `fluid_forces` (models and shape checked, drag-law shape constants evaluated at every call)
+//! and for `ShapeForces::forces` (prepared once per shape, as the DEM fluid hooks do).
+//! Run with `cargo bench --bench fluid_forces`. Inputs are from a seeded generator; alpha_f in
+//! [0.945, 0.995], so the voidage power is not the trivial alpha_f = 1.
 
 use std::hint::black_box;
 use std::time::Instant;
 
-use erodem::coupling::{fluid_forces, DragLaw, FluidSample, ForceModels, GanserK1, LiftModel, ParticleShape, ParticleState};
+use erodem::coupling::{fluid_forces, DragLaw, FluidSample, ForceModels, GanserK1, LiftModel, ParticleShape, ParticleState, ShapeForces};
 use erodem::math::vec3;
 
 /// A small linear congruential generator: reproducible inputs without a dependency.
@@ -46,19 +49,25 @@ fn main() {
         DragLaw::Ganser(GanserK1::Isometric),
         DragLaw::Ganser(GanserK1::ProjectedArea),
     ];
-    println!("fluid_forces, {n} particles, all forces on (lift Rubinow-Keller unless stated)");
+    println!("fluid_forces, {n} particles, all forces on (lift Rubinow-Keller unless stated); ns/particle: fluid_forces, ShapeForces::forces");
     for (law, lift) in laws.iter().map(|&l| (l, LiftModel::RubinowKeller)).chain([(DragLaw::HaiderLevenspiel, LiftModel::OesterleDinh)]) {
         let models = ForceModels { drag: law, lift, ..ForceModels::default() };
-        let mut best = f64::INFINITY;
-        for _ in 0..5 {
-            let start = Instant::now();
-            let mut sum = vec3(0.0, 0.0, 0.0);
-            for (fluid, state) in &inputs {
-                sum += fluid_forces(&models, black_box(fluid), &shape, black_box(state)).map(|f| f.total).unwrap_or_default();
+        let prepared = ShapeForces::new(&models, &shape).expect("valid models and shape");
+        let time = |f: &dyn Fn(&FluidSample, &ParticleState) -> erodem::math::Vec3| {
+            let mut best = f64::INFINITY;
+            for _ in 0..5 {
+                let start = Instant::now();
+                let mut sum = vec3(0.0, 0.0, 0.0);
+                for (fluid, state) in &inputs {
+                    sum += f(black_box(fluid), black_box(state));
+                }
+                black_box(sum);
+                best = best.min(start.elapsed().as_secs_f64());
             }
-            black_box(sum);
-            best = best.min(start.elapsed().as_secs_f64());
-        }
-        println!("  {:<40} {:6.1} ns/particle", format!("{law:?} + {lift:?}"), best / n as f64 * 1e9);
+            best / n as f64 * 1e9
+        };
+        let one_shot = time(&|fluid, state| fluid_forces(&models, fluid, &shape, state).map(|f| f.total).unwrap_or_default());
+        let shaped = time(&|fluid, state| prepared.forces(fluid, state).map(|f| f.total).unwrap_or_default());
+        println!("  {:<40} {one_shot:6.1} {shaped:6.1}", format!("{law:?} + {lift:?}"));
     }
 }

@@ -5,7 +5,7 @@
 //! F_d = K w,  K = (pi/8) mu d_v (C_D Re) alpha_f^(2-chi) / alpha_f,
 //! in which every factor is finite at w = 0 (C_D Re has a finite limit), so no 0/0 arises.
 
-use super::drag_law::DragLaw;
+use super::drag_law::{DragLaw, PreparedDrag};
 use super::error::CouplingError;
 use super::voidage::VoidageCorrection;
 use crate::math::Vec3;
@@ -50,13 +50,30 @@ pub fn drag(
     alpha_f: f64,
     w: &Vec3,
 ) -> Result<Drag, CouplingError> {
-    let re = rho * shape.d_v * alpha_f * w.norm() / mu;
-    let cd_re = law.cd_re(re, shape.phi, shape.dn_over_dv)?;
-    if law == DragLaw::None {
+    let prepared = law.prepare(shape.phi, shape.dn_over_dv)?;
+    prepared_drag(&prepared, voidage, shape.d_v, rho, mu, alpha_f, w)
+}
+
+/// [`drag`] with the law prepared for the shape ([`DragLaw::prepare`]) and its volume-equivalent
+/// diameter `d_v` (m): the same value, without the per-call shape constants.
+pub fn prepared_drag(
+    law: &PreparedDrag,
+    voidage: VoidageCorrection,
+    d_v: f64,
+    rho: f64,
+    mu: f64,
+    alpha_f: f64,
+    w: &Vec3,
+) -> Result<Drag, CouplingError> {
+    let re = rho * d_v * alpha_f * w.norm() / mu;
+    // One logarithm for the law's power of Re and the voidage exponent chi.
+    let ln_re = re.ln();
+    let cd_re = law.cd_re_ln(re, ln_re)?;
+    if law.is_none() {
         return Ok(Drag { force: Vec3::zeros(), k: 0.0, re, cd_re, chi: None });
     }
-    let v = voidage.factor(alpha_f, re);
+    let v = voidage.factor_ln(alpha_f, re, ln_re);
     let factor = v.map_or(1.0, |v| v.factor);
-    let k = PI / 8.0 * mu * shape.d_v * cd_re * factor / alpha_f;
+    let k = PI / 8.0 * mu * d_v * cd_re * factor / alpha_f;
     Ok(Drag { force: k * w, k, re, cd_re, chi: v.map(|v| v.chi) })
 }

@@ -99,18 +99,22 @@ impl DragLaw {
     ///
     /// Finite at Re = 0, where C_D itself is infinite; 0 for `none`.
     pub fn cd_re(self, re: f64, phi: f64, dn_over_dv: Option<f64>) -> Result<f64, CouplingError> {
-        if !(re.is_finite() && re >= 0.0) {
-            return Err(CouplingError::OutOfRange { quantity: "particle Reynolds number", value: re, expected: "a finite value >= 0" });
-        }
+        check_re(re)?;
+        self.prepare(phi, dn_over_dv)?.cd_re(re)
+    }
+
+    /// The law with its shape constants (Haider-Levenspiel's b1..b4, Ganser's K1, K2) evaluated
+    /// for sphericity `phi` and `dn_over_dv` (see [`DragLaw::cd_re`]), once per particle shape.
+    pub fn prepare(self, phi: f64, dn_over_dv: Option<f64>) -> Result<PreparedDrag, CouplingError> {
         unit_fraction("sphericity phi", phi)?;
         Ok(match self {
-            Self::None => 0.0,
-            Self::SchillerNaumann => schiller_naumann::cd_re(re),
-            Self::DiFelice => di_felice::cd_re(re),
-            Self::HaiderLevenspiel => haider_levenspiel::cd_re(re, phi),
+            Self::None => PreparedDrag::None,
+            Self::SchillerNaumann => PreparedDrag::SchillerNaumann,
+            Self::DiFelice => PreparedDrag::DiFelice,
+            Self::HaiderLevenspiel => PreparedDrag::HaiderLevenspiel(haider_levenspiel::coefficients(phi)),
             Self::Ganser(option) => {
                 let (k1, k2) = ganser_shape_factors(option, phi, dn_over_dv)?;
-                ganser::cd_re(re, k1, k2)
+                PreparedDrag::Ganser { k1, k2, ln_k1k2: (k1 * k2).ln() }
             }
         })
     }
@@ -127,6 +131,55 @@ impl DragLaw {
             Self::Ganser(option) => ganser_shape_factors(option, phi, dn_over_dv).map(Some),
             _ => Ok(None),
         }
+    }
+}
+
+/// Rejects a particle Reynolds number that is negative or not finite.
+fn check_re(re: f64) -> Result<(), CouplingError> {
+    if re.is_finite() && re >= 0.0 {
+        Ok(())
+    } else {
+        Err(CouplingError::OutOfRange { quantity: "particle Reynolds number", value: re, expected: "a finite value >= 0" })
+    }
+}
+
+/// A [`DragLaw`] for one particle shape: what depends only on the shape computed once
+/// ([`DragLaw::prepare`]), so the per-particle evaluation is the Reynolds-number part alone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PreparedDrag {
+    None,
+    SchillerNaumann,
+    DiFelice,
+    /// Haider-Levenspiel with its coefficients (b1, b2, b3, b4) at the shape's sphericity.
+    HaiderLevenspiel([f64; 4]),
+    /// Ganser with its shape factors and ln(K1 K2).
+    Ganser { k1: f64, k2: f64, ln_k1k2: f64 },
+}
+
+impl PreparedDrag {
+    /// C_D Re (dimensionless) at `re` >= 0 (checked); 0 for `none`. The same value as
+    /// [`DragLaw::cd_re`] with the shape this was prepared for.
+    pub fn cd_re(&self, re: f64) -> Result<f64, CouplingError> {
+        self.cd_re_ln(re, re.ln())
+    }
+
+    /// C_D Re at `re` >= 0 (checked) given `ln_re` = ln Re (-inf at Re = 0), the logarithm the
+    /// laws' powers and Di Felice's chi share (docs/fluid-forces.md "Cost").
+    #[inline]
+    pub fn cd_re_ln(&self, re: f64, ln_re: f64) -> Result<f64, CouplingError> {
+        check_re(re)?;
+        Ok(match *self {
+            Self::None => 0.0,
+            Self::SchillerNaumann => schiller_naumann::cd_re_ln(re, ln_re),
+            Self::DiFelice => di_felice::cd_re(re),
+            Self::HaiderLevenspiel(b) => haider_levenspiel::cd_re_ln(re, ln_re, &b),
+            Self::Ganser { k1, k2, ln_k1k2 } => ganser::cd_re_ln(re, ln_re, k1, k2, ln_k1k2),
+        })
+    }
+
+    /// Whether this is the `none` law (no drag).
+    pub fn is_none(&self) -> bool {
+        matches!(self, Self::None)
     }
 }
 

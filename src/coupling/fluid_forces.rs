@@ -11,7 +11,8 @@
 //! - pressure gradient F_p = -V_p grad p (grad p dynamic, Pa/m);
 //! - gravity m_p g and buoyancy -rho_f V_p g, buoyancy counted once (see `BuoyancyMode`).
 
-use super::drag_force::{drag, DragShape};
+use super::drag_force::prepared_drag;
+use super::drag_law::PreparedDrag;
 use super::error::CouplingError;
 use super::force_models::{BuoyancyMode, ForceModels};
 use super::inputs::{FluidSample, ParticleShape, ParticleState};
@@ -54,48 +55,83 @@ impl FluidForces {
 
 /// The fluid forces that `models` give on a particle of `shape` and `state` in `fluid`.
 ///
-/// Every input is range-checked first, so that bad data gives an error, not NaN.
+/// Every input is range-checked first, so that bad data gives an error, not NaN. For many
+/// particles of one shape, [`ShapeForces`] checks the models and the shape and evaluates the
+/// drag law's shape constants once: the same values, bit for bit.
 pub fn fluid_forces(
     models: &ForceModels,
     fluid: &FluidSample,
     shape: &ParticleShape,
     state: &ParticleState,
 ) -> Result<FluidForces, CouplingError> {
-    models.check()?;
-    fluid.check()?;
-    shape.check()?;
-    state.check()?;
-    let w = fluid.u - state.velocity;
-    let drag_shape = DragShape { d_v: shape.d_v, phi: shape.phi, dn_over_dv: shape.d_n.map(|d_n| d_n / shape.d_v) };
-    let d = drag(models.drag, models.voidage, &drag_shape, fluid.rho, fluid.mu, fluid.alpha_f, &w)?;
+    ShapeForces::new(models, shape)?.forces(fluid, state)
+}
 
-    let omega_rel = 0.5 * fluid.curl_u - state.angular_velocity;
-    let lift = lift_force(models.lift, shape.d_v, fluid.rho, fluid.mu, &omega_rel, &w);
+/// The force models applied to one particle shape, checked and with the drag law's shape
+/// constants evaluated ([`crate::coupling::DragLaw::prepare`]): built once per shape, used for
+/// every particle of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShapeForces {
+    models: ForceModels,
+    shape: ParticleShape,
+    drag: PreparedDrag,
+}
 
-    let fluid_mass = fluid.rho * shape.volume;
-    let (virtual_mass, added_mass) = if models.virtual_mass {
-        let m_a = models.c_vm * fluid_mass;
-        (m_a * fluid.du_dt, m_a)
-    } else {
-        (Vec3::zeros(), 0.0)
-    };
-    let pressure = if models.pressure_gradient { -shape.volume * fluid.grad_p } else { Vec3::zeros() };
-    let buoyancy = match models.buoyancy {
-        BuoyancyMode::Explicit => -fluid_mass * models.g,
-        BuoyancyMode::InPressureGradient | BuoyancyMode::None => Vec3::zeros(),
-    };
-    let gravity = if models.gravity { state.mass * models.g } else { Vec3::zeros() };
-    let total = d.force + lift + virtual_mass + pressure + buoyancy + gravity;
-    Ok(FluidForces {
-        drag: d.force,
-        lift,
-        virtual_mass,
-        pressure,
-        buoyancy,
-        gravity,
-        total,
-        drag_coefficient: d.k,
-        added_mass,
-        re_p: d.re,
-    })
+impl ShapeForces {
+    /// Checks `models` and `shape` and prepares the drag law for the shape.
+    pub fn new(models: &ForceModels, shape: &ParticleShape) -> Result<Self, CouplingError> {
+        models.check()?;
+        shape.check()?;
+        let drag = models.drag.prepare(shape.phi, shape.d_n.map(|d_n| d_n / shape.d_v))?;
+        Ok(Self { models: *models, shape: *shape, drag })
+    }
+
+    /// The shape these forces are for.
+    pub fn shape(&self) -> &ParticleShape {
+        &self.shape
+    }
+
+    /// The models these forces apply.
+    pub fn models(&self) -> &ForceModels {
+        &self.models
+    }
+
+    /// The fluid forces on a particle of this shape in `state` in `fluid` (both checked).
+    pub fn forces(&self, fluid: &FluidSample, state: &ParticleState) -> Result<FluidForces, CouplingError> {
+        let (models, shape) = (&self.models, &self.shape);
+        fluid.check()?;
+        state.check()?;
+        let w = fluid.u - state.velocity;
+        let d = prepared_drag(&self.drag, models.voidage, shape.d_v, fluid.rho, fluid.mu, fluid.alpha_f, &w)?;
+
+        let omega_rel = 0.5 * fluid.curl_u - state.angular_velocity;
+        let lift = lift_force(models.lift, shape.d_v, fluid.rho, fluid.mu, &omega_rel, &w);
+
+        let fluid_mass = fluid.rho * shape.volume;
+        let (virtual_mass, added_mass) = if models.virtual_mass {
+            let m_a = models.c_vm * fluid_mass;
+            (m_a * fluid.du_dt, m_a)
+        } else {
+            (Vec3::zeros(), 0.0)
+        };
+        let pressure = if models.pressure_gradient { -shape.volume * fluid.grad_p } else { Vec3::zeros() };
+        let buoyancy = match models.buoyancy {
+            BuoyancyMode::Explicit => -fluid_mass * models.g,
+            BuoyancyMode::InPressureGradient | BuoyancyMode::None => Vec3::zeros(),
+        };
+        let gravity = if models.gravity { state.mass * models.g } else { Vec3::zeros() };
+        let total = d.force + lift + virtual_mass + pressure + buoyancy + gravity;
+        Ok(FluidForces {
+            drag: d.force,
+            lift,
+            virtual_mass,
+            pressure,
+            buoyancy,
+            gravity,
+            total,
+            drag_coefficient: d.k,
+            added_mass,
+            re_p: d.re,
+        })
+    }
 }

@@ -22,8 +22,16 @@ pub fn k2(phi: f64) -> f64 {
 
 /// C_D Re (dimensionless) at Re >= 0 for shape factors `k1`, `k2`; finite at Re = 0 (24/K1).
 pub fn cd_re(re: f64, k1: f64, k2: f64) -> f64 {
+    cd_re_ln(re, re.ln(), k1, k2, (k1 * k2).ln())
+}
+
+/// C_D Re at Re >= 0 given `ln_re` = ln Re (-inf at Re = 0) and `ln_k1k2` = ln(K1 K2): the
+/// power r^0.6567 of r = Re K1 K2 is taken as exp(0.6567 (ln Re + ln K1 K2)), ln Re being
+/// shared with Di Felice's chi (docs/fluid-forces.md "Cost").
+#[inline]
+pub fn cd_re_ln(re: f64, ln_re: f64, k1: f64, k2: f64, ln_k1k2: f64) -> f64 {
     let r = re * k1 * k2;
     // K2 [24/(K1 K2) (1 + 0.1118 r^0.6567) + 0.4305 Re r/(r + 3305)], the last term being
     // Re times 0.4305/(1 + 3305/r) written so that it is 0, not 0/0, at Re = 0.
-    k2 * (24.0 / (k1 * k2) * (1.0 + 0.1118 * r.powf(0.6567)) + 0.4305 * re * r / (r + 3305.0))
+    k2 * (24.0 / (k1 * k2) * (1.0 + 0.1118 * (0.6567 * (ln_re + ln_k1k2)).exp()) + 0.4305 * re * r / (r + 3305.0))
 }

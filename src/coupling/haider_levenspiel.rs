@@ -18,6 +18,14 @@ pub fn coefficients(phi: f64) -> [f64; 4] {
 
 /// C_D Re (dimensionless) at Re >= 0 and sphericity `phi`; finite at Re = 0 (24).
 pub fn cd_re(re: f64, phi: f64) -> f64 {
-    let [b1, b2, b3, b4] = coefficients(phi);
-    24.0 * (1.0 + b1 * re.powf(b2)) + b3 * re * re / (b4 + re)
+    cd_re_ln(re, re.ln(), &coefficients(phi))
+}
+
+/// C_D Re at Re >= 0 given `ln_re` = ln Re (-inf at Re = 0) and the [`coefficients`] `b`:
+/// Re^b2 is taken as exp(b2 ln Re), ln Re being shared with Di Felice's chi (docs/fluid-forces.md
+/// "Cost": within 5e-15 relative of `powf` up to Re = 1e6).
+#[inline]
+pub fn cd_re_ln(re: f64, ln_re: f64, b: &[f64; 4]) -> f64 {
+    let [b1, b2, b3, b4] = *b;
+    24.0 * (1.0 + b1 * (b2 * ln_re).exp()) + b3 * re * re / (b4 + re)
 }

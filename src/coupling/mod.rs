@@ -24,10 +24,10 @@ pub mod stokes;
 pub mod void_fraction;
 pub mod voidage;
 
-pub use drag_force::{drag, Drag, DragShape};
-pub use drag_law::{DragLaw, GanserK1};
+pub use drag_force::{drag, prepared_drag, Drag, DragShape};
+pub use drag_law::{DragLaw, GanserK1, PreparedDrag};
 pub use error::CouplingError;
-pub use fluid_forces::{fluid_forces, FluidForces};
+pub use fluid_forces::{fluid_forces, FluidForces, ShapeForces};
 pub use force_models::{BuoyancyMode, ForceModels};
 pub use inputs::{FluidSample, ParticleShape, ParticleState};
 pub use lift::{lift_force, oesterle_dinh_cl, LiftModel};

@@ -9,8 +9,15 @@ pub const NEWTON_RE: f64 = 1000.0;
 
 /// C_D Re (dimensionless) at Re >= 0; finite at Re = 0 (the Stokes limit 24).
 pub fn cd_re(re: f64) -> f64 {
+    cd_re_ln(re, re.ln())
+}
+
+/// C_D Re at Re >= 0 given `ln_re` = ln Re (-inf at Re = 0): Re^0.687 as exp(0.687 ln Re), ln Re
+/// being shared with Di Felice's chi (docs/fluid-forces.md "Cost").
+#[inline]
+pub fn cd_re_ln(re: f64, ln_re: f64) -> f64 {
     if re < NEWTON_RE {
-        24.0 * (1.0 + 0.15 * re.powf(0.687))
+        24.0 * (1.0 + 0.15 * (0.687 * ln_re).exp())
     } else {
         0.44 * re
     }

@@ -36,11 +36,18 @@ impl VoidageCorrection {
     /// The voidage factor alpha_f^(2-chi) and chi at `alpha_f` in (0, 1] and Re_p >= 0, or
     /// `None` when the correction is off.
     pub fn factor(self, alpha_f: f64, re: f64) -> Option<VoidageFactor> {
+        self.factor_ln(alpha_f, re, re.ln())
+    }
+
+    /// [`Self::factor`] given `ln_re` = ln Re_p; alpha_f^(2-chi) is taken as
+    /// exp((2-chi) ln alpha_f) (exactly 1 at alpha_f = 1; docs/fluid-forces.md "Cost").
+    #[inline]
+    pub fn factor_ln(self, alpha_f: f64, re: f64, ln_re: f64) -> Option<VoidageFactor> {
         match self {
             Self::Off => None,
             Self::DiFelice => {
-                let chi = di_felice::chi(re);
-                Some(VoidageFactor { chi, factor: alpha_f.powf(2.0 - chi) })
+                let chi = di_felice::chi_ln(re, ln_re);
+                Some(VoidageFactor { chi, factor: ((2.0 - chi) * alpha_f.ln()).exp() })
             }
         }
     }

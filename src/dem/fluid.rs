@@ -9,7 +9,7 @@
 use rayon::prelude::*;
 
 use super::DemError;
-use crate::coupling::{fluid_forces, FluidSample, ForceModels, ParticleShape, ParticleState};
+use crate::coupling::{CouplingError, FluidForces, FluidSample, ForceModels, ParticleShape, ParticleState, ShapeForces};
 use crate::math::Vec3;
 use crate::particles::BodySet;
 
@@ -41,6 +41,39 @@ pub trait BodyForces: Send {
     fn velocity_at(&self, p: &Vec3) -> Option<Vec3>;
 }
 
+/// Per template, the force models prepared for its fluid-force shape ([`ShapeForces`]: models
+/// and shape checked, drag-law shape constants evaluated), rebuilt only when the models or the
+/// shapes handed to `add_forces` change.
+#[derive(Debug, Clone, Default)]
+pub struct PreparedShapes {
+    forces: Vec<ShapeForces>,
+}
+
+impl PreparedShapes {
+    /// Prepares `models` for every shape of `shapes` unless that is what is held.
+    pub fn update(&mut self, models: &ForceModels, shapes: &[ParticleShape]) -> Result<(), CouplingError> {
+        let held = self.forces.len() == shapes.len() && self.forces.iter().zip(shapes).all(|(f, s)| f.shape() == s && f.models() == models);
+        if !held {
+            self.forces = shapes.iter().map(|s| ShapeForces::new(models, s)).collect::<Result<_, _>>()?;
+        }
+        Ok(())
+    }
+
+    /// The prepared forces, by template (after [`Self::update`]).
+    pub fn forces(&self) -> &[ShapeForces] {
+        &self.forces
+    }
+}
+
+/// The fluid forces on body `i` of `bodies` in `fluid`, with `prepared[k]` the forces of its
+/// template k ([`PreparedShapes::forces`]): the per-body evaluation every fluid hook shares.
+#[inline]
+pub fn body_fluid_forces(prepared: &[ShapeForces], bodies: &BodySet, i: usize, fluid: &FluidSample) -> Result<FluidForces, CouplingError> {
+    let k = bodies.template[i] as usize;
+    let state = ParticleState { mass: bodies.inertia[k].mass, velocity: bodies.velocity[i], angular_velocity: bodies.angular_velocity_world(i) };
+    prepared[k].forces(fluid, &state)
+}
+
 /// No fluid: nothing is added.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct NoFluid;
@@ -63,6 +96,7 @@ pub struct UniformFluid {
     pub sample: FluidSample,
     pub models: ForceModels,
     drag: Vec<f64>,
+    prepared: PreparedShapes,
 }
 
 impl UniformFluid {
@@ -73,7 +107,7 @@ impl UniformFluid {
         sample.check()?;
         let models = ForceModels { gravity: false, ..models };
         models.check()?;
-        Ok(Self { sample, models, drag: Vec::new() })
+        Ok(Self { sample, models, drag: Vec::new(), prepared: PreparedShapes::default() })
     }
 }
 
@@ -88,7 +122,8 @@ impl BodyForces for UniformFluid {
     ) -> Result<FluidStepSums, DemError> {
         let n = bodies.len();
         self.drag.resize(n, 0.0);
-        let (models, sample) = (&self.models, &self.sample);
+        self.prepared.update(&self.models, shapes)?;
+        let (prepared, sample) = (self.prepared.forces(), &self.sample);
         force
             .par_iter_mut()
             .zip(added_mass.par_iter_mut())
@@ -96,17 +131,11 @@ impl BodyForces for UniformFluid {
             .enumerate()
             .with_min_len(256)
             .try_for_each(|(i, ((f, ma), drag))| {
-                let k = bodies.template[i] as usize;
-                let state = ParticleState {
-                    mass: bodies.inertia[k].mass,
-                    velocity: bodies.velocity[i],
-                    angular_velocity: bodies.angular_velocity_world(i),
-                };
-                let ff = fluid_forces(models, sample, &shapes[k], &state)?;
+                let ff = body_fluid_forces(prepared, bodies, i, sample)?;
                 *f += ff.total;
                 *ma = ff.added_mass;
                 *drag = ff.drag.norm();
-                Ok::<(), crate::coupling::CouplingError>(())
+                Ok::<(), CouplingError>(())
             })?;
         // Summed in body order: independent of the thread count.
         Ok(FluidStepSums { drag_magnitude: self.drag.iter().sum(), bodies: n })

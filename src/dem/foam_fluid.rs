@@ -19,11 +19,11 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use super::config::ForceUpdate;
-use super::fluid::{BodyForces, FluidStepSums};
+use super::fluid::{body_fluid_forces, BodyForces, FluidStepSums, PreparedShapes};
 use super::DemError;
 use crate::coupling::sampling::{FluidFields, FluidFieldsInput};
 use crate::coupling::source::BodyExchange;
-use crate::coupling::{fluid_forces, ForceModels, ParticleShape, ParticleState};
+use crate::coupling::{ForceModels, ParticleShape};
 use crate::math::Vec3;
 use crate::mesh::Mesh;
 use crate::particles::BodySet;
@@ -62,6 +62,8 @@ pub struct FoamFluid {
     /// When the forces are evaluated.
     pub force_update: ForceUpdate,
     records: Vec<BodyRecord>,
+    /// `models` prepared for each template's shape.
+    prepared: PreparedShapes,
     /// Reused buffers of `add_forces`: the records being built, and the previous record of
     /// each body when matched by id.
     spare: Vec<BodyRecord>,
@@ -83,7 +85,7 @@ impl FoamFluid {
         let fields = FluidFields::new(&mesh).map_err(|e| DemError::Case(format!("fluid sampling: {e}")))?;
         let models = ForceModels { gravity: false, ..models };
         models.check()?;
-        Ok(Self { mesh, fields, models, rho: 998.2, mu: 1.003e-3, force_update, records: Vec::new(), spare: Vec::new(), previous: Vec::new(), holding: false, updated: false })
+        Ok(Self { mesh, fields, models, rho: 998.2, mu: 1.003e-3, force_update, records: Vec::new(), prepared: PreparedShapes::default(), spare: Vec::new(), previous: Vec::new(), holding: false, updated: false })
     }
 
     /// Takes the fields of a new fluid step (kinematic p and grad p, as OpenFOAM's
@@ -117,8 +119,7 @@ impl FoamFluid {
         let (id, x, v) = (bodies.ids[i], bodies.position[i], bodies.velocity[i]);
         let Some(cell) = cell else { return Ok(outside(id, shape.volume, v)) };
         let sample = self.fields.sample(cell, &x, self.rho, self.mu).map_err(|e| DemError::Case(format!("fluid sampling: {e}")))?;
-        let state = ParticleState { mass: bodies.inertia[k].mass, velocity: v, angular_velocity: bodies.angular_velocity_world(i) };
-        let ff = fluid_forces(&self.models, &sample, shape, &state)?;
+        let ff = body_fluid_forces(self.prepared.forces(), bodies, i, &sample)?;
         let exchange = BodyExchange {
             volume: shape.volume,
             drag_coefficient: ff.drag_coefficient,
@@ -172,9 +173,11 @@ impl BodyForces for FoamFluid {
             self.previous.clear();
             self.previous.extend(previous);
         }
+        self.prepared.update(&self.models, shapes)?;
         let hold = self.holding && self.force_update == ForceUpdate::FluidStep;
+        // Every slot is written below: the buffer is only resized, not refilled (an error
+        // leaves it half written, and the records are not used after one).
         let mut next = std::mem::take(&mut self.spare);
-        next.clear();
         next.resize(n, outside(0, 0.0, Vec3::zeros()));
         let this = &*self;
         next.par_iter_mut().enumerate().with_min_len(64).try_for_each(|(i, slot)| {
