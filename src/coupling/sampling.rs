@@ -166,17 +166,9 @@ impl SamplingStencil {
     }
 
     /// Least-squares gradients (per unit of the field / m) of a field of `nc` components per
-    /// cell, into `grad` (`nc` per cell), and the per-component bounds over each cell's limiter
-    /// neighbourhood into `lo` / `hi`.
-    fn gradients(
-        &self,
-        values: &[f64],
-        nc: usize,
-        grad: &mut [Vec3],
-        lo: &mut [f64],
-        hi: &mut [f64],
-        point_bounds: &mut [(f64, f64)],
-    ) {
+    /// cell and the per-component bounds over each cell's limiter neighbourhood, into `lin`
+    /// (`nc` per cell, with the cell values).
+    fn gradients(&self, values: &[f64], nc: usize, lin: &mut [Linear], point_bounds: &mut [(f64, f64)]) {
         point_bounds.par_chunks_mut(nc).enumerate().for_each(|(p, b)| {
             b.fill((f64::INFINITY, f64::NEG_INFINITY));
             for &c in self.cells_of(p) {
@@ -188,30 +180,28 @@ impl SamplingStencil {
             }
         });
         let point_bounds = &*point_bounds;
-        grad.par_chunks_mut(nc).zip(lo.par_chunks_mut(nc)).zip(hi.par_chunks_mut(nc)).enumerate().for_each(
-            |(c, ((g, lo), hi))| {
-                // One pass over each stencil for all components (the indirect loads dominate).
-                let own = &values[c * nc..(c + 1) * nc];
-                g.fill(Vec3::zeros());
-                lo.copy_from_slice(own);
-                hi.copy_from_slice(own);
-                let (a, b) = (self.ls_offsets[c] as usize, self.ls_offsets[c + 1] as usize);
-                for i in a..b {
-                    let o = self.ls_cells[i] as usize * nc;
-                    let w = self.ls_vectors[i];
-                    for k in 0..nc {
-                        g[k] += w * (values[o + k] - own[k]);
-                    }
+        lin.par_chunks_mut(nc).enumerate().for_each(|(c, l)| {
+            // One pass over each stencil for all components (the indirect loads dominate).
+            let own = &values[c * nc..(c + 1) * nc];
+            for (l, &v) in l.iter_mut().zip(own) {
+                *l = Linear { value: v, grad: Vec3::zeros(), lo: v, hi: v };
+            }
+            let (a, b) = (self.ls_offsets[c] as usize, self.ls_offsets[c + 1] as usize);
+            for i in a..b {
+                let o = self.ls_cells[i] as usize * nc;
+                let w = self.ls_vectors[i];
+                for k in 0..nc {
+                    l[k].grad += w * (values[o + k] - own[k]);
                 }
-                for &p in self.points_of(c) {
-                    let b = &point_bounds[p as usize * nc..(p as usize + 1) * nc];
-                    for k in 0..nc {
-                        lo[k] = lo[k].min(b[k].0);
-                        hi[k] = hi[k].max(b[k].1);
-                    }
+            }
+            for &p in self.points_of(c) {
+                let b = &point_bounds[p as usize * nc..(p as usize + 1) * nc];
+                for k in 0..nc {
+                    l[k].lo = l[k].lo.min(b[k].0);
+                    l[k].hi = l[k].hi.max(b[k].1);
                 }
-            },
-        );
+            }
+        });
     }
 }
 
@@ -265,14 +255,23 @@ fn point_cell_maps(mesh: &Mesh) -> (Vec<u32>, Vec<u32>, Vec<u32>, Vec<u32>) {
     (cp_offsets, cell_points, pc_offsets, point_cells)
 }
 
+/// One component of a cell field in one cell: what its limited linear reconstruction needs,
+/// side by side (one or two cache lines per sample instead of four scattered loads).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Linear {
+    value: f64,
+    grad: Vec3,
+    lo: f64,
+    hi: f64,
+}
+
 /// One cell field of `nc` components with its gradients and limiter bounds.
 #[derive(Debug, Clone)]
 pub struct CellField {
     nc: usize,
     values: Vec<f64>,
-    grad: Vec<Vec3>,
-    lo: Vec<f64>,
-    hi: Vec<f64>,
+    /// Per cell and component: value, gradient, limiter bounds.
+    lin: Vec<Linear>,
     /// Scratch: per point and component, the bounds over the point's cells.
     point_bounds: Vec<(f64, f64)>,
 }
@@ -284,9 +283,7 @@ impl CellField {
         Self {
             nc: components,
             values: vec![0.0; m],
-            grad: vec![Vec3::zeros(); m],
-            lo: vec![0.0; m],
-            hi: vec![0.0; m],
+            lin: vec![Linear::default(); m],
             point_bounds: vec![(0.0, 0.0); components * stencil.n_points()],
         }
     }
@@ -302,7 +299,7 @@ impl CellField {
             return Err(SamplingError::NonFinite { field, index, cell: index / self.nc, value: values[index] });
         }
         self.values.copy_from_slice(values);
-        stencil.gradients(&self.values, self.nc, &mut self.grad, &mut self.lo, &mut self.hi, &mut self.point_bounds);
+        stencil.gradients(&self.values, self.nc, &mut self.lin, &mut self.point_bounds);
         Ok(())
     }
 
@@ -315,22 +312,35 @@ impl CellField {
     /// Least-squares gradient of component `k` in cell `c` (field unit / m).
     #[inline]
     pub fn gradient(&self, c: usize, k: usize) -> Vec3 {
-        self.grad[c * self.nc + k]
+        self.lin[c * self.nc + k].grad
     }
 
     /// Component `k` at point `p` in cell `c`: limited linear reconstruction.
     #[inline]
     pub fn at(&self, stencil: &SamplingStencil, c: usize, k: usize, p: &Vec3) -> f64 {
-        let i = c * self.nc + k;
-        let v = self.values[i] + self.grad[i].dot(&(p - stencil.centres[c]));
-        v.clamp(self.lo[i], self.hi[i])
+        self.at_offset(c, k, &(p - stencil.centres[c]))
+    }
+
+    /// Component `k` in cell `c` at the offset `d` = p - centre_c (m) from the cell centre:
+    /// [`Self::at`] for callers that sample several fields at one point.
+    #[inline]
+    pub fn at_offset(&self, c: usize, k: usize, d: &Vec3) -> f64 {
+        let l = &self.lin[c * self.nc + k];
+        let v = l.value + l.grad.dot(d);
+        v.clamp(l.lo, l.hi)
+    }
+
+    /// A 3-component field in cell `c` at the offset `d` = p - centre_c (m).
+    #[inline]
+    pub fn vector_at_offset(&self, c: usize, d: &Vec3) -> Vec3 {
+        Vec3::new(self.at_offset(c, 0, d), self.at_offset(c, 1, d), self.at_offset(c, 2, d))
     }
 
     /// Component `k` at `p` without the limiter (the plain linear reconstruction).
     #[inline]
     pub fn at_unlimited(&self, stencil: &SamplingStencil, c: usize, k: usize, p: &Vec3) -> f64 {
-        let i = c * self.nc + k;
-        self.values[i] + self.grad[i].dot(&(p - stencil.centres[c]))
+        let l = &self.lin[c * self.nc + k];
+        l.value + l.grad.dot(&(p - stencil.centres[c]))
     }
 
     /// A 3-component field at `p` in cell `c`.
@@ -417,12 +427,14 @@ impl FluidFields {
         if cell >= s.n_cells() {
             return Err(SamplingError::CellOutOfRange { cell, n_cells: s.n_cells() });
         }
+        // The offset from the cell centre once for the 13 components.
+        let d = p - s.centres[cell];
         Ok(FluidSample {
-            u: self.u.vector_at(s, cell, p),
-            grad_p: FluidSample::kinematic_grad_p(self.grad_p.vector_at(s, cell, p), rho),
-            curl_u: self.curl_u.vector_at(s, cell, p),
-            du_dt: self.du_dt.vector_at(s, cell, p),
-            alpha_f: self.alpha.at(s, cell, 0, p),
+            u: self.u.vector_at_offset(cell, &d),
+            grad_p: FluidSample::kinematic_grad_p(self.grad_p.vector_at_offset(cell, &d), rho),
+            curl_u: self.curl_u.vector_at_offset(cell, &d),
+            du_dt: self.du_dt.vector_at_offset(cell, &d),
+            alpha_f: self.alpha.at_offset(cell, 0, &d),
             rho,
             mu,
         })
