@@ -14,7 +14,12 @@
 //! Printed per thread count: clump-sub-steps/s and the split of the wall time into the
 //! pipeline's stages (neighbour, contacts, walls, integration, sphere positions, fluid forces =
 //! sampling + force models, pipeline bookkeeping) and the engine's own (deposit: cell weights +
-//! sources + matching; the rest of the engine: fields update, finish, balances).
+//! sources + matching; the rest of the engine: fields update, finish, balances), and the process
+//! CPU time per fluid step (CLOCK_PROCESS_CPUTIME_ID: with 1 thread the figure least disturbed
+//! by other work on a shared machine, which stretches wall-clock time but not CPU time), and a
+//! checksum of the bits of the returned alpha_f, K_sl and S_exp and of the bodies' positions and
+//! velocities after the last step: two builds that print the same checksum gave bit-identical
+//! results (how a speed-up is shown not to change them).
 
 mod common;
 
@@ -112,6 +117,25 @@ fn flow(mesh: &Mesh) -> Flow {
     f
 }
 
+/// FNV-1a over the bits of `values`.
+fn checksum<'a>(values: impl Iterator<Item = &'a f64>, mut h: u64) -> u64 {
+    for v in values {
+        for b in v.to_bits().to_le_bytes() {
+            h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    h
+}
+
+/// CPU time of this process (s), all threads.
+fn cpu_seconds() -> f64 {
+    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes one timespec through a valid pointer.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_PROCESS_CPUTIME_ID)");
+    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+}
+
 fn pool(threads: usize) -> rayon::ThreadPool {
     rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
 }
@@ -148,11 +172,15 @@ fn main() {
                 e.step(&state(0.0), &mut out).unwrap();
                 let before = e.run().world.stats.seconds;
                 let deposit0 = e.deposit_seconds();
-                let t0 = Instant::now();
+                let (t0, cpu0) = (Instant::now(), cpu_seconds());
                 for k in 1..=steps {
                     e.step(&state(k as f64 * dt), &mut out).unwrap();
                 }
                 let wall = t0.elapsed().as_secs_f64();
+                let cpu = cpu_seconds() - cpu0;
+                let b = &e.run().world.bodies;
+                let mut h = checksum(out.alpha.iter().chain(&out.ksl).chain(&out.sexp), 0xcbf2_9ce4_8422_2325);
+                h = checksum(b.position.iter().chain(&b.velocity).flat_map(|v| v.iter()), h);
                 let s = e.run().world.stats.seconds;
                 let bodies = e.run().world.bodies.len();
                 let split = |a: f64, b: f64| (a - b) / wall * 100.0;
@@ -160,11 +188,12 @@ fn main() {
                 let deposit = e.deposit_seconds() - deposit0;
                 let clump_steps = (bodies * sub_steps * steps) as f64;
                 println!(
-                    "{n} clumps ({bodies} at the end), {threads} thread(s): {:.3e} clump-sub-steps/s ({:.3e} per core), {:.3} s per sub-step x 500 = {:.3} s per fluid step of 5e-4 s; time split %: neighbour {:.0}, particle contacts {:.0}, walls {:.0}, integration {:.0}, sphere positions {:.0}, fluid forces {:.0}, pipeline other {:.0}, deposit {:.0}, engine other {:.0}",
+                    "{n} clumps ({bodies} at the end), {threads} thread(s): {:.3e} clump-sub-steps/s ({:.3e} per core), {:.3} s per sub-step x 500 = {:.3} s per fluid step of 5e-4 s (CPU {:.3} s); time split %: neighbour {:.0}, particle contacts {:.0}, walls {:.0}, integration {:.0}, sphere positions {:.0}, fluid forces {:.0}, pipeline other {:.0}, deposit {:.0}, engine other {:.0}; checksum {h:016x}",
                     clump_steps / wall,
                     clump_steps / wall / threads as f64,
                     wall / (sub_steps * steps) as f64,
                     wall / (sub_steps * steps) as f64 * 500.0,
+                    cpu / (sub_steps * steps) as f64 * 500.0,
                     split(s.neighbour, before.neighbour),
                     split(s.particle_contacts, before.particle_contacts),
                     split(s.wall_contacts, before.wall_contacts),
