@@ -177,7 +177,8 @@ fn names_select_laws_and_unknown_names_list_the_valid_ones() {
 /// ln Re (Re^b = exp(b ln Re), log10 Re = ln Re log10 e, alpha^(2-chi) = exp((2-chi) ln alpha);
 /// docs/fluid-forces.md "Cost"). Against `powf` / `log10` on a dense grid, Re 1e-6 to 1e6,
 /// phi 0.5 to 1, alpha 0.3 to 1, the deviation stays at a few ulps: under 1e-14 relative
-/// (measured 8.4e-16 for C_D, 7.9e-16 for the voidage factor, printed with --nocapture), far inside FORMULA_TOL.
+/// (measured 8.4e-16 for C_D, 7.9e-16 for the voidage factor, printed with --nocapture), far
+/// inside FORMULA_TOL.
 #[test]
 fn shared_logarithm_stays_at_round_off_of_powf() {
     const SHARED_TOL: f64 = 1e-14;

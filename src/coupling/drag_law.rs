@@ -147,8 +147,11 @@ fn check_re(re: f64) -> Result<(), CouplingError> {
 /// ([`DragLaw::prepare`]), so the per-particle evaluation is the Reynolds-number part alone.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PreparedDrag {
+    /// No drag.
     None,
+    /// Schiller-Naumann (no shape constants).
     SchillerNaumann,
+    /// Di Felice (no shape constants).
     DiFelice,
     /// Haider-Levenspiel with its coefficients (b1, b2, b3, b4) at the shape's sphericity.
     HaiderLevenspiel([f64; 4]),
