@@ -15,6 +15,9 @@
 //!   phase right after loading, for a quick or profiled run);
 //! - `ERODEM_BENCH_ONLY` = comma list of `8000`, `32000`, `dilute` (default all);
 //! - `ERODEM_BENCH_THREADS` = comma list of thread counts (default `1,2`);
+//! - `ERODEM_BENCH_PHASES` = comma list of `loading`, `settled` (default both): a left-out
+//!   phase is not timed (for profiling one phase; the settled bed then needs `ERODEM_BENCH_BED`
+//!   or the settling steps);
 //! - `ERODEM_BENCH_BED` = a file prefix for profiling: the settled bed of each deck is written to
 //!   `PREFIX-N.txt` (N = sphere count) when missing, and read instead of loading and settling
 //!   when present (histories are not stored: the first steps rebuild them).
@@ -93,11 +96,13 @@ fn time_steps(label: &str, run: &mut DemRun, steps: usize, threads: usize, spher
     }
     let wall = t0.elapsed().as_secs_f64();
     let cpu = cpu_time() - c0;
+    let candidates = run.world.contacts.candidate_pairs() as f64 / run.world.bodies.len().max(1) as f64;
+    let rebuilds = run.world.stats.rebuilds;
     let n = run.world.bodies.len();
     let s = run.world.stats.seconds;
     let split = |a: f64, b: f64| (a - b) / wall * 100.0;
     println!(
-        "{label}: {threads} thread(s), {steps} steps, {n} bodies, {wall:.1} s wall, {cpu:.1} s CPU: {:.3e} body-steps/s per core ({:.3e} sphere-steps/s per core; by CPU time {:.3e}), {:.2} contacts per body (2 pairs + walls); time split %: neighbour {:.0}, particle contacts {:.0}, walls {:.0}, integration {:.0}, sphere positions {:.0}, gravity/fluid {:.0}, other {:.0}",
+        "{label}: {threads} thread(s), {steps} steps, {n} bodies, {wall:.1} s wall, {cpu:.1} s CPU: {:.3e} body-steps/s per core ({:.3e} sphere-steps/s per core; by CPU time {:.3e}), {:.2} contacts per body (2 pairs + walls), {candidates:.2} candidate pairs per body at the end, {rebuilds} list builds so far; time split %: neighbour {:.0}, particle contacts {:.0}, walls {:.0}, integration {:.0}, sphere positions {:.0}, gravity/fluid {:.0}, other {:.0}",
         n as f64 * steps as f64 / wall / threads as f64,
         (n * spheres_per_body) as f64 * steps as f64 / wall / threads as f64,
         (n * spheres_per_body) as f64 * steps as f64 / cpu,
@@ -138,8 +143,13 @@ fn dense(label: &str, n: [usize; 3], box_mm: [f64; 3], loading_steps: usize, set
     let mut runs: Vec<(usize, DemRun)> = Vec::new();
     for t in threads() {
         let mut run = dense_run(n, box_mm);
-        pool(t).install(|| time_steps(&format!("{label} loading (first {loading_steps} steps after release)"), &mut run, loading_steps, t, 1));
+        if phase("loading") {
+            pool(t).install(|| time_steps(&format!("{label} loading (first {loading_steps} steps after release)"), &mut run, loading_steps, t, 1));
+        }
         runs.push((t, run));
+        if !phase("loading") {
+            break;
+        }
     }
     if let [(_, a), (_, b), ..] = &runs[..] {
         let same = a.world.bodies.position == b.world.bodies.position && a.world.bodies.velocity == b.world.bodies.velocity;
@@ -173,6 +183,9 @@ fn dense(label: &str, n: [usize; 3], box_mm: [f64; 3], loading_steps: usize, set
             std::fs::write(c, write_bed(&run)).unwrap();
         }
     }
+    if !phase("settled") {
+        return;
+    }
     for t in threads() {
         pool(t).install(|| time_steps(&format!("{label} settled bed"), &mut run, settled_steps, t, 1));
     }
@@ -204,6 +217,10 @@ fn read_bed(run: &mut DemRun, text: &str) {
     run.world.contacts.invalidate_lists();
     // A settled bed overlaps by design: the forces are computed before the overlap is reported.
     let _ = run.pipeline.prime(&mut run.world, &run.params, run.fluid.as_mut());
+}
+
+fn phase(name: &str) -> bool {
+    env_list("ERODEM_BENCH_PHASES", "loading,settled").iter().any(|d| d == name)
 }
 
 fn only(deck: &str) -> bool {

@@ -2,10 +2,11 @@
 //! contacts per candidate body pair, particle-wall contacts per body, forces and torques
 //! accumulated per body in a fixed order, histories carried to the next step.
 //!
-//! Determinism: each candidate body pair sums its sub-sphere contacts (in sub-sphere order) into
-//! its own slot of a buffer, in parallel; each body then gathers the slots of its pairs in
-//! ascending pair order (in parallel over bodies), and wall contacts are added sequentially in
-//! body order. No sum depends on how the work was split, so results are bit-identical whatever
+//! Determinism: each candidate body pair that touches sums its sub-sphere contacts (in
+//! sub-sphere order) into its chunk's compact list of touching pairs, in parallel; the lists are
+//! then scattered onto the bodies in ascending pair order (in parallel over fixed ranges of
+//! bodies, each range scanning all lists and keeping its own bodies), and wall contacts are added
+//! sequentially in body order. No sum depends on how the work was split, so results are bit-identical whatever
 //! the number of threads.
 
 use rayon::prelude::*;
@@ -34,16 +35,25 @@ const WALL_CHUNK: usize = 256;
 /// Candidate pairs per parallel work item (fixed, so the split never depends on the threads).
 const PAIR_CHUNK: usize = 1024;
 
-/// Sum of the sub-sphere contacts of one candidate body pair (i < j): force on i (j gets the
+/// Sum of the sub-sphere contacts of one touching body pair (i < j): force on i (j gets the
 /// opposite), torques on i and j about their centres.
 #[derive(Clone, Copy, Default)]
 struct PairSum {
     force: Vec3,
     torque_i: Vec3,
     torque_j: Vec3,
-    contacts: u32,
-    /// Some sub-sphere contact of the pair carried a history from the previous step.
-    continued: bool,
+    i: u32,
+    j: u32,
+}
+
+/// What every sub-sphere contact of one body pair shares.
+struct PairContext<'a, 'b> {
+    b: &'a BodyView<'b>,
+    i: usize,
+    j: usize,
+    c: &'a PairCoefficients,
+    m_star: f64,
+    dt: f64,
 }
 
 /// Wall contacts of a chunk of bodies: events and histories in (body, sphere) order, and one
@@ -57,10 +67,14 @@ struct WallChunk {
 }
 
 /// Particle-particle scratch of a chunk of candidate pairs, kept from step to step: the
-/// histories it produced (key order) and the lens list of sub-spheres.
+/// histories it produced (key order), the sums of its touching pairs (pair order; only those,
+/// so the scatter reads a compact list instead of one slot per candidate), how many of those
+/// began this step, and the lens list of sub-spheres.
 #[derive(Default)]
 struct PairChunk {
     hist: Vec<(PairKey, Vec3)>,
+    sums: Vec<PairSum>,
+    new_pairs: usize,
     lens: Vec<u32>,
 }
 
@@ -73,10 +87,6 @@ pub struct ContactSystem {
     wall_class: Vec<u16>,
     wall_grid: Option<WallGrid>,
     pairs: PairList,
-    /// For each body, the candidate pairs it belongs to (ascending): the gather order.
-    body_pair_start: Vec<u32>,
-    body_pair_index: Vec<u32>,
-    pair_sums: Vec<PairSum>,
     wall_lists: WallLists,
     /// Bodies with a non-empty wall candidate list, ascending.
     wall_bodies: Vec<u32>,
@@ -119,9 +129,6 @@ impl ContactSystem {
             wall_class,
             wall_grid: None,
             pairs: PairList::default(),
-            body_pair_start: Vec::new(),
-            body_pair_index: Vec::new(),
-            pair_sums: Vec::new(),
             wall_lists: WallLists::default(),
             wall_bodies: Vec::new(),
             built_at: Vec::new(),
@@ -229,26 +236,7 @@ impl ContactSystem {
             self.wall_grid = Some(WallGrid::new(&self.wall, reach * 1.25));
         }
         self.pairs = build_pair_list(b.position, b.bounding_radius, skin);
-        // Counting sort of the pairs by body: each body's pair indices come out ascending.
         let n = b.len();
-        let mut start = vec![0u32; n + 1];
-        for &(i, j) in &self.pairs.pairs {
-            start[i as usize + 1] += 1;
-            start[j as usize + 1] += 1;
-        }
-        for k in 0..n {
-            start[k + 1] += start[k];
-        }
-        let mut fill = start.clone();
-        let mut index = vec![0u32; start[n] as usize];
-        for (p, &(i, j)) in self.pairs.pairs.iter().enumerate() {
-            for body in [i as usize, j as usize] {
-                index[fill[body] as usize] = p as u32;
-                fill[body] += 1;
-            }
-        }
-        self.body_pair_start = start;
-        self.body_pair_index = index;
         if let Some(g) = &self.wall_grid {
             self.wall_lists = build_wall_lists(&self.wall, g, b.position, b.bounding_radius, skin);
         }
@@ -289,19 +277,18 @@ impl ContactSystem {
         let t1 = std::time::Instant::now();
         // Fixed-size chunks of the sorted candidate list: each chunk's contacts come out in key
         // order, so its history lookups walk a cursor instead of searching the whole table.
-        let mut sums = std::mem::take(&mut self.pair_sums);
-        // Every slot is overwritten by its pair (no clearing pass over the buffer).
-        sums.resize(self.pairs.pairs.len(), PairSum::default());
         let mut pair_chunks = std::mem::take(&mut self.pair_chunks);
         pair_chunks.resize_with(self.pairs.pairs.len().div_ceil(PAIR_CHUNK), PairChunk::default);
-        self.pairs.pairs.par_chunks(PAIR_CHUNK).zip(sums.par_chunks_mut(PAIR_CHUNK)).zip(pair_chunks.par_iter_mut()).for_each(|((chunk, out), buf)| {
+        self.pairs.pairs.par_chunks(PAIR_CHUNK).zip(pair_chunks.par_iter_mut()).for_each(|(chunk, buf)| {
             buf.hist.clear();
+            buf.sums.clear();
+            buf.new_pairs = 0;
             let mut cursor = match chunk.first() {
                 Some(&(i, j)) => self.pair_history.lower_bound(&PairKey { body_i: i, body_j: j, sphere_i: 0, sphere_j: 0 }),
                 None => 0,
             };
-            for (&(i, j), sum) in chunk.iter().zip(out.iter_mut()) {
-                self.body_pair(b, i as usize, j as usize, dt, &mut cursor, sum, buf);
+            for &(i, j) in chunk {
+                self.body_pair(b, i as usize, j as usize, dt, &mut cursor, buf);
             }
         });
         let t2 = std::time::Instant::now();
@@ -325,20 +312,23 @@ impl ContactSystem {
             });
         }
         let t3 = std::time::Instant::now();
-        // Gather per body over its pairs in ascending pair order (parallel over bodies).
-        let (pairs, starts, index) = (&self.pairs.pairs, &self.body_pair_start, &self.body_pair_index);
-        force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(k, (f, t))| {
-            for &p in &index[starts[k] as usize..starts[k + 1] as usize] {
-                let s = &sums[p as usize];
-                if s.contacts == 0 {
-                    continue;
+        // Scatter the touching pairs in ascending pair order: every body receives its pairs'
+        // contributions in that order whatever the split, so the sums do not depend on the
+        // threads. Each task owns a range of bodies and scans the whole (compact) list.
+        let per_task = n.div_ceil(rayon::current_num_threads().max(1)).max(1);
+        let chunks_ref = &pair_chunks;
+        force.par_chunks_mut(per_task).zip(torque.par_chunks_mut(per_task)).enumerate().for_each(|(c, (fs, ts))| {
+            let lo = c * per_task;
+            let len = fs.len();
+            for s in chunks_ref.iter().flat_map(|c| c.sums.iter()) {
+                let (i, j) = (s.i as usize, s.j as usize);
+                if let Some(k) = i.checked_sub(lo).filter(|&k| k < len) {
+                    fs[k] += s.force;
+                    ts[k] += s.torque_i;
                 }
-                if pairs[p as usize].0 as usize == k {
-                    *f += s.force;
-                    *t += s.torque_i;
-                } else {
-                    *f -= s.force;
-                    *t += s.torque_j;
+                if let Some(k) = j.checked_sub(lo).filter(|&k| k < len) {
+                    fs[k] -= s.force;
+                    ts[k] += s.torque_j;
                 }
             }
         });
@@ -358,13 +348,12 @@ impl ContactSystem {
             wall_seconds: (t3 - t2).as_secs_f64(),
             particle_contacts: n_pair,
             wall_contacts: n_wall,
-            new_pair_contacts: sums.iter().filter(|s| s.contacts > 0 && !s.continued).count(),
+            new_pair_contacts: pair_chunks.iter().map(|c| c.new_pairs).sum(),
             rebuilt,
         };
         // Pair results come out in key order (sorted pairs, sub-spheres ascending).
         self.pair_history.refill_from_slices(pair_chunks.iter().map(|c| &c.hist[..]));
         self.pair_chunks = pair_chunks;
-        self.pair_sums = sums;
         self.events.clear();
         for c in &wall_chunks {
             self.events.extend_from_slice(&c.events);
@@ -380,83 +369,112 @@ impl ContactSystem {
         &self.coeffs[a as usize * self.n_classes + c as usize]
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn body_pair(&self, b: &BodyView, i: usize, j: usize, dt: f64, cursor: &mut usize, sum: &mut PairSum, buf: &mut PairChunk) {
-        let PairChunk { hist, lens } = buf;
-        *sum = PairSum::default();
+    /// The contacts of candidate pair (i, j): their sum, if any, is pushed to `buf.sums`.
+    fn body_pair(&self, b: &BodyView, i: usize, j: usize, dt: f64, cursor: &mut usize, buf: &mut PairChunk) {
         let (xi, xj) = (b.position[i], b.position[j]);
         let (rbi, rbj) = (b.bounding_radius[i], b.bounding_radius[j]);
         if (xi - xj).norm_squared() >= (rbi + rbj) * (rbi + rbj) {
             return;
         }
-        let c = self.coeff(b.material[i], b.material[j]);
+        let ctx = PairContext { b, i, j, c: self.coeff(b.material[i], b.material[j]), m_star: harmonic(b.mass[i], b.mass[j]), dt };
+        let mut sum = PairSum { i: i as u32, j: j as u32, ..PairSum::default() };
+        let (mut contacts, mut continued) = (0u32, false);
+        let PairChunk { hist, sums, new_pairs, lens } = buf;
         let (si, sj) = (b.spheres(i), b.spheres(j));
-        // Multi-sphere bodies: only spheres of j inside i's bounding sphere can touch i (the lens
-        // where the bounding spheres overlap); list them once instead of testing all pairs.
-        let use_lens = sj.len() > 1;
-        lens.clear();
-        if use_lens {
-            for bb in sj.clone() {
-                let rb = b.sphere_radius[bb];
-                if (b.sphere_position[bb] - xi).norm_squared() < (rbi + rb) * (rbi + rb) {
-                    lens.push(bb as u32);
+        if si.len() == 1 && sj.len() == 1 {
+            // Two single spheres (the dense decks): one test, no lens, no sub-sphere loops.
+            let (a, bb) = (si.start, sj.start);
+            if self.sphere_contact(&ctx, a, bb, 0, 0, cursor, &mut sum, hist, &mut continued) {
+                contacts = 1;
+            }
+        } else {
+            // Multi-sphere bodies: only spheres of j inside i's bounding sphere can touch i (the
+            // lens where the bounding spheres overlap); list them once instead of testing all pairs.
+            let use_lens = sj.len() > 1;
+            lens.clear();
+            if use_lens {
+                for bb in sj.clone() {
+                    let rb = b.sphere_radius[bb];
+                    if (b.sphere_position[bb] - xi).norm_squared() < (rbi + rb) * (rbi + rb) {
+                        lens.push(bb as u32);
+                    }
                 }
             }
-        }
-        let n_lens = lens.len();
-        for a in si.clone() {
-            let (pa, ra) = (b.sphere_position[a], b.sphere_radius[a]);
-            // Only spheres of i inside j's bounding sphere can touch j.
-            if (pa - xj).norm_squared() >= (rbj + ra) * (rbj + ra) {
-                continue;
-            }
-            let count = if use_lens { n_lens } else { sj.len() };
-            // One loop over two index sources (the lens list or all of j's spheres).
-            #[allow(clippy::needless_range_loop)]
-            for k in 0..count {
-                let bb = if use_lens { lens[k] as usize } else { sj.start + k };
-                let (pb, rb) = (b.sphere_position[bb], b.sphere_radius[bb]);
-                let d = pa - pb;
-                let d2 = d.norm_squared();
-                let rs = ra + rb;
-                if d2 >= rs * rs || d2 == 0.0 {
+            let n_lens = lens.len();
+            for a in si.clone() {
+                let (pa, ra) = (b.sphere_position[a], b.sphere_radius[a]);
+                // Only spheres of i inside j's bounding sphere can touch j.
+                if (pa - xj).norm_squared() >= (rbj + ra) * (rbj + ra) {
                     continue;
                 }
-                let dist = d2.sqrt();
-                let nrm = d / dist;
-                let overlap = rs - dist;
-                // Contact point: middle of the overlap zone along the line of centres.
-                let cp = pb + nrm * (rb - 0.5 * overlap);
-                let (arm_i, arm_j) = (cp - xi, cp - xj);
-                let (wi, wj) = (b.angular_velocity[i], b.angular_velocity[j]);
-                let v_rel = (b.velocity[i] + wi.cross(&arm_i)) - (b.velocity[j] + wj.cross(&arm_j));
-                let key = PairKey { body_i: i as u32, body_j: j as u32, sphere_i: (a - si.start) as u32, sphere_j: (bb - sj.start) as u32 };
-                let old = self.pair_history.seek(cursor, &key).copied();
-                sum.continued |= old.is_some();
-                let mut disp = old.unwrap_or_else(Vec3::zeros);
-                // Per contact, not per candidate pair: most candidates do not touch.
-                let m_star = harmonic(b.mass[i], b.mass[j]);
-                let k = hertz_mindlin(
-                    c,
-                    &KernelInput {
-                        normal: nrm,
-                        overlap,
-                        r_star: harmonic(ra, rb),
-                        m_star,
-                        relative_velocity: v_rel,
-                        relative_omega: wi - wj,
-                        rolling_omega_eps: self.params.rolling_omega_eps,
-                        dt,
-                    },
-                    &mut disp,
-                );
-                hist.push((key, disp));
-                sum.force += k.force;
-                sum.torque_i += arm_i.cross(&k.force) + k.rolling_torque_per_arm * arm_i.norm();
-                sum.torque_j += arm_j.cross(&(-k.force)) - k.rolling_torque_per_arm * arm_j.norm();
-                sum.contacts += 1;
+                let count = if use_lens { n_lens } else { sj.len() };
+                // One loop over two index sources (the lens list or all of j's spheres).
+                #[allow(clippy::needless_range_loop)]
+                for k in 0..count {
+                    let bb = if use_lens { lens[k] as usize } else { sj.start + k };
+                    let (la, lb) = ((a - si.start) as u32, (bb - sj.start) as u32);
+                    if self.sphere_contact(&ctx, a, bb, la, lb, cursor, &mut sum, hist, &mut continued) {
+                        contacts += 1;
+                    }
+                }
             }
         }
+        if contacts > 0 {
+            *new_pairs += usize::from(!continued);
+            sums.push(sum);
+        }
+    }
+
+    /// Sphere `a` of body `ctx.i` against sphere `bb` of body `ctx.j` (local indices `la`, `lb`):
+    /// when they overlap, the kernel's force and torques are added to `sum`, the history to
+    /// `hist`, and true is returned.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn sphere_contact(&self, ctx: &PairContext, a: usize, bb: usize, la: u32, lb: u32, cursor: &mut usize, sum: &mut PairSum, hist: &mut Vec<(PairKey, Vec3)>, continued: &mut bool) -> bool {
+        let PairContext { b, i, j, c, m_star, dt } = *ctx;
+        let (pa, ra) = (b.sphere_position[a], b.sphere_radius[a]);
+        let (pb, rb) = (b.sphere_position[bb], b.sphere_radius[bb]);
+        let d = pa - pb;
+        let d2 = d.norm_squared();
+        let rs = ra + rb;
+        if d2 >= rs * rs || d2 == 0.0 {
+            return false;
+        }
+        let dist = d2.sqrt();
+        let nrm = d / dist;
+        let overlap = rs - dist;
+        // Contact point: middle of the overlap zone along the line of centres.
+        let cp = pb + nrm * (rb - 0.5 * overlap);
+        let (xi, xj) = (b.position[i], b.position[j]);
+        let (arm_i, arm_j) = (cp - xi, cp - xj);
+        let (wi, wj) = (b.angular_velocity[i], b.angular_velocity[j]);
+        let v_rel = (b.velocity[i] + wi.cross(&arm_i)) - (b.velocity[j] + wj.cross(&arm_j));
+        let key = PairKey { body_i: i as u32, body_j: j as u32, sphere_i: la, sphere_j: lb };
+        let old = self.pair_history.seek(cursor, &key).copied();
+        *continued |= old.is_some();
+        let mut disp = old.unwrap_or_else(Vec3::zeros);
+        let k = hertz_mindlin(
+            c,
+            &KernelInput {
+                normal: nrm,
+                overlap,
+                r_star: harmonic(ra, rb),
+                m_star,
+                relative_velocity: v_rel,
+                relative_omega: wi - wj,
+                rolling_omega_eps: self.params.rolling_omega_eps,
+                dt,
+            },
+            &mut disp,
+        );
+        hist.push((key, disp));
+        sum.force += k.force;
+        // Rolling arms |cp - x|: a sphere centred on its body's centre has them in closed form
+        // (ra - overlap/2 along the normal), which saves two square roots per contact.
+        let (len_i, len_j) = if pa == xi && pb == xj { (ra - 0.5 * overlap, rb - 0.5 * overlap) } else { (arm_i.norm(), arm_j.norm()) };
+        sum.torque_i += arm_i.cross(&k.force) + k.rolling_torque_per_arm * len_i;
+        sum.torque_j += arm_j.cross(&(-k.force)) - k.rolling_torque_per_arm * len_j;
+        true
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -630,30 +648,11 @@ impl ContactSystem {
         self.wall_history = HistoryTable::from_pairs(s.wall_history);
         self.rebuilds = s.rebuilds;
         self.events.clear();
-        self.pair_sums.clear();
         if s.built_at.is_empty() {
             self.invalidate_lists();
             return Ok(());
         }
-        // The derived gather index and wall-body list, as `rebuild` makes them.
-        let mut start = vec![0u32; n_bodies + 1];
-        for &(i, j) in &s.pairs {
-            start[i as usize + 1] += 1;
-            start[j as usize + 1] += 1;
-        }
-        for k in 0..n_bodies {
-            start[k + 1] += start[k];
-        }
-        let mut fill = start.clone();
-        let mut index = vec![0u32; start[n_bodies] as usize];
-        for (p, &(i, j)) in s.pairs.iter().enumerate() {
-            for body in [i as usize, j as usize] {
-                index[fill[body] as usize] = p as u32;
-                fill[body] += 1;
-            }
-        }
-        self.body_pair_start = start;
-        self.body_pair_index = index;
+        // The derived wall-body list, as `rebuild` makes it.
         self.pairs = PairList { pairs: s.pairs };
         self.wall_lists = WallLists { start: s.wall_list_start, triangles: s.wall_list_triangles };
         self.wall_bodies = (0..n_bodies as u32).filter(|&i| !self.wall_lists.of(i as usize).is_empty()).collect();
