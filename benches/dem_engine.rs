@@ -157,6 +157,9 @@ fn dense(label: &str, n: [usize; 3], box_mm: [f64; 3], loading_steps: usize, set
     }
     let Some((t_last, mut run)) = runs.pop() else { return };
     drop(runs);
+    if !phase("settled") {
+        return;
+    }
     let cache = std::env::var("ERODEM_BENCH_BED").ok().map(|p| format!("{p}-{spheres}.txt"));
     if let Some(text) = cache.as_ref().and_then(|c| std::fs::read_to_string(c).ok()) {
         read_bed(&mut run, &text);
@@ -182,9 +185,6 @@ fn dense(label: &str, n: [usize; 3], box_mm: [f64; 3], loading_steps: usize, set
         if let Some(c) = &cache {
             std::fs::write(c, write_bed(&run)).unwrap();
         }
-    }
-    if !phase("settled") {
-        return;
     }
     for t in threads() {
         pool(t).install(|| time_steps(&format!("{label} settled bed"), &mut run, settled_steps, t, 1));

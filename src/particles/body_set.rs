@@ -11,13 +11,45 @@ pub struct BodyInertia {
     pub mass: f64,
     /// Principal moments of inertia about body x, y, z (kg m²).
     pub principal: Vec3,
+    /// 1 / mass (1/kg), 1 / principal (1/(kg m²)) and whether the moments are equal to
+    /// round-off: the integrator multiplies instead of dividing (a division costs several
+    /// multiplications, and every body needs eight per step).
+    inverse_mass: f64,
+    inverse_principal: Vec3,
+    isotropic: bool,
 }
 
 impl BodyInertia {
+    /// 1 / mass (1/kg).
+    #[inline]
+    pub fn inverse_mass(&self) -> f64 {
+        self.inverse_mass
+    }
+
+    /// 1 / principal moment about each body axis (1/(kg m²)).
+    #[inline]
+    pub fn inverse_principal(&self) -> Vec3 {
+        self.inverse_principal
+    }
+
+    /// Whether the principal moments are equal to round-off (a sphere, or a clump with cubic
+    /// symmetry): the free rotor is then one rotation about omega.
+    #[inline]
+    pub fn is_isotropic(&self) -> bool {
+        self.isotropic
+    }
+
     /// Validated mass properties: all positive and finite.
     pub fn new(mass: f64, principal: Vec3) -> Result<BodyInertia, ParticleError> {
         if mass.is_finite() && mass > 0.0 && principal.iter().all(|v| v.is_finite() && *v > 0.0) {
-            Ok(BodyInertia { mass, principal })
+            let (lo, hi) = (principal.min(), principal.max());
+            Ok(BodyInertia {
+                mass,
+                principal,
+                inverse_mass: 1.0 / mass,
+                inverse_principal: principal.map(|v| 1.0 / v),
+                isotropic: hi - lo <= 1e-12 * hi,
+            })
         } else {
             Err(ParticleError::Inertia { mass, principal: [principal.x, principal.y, principal.z] })
         }

@@ -31,10 +31,10 @@ pub fn kick(bodies: &mut BodySet, h: f64) {
         .zip(template.par_iter().zip(orientation.par_iter()))
         .with_min_len(CHUNK)
         .for_each(|(((v, w), (f, t)), (&k, q))| {
-            let b = inertia[k as usize];
-            *v += f * (h / b.mass);
+            let b = &inertia[k as usize];
+            *v += f * (h * b.inverse_mass());
             let t_body = q.inverse_transform_vector(t);
-            *w += t_body.component_div(&b.principal) * h;
+            *w += t_body.component_mul(&b.inverse_principal()) * h;
         });
 }
 
@@ -63,9 +63,9 @@ pub fn kick_rotated(bodies: &mut BodySet, h: f64, rotation: &[Mat3]) -> bool {
             let mut ok = true;
             for (((v, w), (f, t)), ((&k, rot), (x, q))) in vs.iter_mut().zip(ws.iter_mut()).zip(fs.iter().zip(ts)).zip(ks.iter().zip(rs).zip(xs.iter().zip(qs))) {
                 let b = &inertia[k as usize];
-                *v += f * (h / b.mass);
+                *v += f * (h * b.inverse_mass());
                 let t_body = rot.tr_mul(t);
-                *w += t_body.component_div(&b.principal) * h;
+                *w += t_body.component_mul(&b.inverse_principal()) * h;
                 ok &= finite(v) && finite(w) && finite(f) && finite(t) && finite(x) && q.coords.iter().all(|c| c.is_finite());
             }
             ok
@@ -84,7 +84,7 @@ pub fn drift(bodies: &mut BodySet, dt: f64) {
         .zip(velocity.par_iter().zip(omega_body.par_iter_mut()))
         .zip(template.par_iter())
         .with_min_len(CHUNK)
-        .for_each(|(((x, q), (v, w)), &k)| drift_one(x, q, v, w, &inertia[k as usize].principal, dt));
+        .for_each(|(((x, q), (v, w)), &k)| drift_one(x, q, v, w, &inertia[k as usize], dt));
 }
 
 /// [`kick`] of length `h` followed by [`drift`] of length `dt`, in one pass over the bodies
@@ -103,34 +103,39 @@ pub fn kick_drift(bodies: &mut BodySet, h: f64, dt: f64) {
             let (fs, ts, ks) = (&force[r.clone()], &torque[r.clone()], &template[r]);
             for (((x, q), (v, w)), ((f, t), &k)) in xs.iter_mut().zip(qs.iter_mut()).zip(vs.iter_mut().zip(ws.iter_mut())).zip(fs.iter().zip(ts).zip(ks)) {
                 let b = &inertia[k as usize];
-                *v += f * (h / b.mass);
+                *v += f * (h * b.inverse_mass());
                 let t_body = q.inverse_transform_vector(t);
-                *w += t_body.component_div(&b.principal) * h;
-                drift_one(x, q, v, w, &b.principal, dt);
+                *w += t_body.component_mul(&b.inverse_principal()) * h;
+                drift_one(x, q, v, w, b, dt);
             }
         });
 }
 
 /// The drift of one body (see [`drift`]).
 #[inline(always)]
-fn drift_one(x: &mut Vec3, q: &mut Quat, v: &Vec3, w: &mut Vec3, i: &Vec3, dt: f64) {
+fn drift_one(x: &mut Vec3, q: &mut Quat, v: &Vec3, w: &mut Vec3, b: &BodyInertia, dt: f64) {
     *x += v * dt;
-    if is_isotropic(i) {
+    if b.is_isotropic() {
         // Spheres: the free rotor's exact flow is one rotation about omega, which keeps omega
         // in the body frame; five split rotations would cost 5× and be less exact.
-        let mut qq = *q * small_rotation(&(*w * dt));
-        qq.renormalize();
-        *q = qq;
+        *q = renormalized(*q * small_rotation(&(*w * dt)));
         return;
     }
+    let i = &b.principal;
     let mut pi = w.component_mul(i);
     let mut qq = *q;
     for (axis, frac) in [(2, 0.5), (1, 0.5), (0, 1.0), (1, 0.5), (2, 0.5)] {
-        free_rotation(&mut qq, &mut pi, i, axis, frac * dt);
+        free_rotation(&mut qq, &mut pi, &b.inverse_principal(), axis, frac * dt);
     }
-    qq.renormalize();
-    *q = qq;
-    *w = pi.component_div(i);
+    *q = renormalized(qq);
+    *w = pi.component_mul(&b.inverse_principal());
+}
+
+/// `q / |q|` with one division (nalgebra's `renormalize` divides each of the four components).
+#[inline(always)]
+fn renormalized(q: Quat) -> Quat {
+    let c = q.into_inner().coords;
+    Quat::new_unchecked(nalgebra::Quaternion::from(c * (1.0 / c.norm())))
 }
 
 /// The unit quaternion of the rotation vector `a` (angle |a| [rad] about a/|a|), like
@@ -151,18 +156,11 @@ fn small_rotation(a: &Vec3) -> Quat {
     }
 }
 
-/// Principal moments equal to round-off (a sphere, or a clump with cubic symmetry).
-#[inline]
-fn is_isotropic(i: &Vec3) -> bool {
-    let (lo, hi) = (i.x.min(i.y).min(i.z), i.x.max(i.y).max(i.z));
-    hi - lo <= 1e-12 * hi
-}
-
 /// The exact flow of H_k = pi_k²/(2 I_k) for time `h`: a rotation by θ = pi_k h / I_k about body
 /// axis `axis`, carried by the orientation, and the opposite rotation of pi in the body frame.
 #[inline]
-fn free_rotation(q: &mut Quat, pi: &mut Vec3, inertia: &Vec3, axis: usize, h: f64) {
-    let theta = pi[axis] / inertia[axis] * h;
+fn free_rotation(q: &mut Quat, pi: &mut Vec3, inverse_inertia: &Vec3, axis: usize, h: f64) {
+    let theta = pi[axis] * inverse_inertia[axis] * h;
     // One sin_cos of the half angle serves both the quaternion and the rotation of pi.
     let (hs, hc) = (0.5 * theta).sin_cos();
     let (s, c) = (2.0 * hs * hc, hc * hc - hs * hs);
