@@ -441,7 +441,8 @@ impl ContactSystem {
             return false;
         }
         let dist = d2.sqrt();
-        let nrm = d / dist;
+        // One division, not three.
+        let nrm = d * (1.0 / dist);
         let overlap = rs - dist;
         // Contact point: middle of the overlap zone along the line of centres.
         let cp = pb + nrm * (rb - 0.5 * overlap);
