@@ -131,11 +131,17 @@ fn drift_one(x: &mut Vec3, q: &mut Quat, v: &Vec3, w: &mut Vec3, b: &BodyInertia
     *w = pi.component_mul(&b.inverse_principal());
 }
 
-/// `q / |q|` with one division (nalgebra's `renormalize` divides each of the four components).
+/// `q / |q|`. The product of two unit quaternions has |q|² = 1 + e with e of a few round-offs;
+/// then one Newton step for 1/sqrt(1 + e), the factor (3 - |q|²)/2 = 1 - e/2, is exact to
+/// 3e²/8 < 4e-17 for |e| < 1e-8, below round-off, and needs no square root or division. Larger
+/// drifts (never from the integrator itself) take the exact 1/|q|.
 #[inline(always)]
 fn renormalized(q: Quat) -> Quat {
     let c = q.into_inner().coords;
-    Quat::new_unchecked(nalgebra::Quaternion::from(c * (1.0 / c.norm())))
+    let n2 = c.norm_squared();
+    let e = n2 - 1.0;
+    let scale = if e.abs() < 1e-8 { 0.5 * (3.0 - n2) } else { 1.0 / n2.sqrt() };
+    Quat::new_unchecked(nalgebra::Quaternion::from(c * scale))
 }
 
 /// The unit quaternion of the rotation vector `a` (angle |a| [rad] about a/|a|), like
