@@ -33,6 +33,9 @@ pub enum FluidError {
         /// Cells of the mesh.
         expected: usize,
     },
+    /// The deflated pressure solver could not be built or run.
+    #[error(transparent)]
+    Deflation(#[from] super::deflation::DeflationError),
     /// The solution blew up.
     #[error("the solution is not finite at t = {time} s (time step too large, or a bad boundary condition?)")]
     Diverged {

@@ -1,5 +1,6 @@
 //! Preconditioned Krylov solvers on an [`LduMatrix`]: conjugate gradients for the symmetric
-//! pressure equation (DIC or Jacobi preconditioner), BiCGStab for the non-symmetric momentum
+//! pressure equation (DIC or Jacobi preconditioner; with a deflated coarse space in
+//! [`super::deflation`]), BiCGStab for the non-symmetric momentum
 //! equation (Jacobi: exactly parallel). All are deterministic.
 //!
 //! Residuals and convergence are OpenFOAM's (`lduMatrix::solver`): the residual is
@@ -70,7 +71,7 @@ fn norm_factor(m: &LduMatrix, topo: &LduTopology, x: &[f64], b: &[f64], ax: &[f6
     parts.iter().sum::<f64>() + 1e-20
 }
 
-fn par_zip_apply(out: &mut [f64], f: impl Fn(usize, &mut f64) + Sync) {
+pub(super) fn par_zip_apply(out: &mut [f64], f: impl Fn(usize, &mut f64) + Sync) {
     out.par_chunks_mut(CHUNK).enumerate().for_each(|(k, ch)| {
         for (i, v) in ch.iter_mut().enumerate() {
             f(k * CHUNK + i, v);
@@ -144,6 +145,24 @@ pub fn pcg(
     c: &SolverControls,
     pre: Preconditioner,
 ) -> SolveStats {
+    pcg_core(m, topo, b, x, c, pre, None)
+}
+
+/// A coarse-space correction `v += Q y` of a two-level preconditioner (`super::deflation`).
+pub(super) type CoarseCorrection<'a> = &'a mut dyn FnMut(&mut [f64], &[f64]);
+
+/// [`pcg`], and with `coarse` the A-DEF2 two-level PCG of deflatedPCG.C: `x₀ = x + Q r₀` and
+/// `z = M⁻¹ r + Q (r − A M⁻¹ r)` (`super::deflation` explains it). Without `coarse` the
+/// operations are exactly [`pcg`]'s.
+pub(super) fn pcg_core(
+    m: &LduMatrix,
+    topo: &LduTopology,
+    b: &[f64],
+    x: &mut [f64],
+    c: &SolverControls,
+    pre: Preconditioner,
+    mut coarse: Option<CoarseCorrection<'_>>,
+) -> SolveStats {
     let n = x.len();
     let (mut r, nf, mut st, rd) = setup(m, topo, x, b);
     // DIC needs OpenFOAM's face order; another order falls back to Jacobi.
@@ -161,11 +180,26 @@ pub fn pcg(
         return st;
     }
     let (mut p, mut w) = (vec![0.0; n], vec![0.0; n]);
+    // The residual of the deflated start, then r − A M⁻¹ r at each iteration.
+    let mut t = if coarse.is_some() { vec![0.0; n] } else { Vec::new() };
+    if let Some(q) = coarse.as_mut() {
+        // x₀ = x + Q r, r = b − A x₀ (then Zᵀ r = 0). The normalisation stays that of the
+        // incoming x, as the C++ (and the convergence test, PCG's).
+        q(x, &r);
+        m.mul(topo, x, &mut t);
+        par_zip_apply(&mut r, |i, v| *v = b[i] - t[i]);
+    }
     let mut rz_old = 0.0;
     loop {
         match pre {
             Preconditioner::Jacobi => par_zip_apply(&mut w, |i, v| *v = rd[i] * r[i]),
             Preconditioner::Dic => dic_apply(m, topo, &rd, &r, &mut w),
+        }
+        if let Some(q) = coarse.as_mut() {
+            // z = M⁻¹ r + Q (r − A M⁻¹ r): the A-DEF2 preconditioner Pᵀ M⁻¹ + Q.
+            m.mul(topo, &w, &mut t);
+            par_zip_apply(&mut t, |i, v| *v = r[i] - *v);
+            q(&mut w, &t);
         }
         let rz = dot(&w, &r);
         if st.iterations == 0 {

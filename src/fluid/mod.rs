@@ -8,6 +8,7 @@
 
 mod bc;
 mod case;
+pub mod deflation;
 mod error;
 pub mod fv;
 pub mod gradient;
@@ -23,5 +24,5 @@ pub use bc::{BcRule, BoundaryField, FaceKind, PatchBc, KNOWN_TYPES};
 pub use case::{time_name, FluidCase};
 pub use error::FluidError;
 pub use piso::{FluidSolver, StepReport};
-pub use settings::{Convection, FluidSettings, TurbulenceSettings, ViscousForm};
+pub use settings::{Convection, FluidSettings, PressureSolver, TurbulenceSettings, ViscousForm};
 pub use turbulence::{KeCoeffs, RealizableKE};

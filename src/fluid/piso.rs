@@ -6,12 +6,13 @@
 use rayon::prelude::*;
 
 use super::bc::{BoundaryField, FaceKind};
+use super::deflation::{laplacian_weights, DeflatedPcg};
 use super::fv::{gauss_sum, grad_scalar, FvGeometry};
 use super::krylov::{bicgstab, pcg, Preconditioner, SolveStats};
 use super::ldu::{LduMatrix, LduTopology, CHUNK};
 use super::momentum::{assemble, MomentumInputs};
 use super::gradient::{grad_u, linear_upwind_v_correction};
-use super::settings::{Convection, FluidSettings, ViscousForm};
+use super::settings::{Convection, FluidSettings, PressureSolver, ViscousForm};
 use super::turbulence::{FlowState, RealizableKE, TurbulenceReport};
 use super::FluidError;
 use crate::math::{Mat3, Vec3};
@@ -66,6 +67,8 @@ pub struct FluidSolver {
     /// Time steps taken.
     pub steps: usize,
     solve_dirs: [bool; 3],
+    /// The deflated pressure solvers' mesh-only set-up, one per `coarseCells` in use.
+    deflation: Vec<DeflatedPcg>,
 }
 
 impl FluidSolver {
@@ -130,8 +133,13 @@ impl FluidSolver {
             time,
             steps: 0,
             solve_dirs,
+            deflation: Vec::new(),
         };
         s.phi = s.flux(&s.u, &s.u_bc);
+        // Aggregation errors surface at set-up rather than at the first pressure solve.
+        for method in [s.settings.p_method, s.settings.p_final_method] {
+            s.deflated_pcg(method)?;
+        }
         Ok(s)
     }
 
@@ -346,9 +354,12 @@ impl FluidSolver {
                 let last = corr + 1 == st.n_correctors && nonorth == st.n_non_orth;
                 let (pm, pb, corr_flux) = self.pressure_matrix(&alpha_f, &r_au_f, &phi_hbya, has_p_fixed, &vol);
                 let controls = if last { st.p_final_solver } else { st.p_solver };
-                report
-                    .p
-                    .push(pcg(&pm, &self.topo, &pb, &mut self.p, &controls, Preconditioner::Dic));
+                let method = if last { st.p_final_method } else { st.p_method };
+                let stats = match self.deflated_pcg(method)? {
+                    None => pcg(&pm, &self.topo, &pb, &mut self.p, &controls, Preconditioner::Dic),
+                    Some(k) => self.deflation[k].solve(&pm, &self.topo, &pb, &mut self.p, &controls, Preconditioner::Dic)?,
+                };
+                report.p.push(stats);
                 self.p_bc.correct(&self.p);
                 if nonorth == st.n_non_orth {
                     // φ = φ_HbyA − (flux of the pressure equation)/α_f.
@@ -417,6 +428,18 @@ impl FluidSolver {
             return Err(FluidError::Diverged { time: self.time });
         }
         Ok(report)
+    }
+
+    /// The index in `self.deflation` of the set-up for `method` (built at the first call), or
+    /// None for plain PCG.
+    fn deflated_pcg(&mut self, method: PressureSolver) -> Result<Option<usize>, FluidError> {
+        let PressureSolver::DeflatedPcg { coarse_cells } = method else { return Ok(None) };
+        if let Some(k) = self.deflation.iter().position(|d| d.coarse_cells() == coarse_cells) {
+            return Ok(Some(k));
+        }
+        self.deflation
+            .push(DeflatedPcg::new(&self.topo, &laplacian_weights(&self.geo), coarse_cells)?);
+        Ok(Some(self.deflation.len() - 1))
     }
 
     /// The pressure equation `−∇·(α_f (1/A)_f ∇p) = −∂α/∂t − ∇·(α_f φ_HbyA)` (the negated

@@ -19,6 +19,19 @@ pub enum Convection {
     LinearUpwindV,
 }
 
+/// The solver a pressure entry (`solvers { p, pFinal }`) asks for with its `solver` name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PressureSolver {
+    /// `PCG`, and `GAMG` or any other name: DIC-PCG ([`super::krylov::pcg`]).
+    Pcg,
+    /// `deflatedPCG` (coupling-lib's, the elbow case's): DIC-PCG with a deflated coarse space
+    /// of at most `coarse_cells` aggregates ([`super::deflation::DeflatedPcg`]).
+    DeflatedPcg {
+        /// `coarseCells` (default 2000, 1..100000).
+        coarse_cells: usize,
+    },
+}
+
 /// Turbulence settings from `constant/turbulenceProperties`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TurbulenceSettings {
@@ -72,6 +85,10 @@ pub struct FluidSettings {
     pub p_solver: SolverControls,
     /// Final pressure correction (`pFinal`).
     pub p_final_solver: SolverControls,
+    /// The solver named by `p`'s `solver`.
+    pub p_method: PressureSolver,
+    /// The solver named by `pFinal`'s `solver` (`p`'s without a `pFinal` entry).
+    pub p_final_method: PressureSolver,
     /// Momentum (`U`, or `UFinal` for PIMPLE with one outer corrector).
     pub u_solver: SolverControls,
     /// `div(phi,U)`.
@@ -130,6 +147,26 @@ fn solver_controls(d: &Dictionary, key: &str, path: &Path) -> Result<SolverContr
         max_iter: s.opt_label("maxIter")?.unwrap_or(1000).max(1) as usize,
         min_iter: s.opt_label("minIter")?.unwrap_or(0).max(0) as usize,
     })
+}
+
+/// The `solver` of the pressure entry `key`: `deflatedPCG` with its `coarseCells`, anything
+/// else DIC-PCG (the entry's other keys are read by [`solver_controls`]).
+fn pressure_solver(d: &Dictionary, key: &str) -> Result<PressureSolver, FluidError> {
+    let s = d.sub_dict(key)?;
+    if s.opt_word("solver")? != Some("deflatedPCG") {
+        return Ok(PressureSolver::Pcg);
+    }
+    use super::deflation::{DEFAULT_COARSE_CELLS, MAX_COARSE_CELLS};
+    let coarse_cells = match s.opt_label("coarseCells")? {
+        None => DEFAULT_COARSE_CELLS,
+        Some(v) if v >= 1 && v <= MAX_COARSE_CELLS as i64 => v as usize,
+        Some(v) => {
+            return Err(FluidError::Foam(s.entry("coarseCells")?.error(format!(
+                "deflatedPCG for {key}: coarseCells {v} is outside 1..{MAX_COARSE_CELLS} (the largest number of cell aggregates of the deflation space; default {DEFAULT_COARSE_CELLS})"
+            ))))
+        }
+    };
+    Ok(PressureSolver::DeflatedPcg { coarse_cells })
 }
 
 impl FluidSettings {
@@ -200,10 +237,11 @@ impl FluidSettings {
         );
         let solvers = fs.sub_dict("solvers")?;
         let p_solver = solver_controls(solvers, "p", &fs_path)?;
-        let p_final_solver = if solvers.contains("pFinal") {
-            solver_controls(solvers, "pFinal", &fs_path)?
+        let p_method = pressure_solver(solvers, "p")?;
+        let (p_final_solver, p_final_method) = if solvers.contains("pFinal") {
+            (solver_controls(solvers, "pFinal", &fs_path)?, pressure_solver(solvers, "pFinal")?)
         } else {
-            p_solver
+            (p_solver, p_method)
         };
         let u_solver = if pimple && solvers.contains("UFinal") {
             solver_controls(solvers, "UFinal", &fs_path)?
@@ -319,6 +357,8 @@ impl FluidSettings {
             p_ref,
             p_solver,
             p_final_solver,
+            p_method,
+            p_final_method,
             u_solver,
             convection,
             bounded_u,
