@@ -2,7 +2,9 @@
 //! the cavity tutorial refined to 388 × 388 = 150,544 cells (ERODEM_BENCH_CELLS=N for N × N),
 //! Δt 1e-4 s (Courant number about 0.4), the tutorial's schemes and tolerances, 20 steps each
 //! from rest. Both on all cores of the machine (icoFoam is serial; ours uses rayon).
-//! `ERODEM_BENCH_VERBOSE=1` prints every step report; `ERODEM_BENCH_SKIP_OPENFOAM=1` runs ours only.
+//! `ERODEM_BENCH_VERBOSE=1` prints every step report; `ERODEM_BENCH_SKIP_OPENFOAM=1` runs ours only;
+//! `ERODEM_BENCH_DEFLATED=N` gives our run `solver deflatedPCG; coarseCells N;` for p (icoFoam
+//! keeps PCG: it has no deflatedPCG without coupling-lib).
 //!
 //! Run: `cargo bench --bench fluid_piso`. Prints seconds per step (the mean of steps 2..20) and
 //! the pressure-solver iterations per step of both.
@@ -66,6 +68,14 @@ fn main() {
     run(case, "blockMesh");
     let rust_case = tempfile::tempdir().unwrap();
     copy_tree(case, rust_case.path());
+    let deflated = std::env::var("ERODEM_BENCH_DEFLATED").ok();
+    if let Some(cc) = &deflated {
+        replace_in(
+            &rust_case.path().join("system/fvSolution"),
+            "solver          PCG;",
+            &format!("solver          deflatedPCG; coarseCells {cc};"),
+        );
+    }
 
     // icoFoam: ExecutionTime after each step.
     let log = if std::env::var_os("ERODEM_BENCH_SKIP_OPENFOAM").is_some() {
@@ -112,8 +122,9 @@ fn main() {
         "  icoFoam (DIC-PCG, symGaussSeidel): {of_step:.4} s/step, p iterations {:.1}/step",
         p_iters as f64 / steps as f64
     );
+    let p_solver = deflated.map_or("DIC-PCG".to_string(), |cc| format!("deflatedPCG {cc}"));
     println!(
-        "  erodem  (DIC-PCG, Jacobi-BiCGStab): {ours:.4} s/step, p iterations {:.1}/step, U iterations {:.1}/step; case read + set-up {read_s:.2} s",
+        "  erodem  ({p_solver}, Jacobi-BiCGStab): {ours:.4} s/step, p iterations {:.1}/step, U iterations {:.1}/step; case read + set-up {read_s:.2} s",
         our_p_iters as f64 / steps as f64,
         our_u_iters as f64 / steps as f64
     );

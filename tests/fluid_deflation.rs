@@ -261,3 +261,54 @@ fn the_rust_fluid_with_deflated_pcg_matches_pimplefoam_with_the_cpp_deflated_pcg
     assert!(d[0] < 1e-5 && d[1] < 5e-5 && d[2] < 1e-5 && d[3] < 1e-5, "{d:?}");
     assert!(d[4] < 3e-3, "{d:?}");
 }
+
+/// The shipped elbow case (not meshed: the settings need no mesh) with the transient
+/// fvSolution selected and its p entry replaced by `p`.
+fn elbow_settings_case(p: &str) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    common::copy_tree(&common::repo_root().join("foam-case/elbow"), dir.path());
+    for file in ["fvSchemes", "fvSolution"] {
+        let path = dir.path().join("system").join(file);
+        let text = std::fs::read_to_string(&path).unwrap();
+        std::fs::write(&path, text.replace(&format!("{file}.simple\""), &format!("{file}.pimple\""))).unwrap();
+    }
+    let cd = dir.path().join("system/controlDict");
+    std::fs::copy(dir.path().join("system/controlDict.pimple"), &cd).unwrap();
+    let path = dir.path().join("system/fvSolution.pimple");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains(SHIPPED_P), "fvSolution.pimple's p entry changed");
+    std::fs::write(&path, text.replace(SHIPPED_P, p)).unwrap();
+    dir
+}
+
+#[test]
+fn the_pressure_solver_name_and_coarse_cells_are_read_from_fv_solution() {
+    use erodem::fluid::FluidSettings;
+    let read = |p: &str| FluidSettings::read(elbow_settings_case(p).path());
+    // As shipped: deflatedPCG with 2000 aggregates for p and (through `$p`) pFinal.
+    let s = read(SHIPPED_P).unwrap();
+    assert_eq!(s.p_method, PressureSolver::DeflatedPcg { coarse_cells: 2000 });
+    assert_eq!(s.p_final_method, s.p_method);
+    assert_eq!((s.p_solver.tolerance, s.p_solver.rel_tol, s.p_final_solver.rel_tol), (1e-7, 0.05, 0.0));
+    // Without coarseCells: the C++'s default, 2000.
+    let s = read("        solver deflatedPCG;\n        tolerance 1e-7;\n        relTol 0.05;\n").unwrap();
+    assert_eq!(s.p_method, PressureSolver::DeflatedPcg { coarse_cells: 2000 });
+    let s = read("        solver deflatedPCG; coarseCells 300;\n        tolerance 1e-7;\n        relTol 0.05;\n").unwrap();
+    assert_eq!(s.p_method, PressureSolver::DeflatedPcg { coarse_cells: 300 });
+    // PCG, GAMG (the steady case's) and any other name: DIC-PCG, as before.
+    for name in ["PCG", "GAMG", "PBiCGStab"] {
+        let s = read(&format!("        solver {name};\n        tolerance 1e-7;\n        relTol 0.05;\n")).unwrap();
+        assert_eq!((s.p_method, s.p_final_method), (PressureSolver::Pcg, PressureSolver::Pcg), "{name}");
+    }
+    // Out of range: an error naming the file, the key and the range.
+    for bad in ["0", "100001", "-5"] {
+        let err = read(&format!("        solver deflatedPCG;\n        coarseCells {bad};\n        tolerance 1e-7;\n        relTol 0.05;\n"))
+            .err()
+            .unwrap_or_else(|| panic!("coarseCells {bad} accepted"))
+            .to_string();
+        eprintln!("coarseCells {bad}: {err}");
+        assert!(err.contains("fvSolution.pimple") && err.contains("coarseCells") && err.contains(&format!("coarseCells {bad} is outside 1..100000")), "{err}");
+    }
+    let err = read("        solver deflatedPCG;\n        coarseCells many;\n        tolerance 1e-7;\n        relTol 0.05;\n").err().unwrap().to_string();
+    assert!(err.contains("fvSolution.pimple") && err.contains("coarseCells"), "{err}");
+}
