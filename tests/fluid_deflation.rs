@@ -20,8 +20,8 @@ use erodem::mesh::Mesh;
 const SHIPPED_P: &str = "        solver          deflatedPCG;\n        preconditioner  DIC;\n        coarseCells     2000;\n        tolerance       1e-7;\n        relTol          0.05;\n";
 
 /// The coarse elbow set up for a transient run from rest (0.orig) of `steps` steps of `dt`
-/// (s), fields written at 17 digits, with `p_entry` in place of the shipped p solver entry and
-/// `u_entry` (when given) in place of the U/k/ε tolerances.
+/// (s), fields written at 17 digits, with `p_entry` in place of the shipped p solver entry,
+/// U/k/ε solved to 1e-12 when `u_tight`, and controlDict loading coupling-lib when `libs`.
 fn elbow_case(of: &common::OpenFoam, steps: usize, dt: f64, p_entry: &str, u_tight: bool, libs: bool) -> tempfile::TempDir {
     let case = of.elbow("coarse");
     let p = case.path();
@@ -128,6 +128,7 @@ fn on_the_elbow_laplacian_deflation_reaches_pcgs_solution_and_stays_at_round_off
     assert!(s_pcg.final_residual < 1e-12 && s_def.final_residual < 1e-12);
     // Both stop at a normalised residual of 1e-12; their errors are that times the pressure
     // matrix's conditioning (the pipe's length over its cell size, squared: ~1e5). 1e-8 bounds it.
+    // Measured 1.5e-13; iterations PCG 448, deflated 83 (1,856 aggregates).
     assert!(diff < 1e-8, "deflated and PCG solutions differ by {diff:e}");
     assert!(4 * s_def.iterations < s_pcg.iterations, "PCG {s_pcg:?}, deflated {s_def:?}");
 
@@ -183,15 +184,16 @@ fn the_rust_fluid_from_rest_solves_the_same_steps_with_deflated_pcg_in_fewer_ite
     for s in s0.iter().chain(&s1) {
         assert!(s.final_residual < 1e-12 && s.iterations < 5000, "a solve stopped short: {s:?}");
     }
-    // Counts are deterministic (fixed-order reductions, serial coarse solve). A quarter is the
-    // claim kept here (measured in the report of this test's output).
+    // Counts are deterministic (fixed-order reductions, serial coarse solve). Measured
+    // 2026-12-15: PCG 2584 (422-436 per solve), deflatedPCG 518 (80-93): 5.0x fewer; a
+    // quarter is the claim kept here, clear of round-off changes in the counts.
     assert!(4 * n1 < n0, "deflatedPCG {n1}, PCG {n0}");
 
     let cmp = |v: &[erodem::math::Vec3], d: usize| v.iter().map(|x| x[d]).collect::<Vec<f64>>();
     let du = (0..3).map(|d| rel_max_diff(&cmp(&u1, d), &cmp(&u0, d))).fold(0.0, f64::max);
     let dp = rel_max_diff(&p1, &p0);
     eprintln!("deflatedPCG − PCG after 3 steps: U {du:.2e}, p {dp:.2e} of their largest magnitudes");
-    // Both at a normalised residual of 1e-12: p agrees to about that times the conditioning
+    // Measured: U 8.8e-11, p 5.6e-11. Both at a normalised residual of 1e-12: p agrees to about that times the conditioning
     // (tests/deflated_pcg.rs measured 1.1e-10 in OpenFOAM between its PCG and deflatedPCG);
     // U is then within the U solver's own 1e-7 tolerance of it. 1e-8 allows for both.
     assert!(dp < 1e-8 && du < 1e-8, "U {du:e}, p {dp:e}");
@@ -232,7 +234,8 @@ fn the_rust_fluid_with_deflated_pcg_matches_pimplefoam_with_the_cpp_deflated_pcg
     let (a, b): (Vec<usize>, Vec<usize>) = (ours.iter().map(|s| s.iterations).collect(), theirs.iter().map(|s| s.3).collect());
     eprintln!("pressure iterations, 5 steps: Rust deflatedPCG {} {a:?}, C++ deflatedPCG {} {b:?}", a.iter().sum::<usize>(), b.iter().sum::<usize>());
     // The aggregates differ (ours pairwise on |S|δ, OpenFOAM's faceAreaPair GAMG levels), so
-    // the counts do too; the same method must cost about the same.
+    // the counts do too; the same method must cost about the same. Measured 2026-12-15: Rust
+    // 722 (90 ... 58 per solve), C++ 828 (105 ... 68).
     let (na, nb) = (a.iter().sum::<usize>(), b.iter().sum::<usize>());
     assert!(na < 2 * nb && nb < 2 * na, "Rust {na}, C++ {nb} iterations");
     for s in &ours {

@@ -198,7 +198,7 @@ fn pair_level(n: usize, edges: &[(u32, u32, f64)]) -> (Vec<u32>, usize) {
             continue;
         }
         // The strongest unmatched neighbour, else the strongest matched one (first wins ties).
-        let (mut free, mut taken): (Option<(usize, f64)>, Option<(usize, f64)>) = (None, None);
+        let (mut free, mut taken) = (None::<(usize, f64)>, None::<(usize, f64)>);
         for k in off[i]..off[i + 1] {
             let (j, w) = (nb[k] as usize, wt[k]);
             let slot = if map[j] == FREE { &mut free } else { &mut taken };
@@ -323,58 +323,61 @@ impl Envelope {
 
     /// `L D Lᵀ` in place; false on a zero or non-finite pivot.
     fn factorise(&mut self) -> bool {
-        let v = &mut self.scratch;
+        let (v, first, start) = (&mut self.scratch, &self.first, &self.start);
+        let a = &mut self.a;
         for j in 0..self.n {
-            // Row j: L_jk for k in [first_j, j), then D_j.
-            let fj = self.first[j];
-            let row_j = self.start[j] - fj;
+            // Row j: L_jk for k in [first_j, j), then D_j (subtractions in column order).
+            let fj = first[j];
+            let row_j = start[j] - fj;
             for k in fj..j {
-                let row_k = self.start[k] - self.first[k];
-                let mut s = self.a[row_j + k];
-                for m in fj.max(self.first[k])..k {
-                    s -= v[m] * self.a[row_k + m];
-                }
+                let (fk, row_k) = (first[k], start[k] - first[k]);
+                let lo = fj.max(fk);
+                let s = v[lo..k]
+                    .iter()
+                    .zip(&a[row_k + lo..row_k + k])
+                    .fold(a[row_j + k], |s, (vm, akm)| s - vm * akm);
                 v[k] = s; // L_jk D_k
-                self.a[row_j + k] = s / self.a[row_k + k];
+                a[row_j + k] = s / a[row_k + k];
             }
-            let mut d = self.a[row_j + j];
-            for k in fj..j {
-                d -= self.a[row_j + k] * v[k];
-            }
+            let d = a[row_j + fj..row_j + j]
+                .iter()
+                .zip(&v[fj..j])
+                .fold(a[row_j + j], |d, (ljk, vk)| d - ljk * vk);
             if !(d.abs() > 0.0 && d.is_finite()) {
                 return false;
             }
-            self.a[row_j + j] = d;
+            a[row_j + j] = d;
         }
         true
     }
 
     /// `x := E⁻¹ x`, `x` indexed by node.
     fn solve(&mut self, x: &mut [f64]) {
-        let y = &mut self.scratch;
-        for (i, xi) in x.iter().enumerate() {
-            y[self.perm[i]] = *xi;
+        let (y, a, first, start) = (&mut self.scratch, &self.a, &self.first, &self.start);
+        for (xi, &r) in x.iter().zip(&self.perm) {
+            y[r] = *xi;
         }
+        // L z = y, then D w = z, then Lᵀ u = w.
         for r in 0..self.n {
-            let row = self.start[r] - self.first[r];
-            let mut s = y[r];
-            for c in self.first[r]..r {
-                s -= self.a[row + c] * y[c];
-            }
-            y[r] = s;
+            let row = start[r] - first[r];
+            y[r] = a[row + first[r]..row + r]
+                .iter()
+                .zip(&y[first[r]..r])
+                .fold(y[r], |s, (l, yc)| s - l * yc);
         }
-        for r in 0..self.n {
-            y[r] /= self.a[self.start[r] + r - self.first[r]];
+        for (r, yr) in y.iter_mut().enumerate() {
+            *yr /= a[start[r] + r - first[r]];
         }
         for r in (0..self.n).rev() {
-            let row = self.start[r] - self.first[r];
-            let yr = y[r];
-            for c in self.first[r]..r {
-                y[c] -= self.a[row + c] * yr;
+            let row = start[r] - first[r];
+            let (lo, hi) = y.split_at_mut(r);
+            let yr = hi[0];
+            for (yc, l) in lo[first[r]..].iter_mut().zip(&a[row + first[r]..row + r]) {
+                *yc -= l * yr;
             }
         }
-        for (i, xi) in x.iter_mut().enumerate() {
-            *xi = y[self.perm[i]];
+        for (xi, &r) in x.iter_mut().zip(&self.perm) {
+            *xi = y[r];
         }
     }
 }
