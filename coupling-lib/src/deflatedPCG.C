@@ -298,6 +298,14 @@ Foam::solverPerformance Foam::deflatedPCG::solve
     // --- Initial residual and PCG's normalisation, from the incoming psi
     matrix_.Amul(wA, psi, interfaceBouCoeffs_, interfaces_, cmpt);
     solveScalarField rA(source - wA);
+    // As PCG does (v1912 passes false here too): the residual field function object sees
+    // the residual also when the solve returns at once
+    matrix().setResidualField
+    (
+        ConstPrecisionAdaptor<scalar, solveScalar>(rA)(),
+        fieldName_,
+        false
+    );
     const solveScalar normFactor = this->normFactor(psi, source, wA, pA);
 
     solverPerf.initialResidual() = gSumMag(rA, matrix().mesh().comm())/normFactor;
