@@ -55,18 +55,6 @@ fn set_pressure_solver(case: &Path, solver: &str, tolerance: &str, rel_tol: &str
     std::fs::write(&path, text.replace(shipped, &entry)).unwrap();
 }
 
-/// Every pressure solve of a log: (solver, initial residual, final residual, iterations).
-fn pressure_solves(log: &str) -> Vec<(String, f64, f64, usize)> {
-    log.lines()
-        .filter_map(|l| {
-            let (solver, rest) = l.split_once(":  Solving for p, Initial residual = ")?;
-            let (r0, rest) = rest.split_once(", Final residual = ")?;
-            let (r1, n) = rest.split_once(", No Iterations ")?;
-            Some((solver.trim().to_string(), r0.parse().ok()?, r1.parse().ok()?, n.trim().parse().ok()?))
-        })
-        .collect()
-}
-
 /// Largest |a - b| over the values of two internal fields, relative to max |a|.
 fn field_difference(a: &Path, b: &Path, name: &str) -> f64 {
     let values = |dir: &Path| -> Vec<f64> {
@@ -95,7 +83,7 @@ fn deflated_pcg_reaches_pcgs_solution_in_a_fraction_of_the_iterations() {
     let log_pcg = foam.run(pcg.path(), "pimpleFoam", &[]);
     let log_dpcg = foam.run(dpcg.path(), "pimpleFoam", &[]);
 
-    let (a, b) = (pressure_solves(&log_pcg), pressure_solves(&log_dpcg));
+    let (a, b) = (common::fields::pressure_solves(&log_pcg), common::fields::pressure_solves(&log_dpcg));
     assert_eq!(a.len(), 2 * STEPS, "two pressure correctors per step:\n{log_pcg}");
     assert_eq!(b.len(), a.len(), "{log_dpcg}");
     assert!(b.iter().all(|s| s.0 == "DICdeflatedPCG"), "the library's solver ran: {b:?}");
@@ -163,7 +151,7 @@ fn deflated_pcg_in_parallel_says_it_runs_as_plain_pcg_and_gives_pcgs_answer() {
     }
     let (pcg, dpcg) = (&runs[0], &runs[1]);
     assert!(dpcg.1.contains("no deflation (parallel run or coupled interfaces); running as plain PCG"), "{}", dpcg.1);
-    let (a, b) = (pressure_solves(&pcg.1), pressure_solves(&dpcg.1));
+    let (a, b) = (common::fields::pressure_solves(&pcg.1), common::fields::pressure_solves(&dpcg.1));
     assert_eq!(a.len(), 2 * STEPS, "{}", pcg.1);
     let its = |v: &[(String, f64, f64, usize)]| v.iter().map(|s| (s.1, s.2, s.3)).collect::<Vec<_>>();
     assert_eq!(its(&a), its(&b), "the fallback is not PCG's iteration");

@@ -13,7 +13,7 @@ use erodem::fluid::fv::{FvGeometry, SnGrad};
 use erodem::fluid::krylov::{pcg, Preconditioner, SolveStats, SolverControls};
 use erodem::fluid::ldu::{LduMatrix, LduTopology};
 use erodem::fluid::{FluidCase, PressureSolver};
-use erodem::foam::{read_vol_scalar_field, read_vol_vector_field};
+use common::fields::rel_max_diff;
 use erodem::mesh::Mesh;
 
 /// The shipped p entry of fvSolution.pimple (pFinal is `$p` with relTol 0).
@@ -65,11 +65,6 @@ fn p_entry(solver: &str, tolerance: f64) -> String {
     )
 }
 
-/// Largest |a − b| over max |b|.
-fn rel_max_diff(a: &[f64], b: &[f64]) -> f64 {
-    let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) / scale
-}
 
 /// The unit-diffusivity pressure Laplacian of the elbow as the PISO builds it (−∇·∇, positive
 /// definite: the outlet fixes p), and a reproducible right-hand side scaled by cell volume.
@@ -206,18 +201,6 @@ fn the_rust_fluid_from_rest_solves_the_same_steps_with_deflated_pcg_in_fewer_ite
     assert!(phi1.iter().zip(&phi2).all(|(a, b)| a.to_bits() == b.to_bits()), "phi differs with 1 thread");
 }
 
-/// Every pressure solve of an OpenFOAM log: (solver, initial residual, final residual, iterations).
-fn foam_pressure_solves(log: &str) -> Vec<(String, f64, f64, usize)> {
-    log.lines()
-        .filter_map(|l| {
-            let (solver, rest) = l.split_once(":  Solving for p, Initial residual = ")?;
-            let (r0, rest) = rest.split_once(", Final residual = ")?;
-            let (r1, n) = rest.split_once(", No Iterations ")?;
-            Some((solver.trim().to_string(), r0.parse().ok()?, r1.parse().ok()?, n.trim().parse().ok()?))
-        })
-        .collect()
-}
-
 #[test]
 fn the_rust_fluid_with_deflated_pcg_matches_pimplefoam_with_the_cpp_deflated_pcg() {
     let Some(of) = common::openfoam("fluid_deflation pimpleFoam") else { return };
@@ -228,7 +211,7 @@ fn the_rust_fluid_with_deflated_pcg_matches_pimplefoam_with_the_cpp_deflated_pcg
     common::copy_tree(foam.path(), rust.path());
     let log = of.run(foam.path(), "pimpleFoam", &[]);
     let (_, _, _, ours) = run_rust(rust.path());
-    let theirs = foam_pressure_solves(&log);
+    let theirs = common::fields::pressure_solves(&log);
     assert_eq!(theirs.len(), 10, "two correctors per step:\n{log}");
     assert!(theirs.iter().all(|s| s.0 == "DICdeflatedPCG"), "the library's solver ran: {theirs:?}");
     let (a, b): (Vec<usize>, Vec<usize>) = (ours.iter().map(|s| s.iterations).collect(), theirs.iter().map(|s| s.3).collect());
@@ -242,20 +225,7 @@ fn the_rust_fluid_with_deflated_pcg_matches_pimplefoam_with_the_cpp_deflated_pcg
         assert!(s.final_residual < 1e-11, "{s:?}");
     }
 
-    let n = 29_920;
-    let (x, y) = (rust.path().join("0.0005"), foam.path().join("0.0005"));
-    let vec_rel = |name: &str| {
-        let ua = read_vol_vector_field(&x.join(name)).unwrap().internal.values(n).unwrap();
-        let ub = read_vol_vector_field(&y.join(name)).unwrap().internal.values(n).unwrap();
-        let scale = ub.iter().map(|v| v.amax()).fold(0.0, f64::max);
-        ua.iter().zip(&ub).map(|(p, q)| (p - q).amax()).fold(0.0, f64::max) / scale
-    };
-    let sc_rel = |name: &str| {
-        let p = read_vol_scalar_field(&x.join(name)).unwrap().internal.values(n).unwrap();
-        let q = read_vol_scalar_field(&y.join(name)).unwrap().internal.values(n).unwrap();
-        rel_max_diff(&p, &q)
-    };
-    let d = [vec_rel("U"), sc_rel("p"), sc_rel("k"), sc_rel("epsilon"), sc_rel("nut")];
+    let d = common::fields::turbulent_field_differences(&rust.path().join("0.0005"), &foam.path().join("0.0005"), 29_920);
     eprintln!("elbow, deflatedPCG both sides: relative max differences U {:.2e} p {:.2e} k {:.2e} epsilon {:.2e} nut {:.2e}", d[0], d[1], d[2], d[3], d[4]);
     // The bounds of tests/fluid_turbulent.rs (PCG both sides: U 1.3e-6, p 7.0e-6, k 1.6e-7,
     // ε 1.1e-7, ν_t 3.8e-4, the last in the zero-strain core where realizableKE amplifies

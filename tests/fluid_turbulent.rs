@@ -11,6 +11,7 @@ mod common;
 use std::path::Path;
 
 use erodem::fluid::FluidCase;
+use common::fields::rel_max_diff;
 use erodem::foam::{read_vol_scalar_field, read_vol_vector_field};
 
 const CELLS: usize = 640;
@@ -19,11 +20,6 @@ fn scalars(path: &Path) -> Vec<f64> {
     read_vol_scalar_field(path).unwrap().internal.values(CELLS).unwrap()
 }
 
-/// Largest |a − b| relative to the largest |b|.
-fn rel_max_diff(a: &[f64], b: &[f64]) -> f64 {
-    let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) / scale
-}
 
 /// Runs pimpleFoam and the Rust solver on copies of the channel with `schemes` replacing lines
 /// of fvSchemes; returns the relative max differences of Ux, Uy, p, k, ε, ν_t at 0.1 s.
@@ -106,19 +102,7 @@ fn realizable_ke_matches_pimplefoam_on_the_coarse_elbow() {
     let mut case = FluidCase::read(rust.path()).expect("read elbow");
     assert_eq!(case.run(|_| {}).expect("run"), 5);
     let n = case.solver.mesh.n_cells();
-    let (a, b) = (rust.path().join("0.0005"), foam.path().join("0.0005"));
-    let vec_rel = |name: &str| {
-        let ua = read_vol_vector_field(&a.join(name)).unwrap().internal.values(n).unwrap();
-        let ub = read_vol_vector_field(&b.join(name)).unwrap().internal.values(n).unwrap();
-        let scale = ub.iter().map(|v| v.amax()).fold(0.0, f64::max);
-        ua.iter().zip(&ub).map(|(x, y)| (x - y).amax()).fold(0.0, f64::max) / scale
-    };
-    let sc_rel = |name: &str| {
-        let x = read_vol_scalar_field(&a.join(name)).unwrap().internal.values(n).unwrap();
-        let y = read_vol_scalar_field(&b.join(name)).unwrap().internal.values(n).unwrap();
-        rel_max_diff(&x, &y)
-    };
-    let d = [vec_rel("U"), sc_rel("p"), sc_rel("k"), sc_rel("epsilon"), sc_rel("nut")];
+    let d = common::fields::turbulent_field_differences(&rust.path().join("0.0005"), &foam.path().join("0.0005"), n);
     println!("elbow: relative max differences U {:.2e} p {:.2e} k {:.2e} epsilon {:.2e} nut {:.2e}", d[0], d[1], d[2], d[3], d[4]);
     // Measured: U 1.3e-6, p 7.0e-6, k 1.6e-7, ε 1.1e-7, ν_t 3.8e-4. The solves stop at 1e-11/1e-12
     // normalised residuals (different Krylov methods: ours DIC-PCG / Jacobi-BiCGStab, OpenFOAM's

@@ -11,6 +11,7 @@ use std::process::Command;
 mod check_mesh;
 pub mod coupling_lib;
 pub mod elbow_flow;
+pub mod fields;
 #[allow(unused_imports)] // each test crate uses a different part of common
 pub use check_mesh::{parse_vector, CheckMesh};
 
