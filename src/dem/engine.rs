@@ -219,6 +219,9 @@ pub struct DemPipeline {
     bounding_radius: Vec<f64>,
     material: Vec<u16>,
     rotation: Vec<Mat3>,
+    /// Every template is one sphere at its centre of mass: the sphere positions are the body
+    /// positions and no rotation matrix is stored (the closing kick rebuilds it).
+    centred_spheres: bool,
     omega: Vec<Vec3>,
     added_mass: Vec<f64>,
     touch_now: Vec<bool>,
@@ -286,13 +289,14 @@ impl DemPipeline {
     /// Pairs of bodies (index, index, deepest overlap in m) whose sub-spheres overlap.
     fn overlapping_pairs(&self, centres: &[Vec3]) -> Vec<(usize, usize, f64)> {
         let list = crate::contact::neighbour::build_pair_list(centres, &self.bounding_radius, 0.0);
+        let xs = if self.centred_spheres { centres } else { &self.sphere_position[..] };
         let mut out = Vec::new();
         for &(i, j) in &list.pairs {
             let (i, j) = (i as usize, j as usize);
             let mut deepest: f64 = 0.0;
             for a in self.sphere_start[i] as usize..self.sphere_start[i + 1] as usize {
                 for b in self.sphere_start[j] as usize..self.sphere_start[j + 1] as usize {
-                    let d = self.sphere_radius[a] + self.sphere_radius[b] - (self.sphere_position[a] - self.sphere_position[b]).norm();
+                    let d = self.sphere_radius[a] + self.sphere_radius[b] - (xs[a] - xs[b]).norm();
                     deepest = deepest.max(d);
                 }
             }
@@ -319,9 +323,12 @@ impl DemPipeline {
         let t3 = Instant::now();
         let contacts = self.forces(w, p, fluid, true)?;
         let t4 = Instant::now();
-        // `forces` built the rotation matrices of the orientations after the drift, one per body.
-        // The closing kick checks that every state is finite in the same pass.
-        let finite = if self.rotation.len() == w.bodies.len() {
+        // `forces` built the rotation matrices of the orientations after the drift, one per body
+        // (single spheres: the kick rebuilds them alike). The closing kick checks that every
+        // state is finite in the same pass.
+        let finite = if self.centred_spheres && self.layout_bodies == w.bodies.len() {
+            integrator::kick_rotating(&mut w.bodies, 0.5 * dt)
+        } else if self.rotation.len() == w.bodies.len() {
             integrator::kick_rotated(&mut w.bodies, 0.5 * dt, &self.rotation)
         } else {
             integrator::kick(&mut w.bodies, 0.5 * dt);
@@ -433,8 +440,12 @@ impl DemPipeline {
             self.bounding_radius.push(t.clump.bounding_radius * (1.0 + 1e-12));
             self.material.push(t.material);
         }
-        self.sphere_position.resize(self.sphere_body.len(), Vec3::zeros());
-        self.rotation.resize(n, Mat3::identity());
+        // c + R 0 = c: single spheres at their centre of mass need neither placement nor a
+        // stored matrix.
+        self.centred_spheres = w.templates.iter().all(|t| t.clump.centres.len() == 1 && t.clump.centres[0] == Vec3::zeros());
+        let (ns, nr) = if self.centred_spheres { (0, 0) } else { (self.sphere_body.len(), n) };
+        self.sphere_position.resize(ns, Vec3::zeros());
+        self.rotation.resize(nr, Mat3::identity());
         self.omega.resize(n, Vec3::zeros());
         self.added_mass.resize(n, 0.0);
         self.shapes = w.templates.iter().map(|t| t.shape).collect();
@@ -490,7 +501,16 @@ impl DemPipeline {
                 *r = b.orientation[i].to_rotation_matrix().into_inner();
                 *om = *r * b.omega_body[i];
             };
-            if templates.len() == 1 {
+            if self.centred_spheres {
+                // Only omega turns, and only for the bodies the contact system reads (the
+                // others' entries are stale and unread); the kick rebuilds the same matrix
+                // (`kick_rotating`).
+                self.omega.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, om)| {
+                    if active[i] {
+                        *om = b.orientation[i].to_rotation_matrix().into_inner() * b.omega_body[i];
+                    }
+                });
+            } else if templates.len() == 1 {
                 // One template: each body owns a fixed-size chunk, filled by one tight loop
                 // in the same pass that builds its rotation.
                 let local = &templates[0].clump.centres;
@@ -535,7 +555,7 @@ impl DemPipeline {
                 material: &self.material,
                 bounding_radius: &self.bounding_radius,
                 sphere_start: &self.sphere_start,
-                sphere_position: &self.sphere_position,
+                sphere_position: if self.centred_spheres { position } else { &self.sphere_position },
                 sphere_radius: &self.sphere_radius,
             };
             w.contacts.compute(&view, dt, force, torque)?

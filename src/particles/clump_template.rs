@@ -97,7 +97,10 @@ impl ClumpTemplate {
         }
         let mp = MassProperties::of_spheres(&centres, &radii, DEFAULT_BANDS);
         let rot = mp.principal_axes;
-        let centres: Vec<Vec3> = centres.iter().map(|c| rot.transpose() * (c - mp.centroid)).collect();
+        // One sphere is its own centroid, by symmetry: the banded integration's round-off
+        // (~1e-21 m) would otherwise offset it, and the engine takes a sphere exactly at the
+        // origin as a single sphere whose position is the body's.
+        let centres: Vec<Vec3> = if centres.len() == 1 { vec![Vec3::zeros()] } else { centres.iter().map(|c| rot.transpose() * (c - mp.centroid)).collect() };
         let bounding_radius = centres.iter().zip(&radii).map(|(c, r)| c.norm() + r).fold(0.0, f64::max);
         let inertia = Mat3::from_diagonal(&mp.principal_moments);
         let mass_properties = MassProperties {

@@ -41,13 +41,30 @@ pub fn kick(bodies: &mut BodySet, h: f64) {
 /// [`kick`] with the torque taken to the body frame by `rotation[i]`, the body-to-world matrix
 /// of body `i`'s current orientation (the caller's, e.g. the one that placed the sub-spheres):
 /// `R^T T` costs 15 flops against the quaternion's 30, and the matrix is built once per step.
-/// `rotation` must hold one matrix per body (a shorter slice leaves the bodies beyond it
-/// unkicked, so callers check the length first).
+/// `rotation` must hold one matrix per body (a shorter slice panics, so callers check the
+/// length first).
 ///
 /// Returns whether every body's state is finite after the kick (position, orientation,
 /// velocity, angular velocity, force, torque), checked in the same pass: `false` means some
 /// body must be found and removed (`BodySet::non_finite`).
 pub fn kick_rotated(bodies: &mut BodySet, h: f64, rotation: &[Mat3]) -> bool {
+    kick_checked::<false>(bodies, h, |c, k, _| rotation[c * CHUNK + k])
+}
+
+/// [`kick_rotated`] with each body's matrix built here from its orientation, the way the
+/// caller would have built it (`q.to_rotation_matrix()`, so the results are bit-identical):
+/// for single spheres, whose matrix serves only omega and the torque, rebuilding it costs less
+/// than storing it between the two passes and reading it back.
+/// A body without torque (a sphere in free flight) skips the matrix: its torque term is zero
+/// either way (the matrix product would give zeros that differ at most in sign).
+pub fn kick_rotating(bodies: &mut BodySet, h: f64) -> bool {
+    kick_checked::<true>(bodies, h, |_, _, q| q.to_rotation_matrix().into_inner())
+}
+
+/// The closing kick of [`kick_rotated`] with `rotation(chunk, index in chunk, orientation)`
+/// giving each body's body-to-world matrix; `SKIP_ZERO_TORQUE` skips it for zero torques.
+#[inline(always)]
+fn kick_checked<const SKIP_ZERO_TORQUE: bool>(bodies: &mut BodySet, h: f64, rotation: impl Fn(usize, usize, &Quat) -> Mat3 + Sync) -> bool {
     let BodySet { inertia, template, position, orientation, velocity, omega_body, force, torque, .. } = bodies;
     let (inertia, template, position, orientation, force, torque) = (&inertia[..], &template[..], &position[..], &orientation[..], &force[..], &torque[..]);
     let finite = |v: &Vec3| v.x.is_finite() && v.y.is_finite() && v.z.is_finite();
@@ -59,13 +76,17 @@ pub fn kick_rotated(bodies: &mut BodySet, h: f64, rotation: &[Mat3]) -> bool {
         .enumerate()
         .map(|(c, (vs, ws))| {
             let r = c * CHUNK..c * CHUNK + vs.len();
-            let (fs, ts, ks, rs, xs, qs) = (&force[r.clone()], &torque[r.clone()], &template[r.clone()], &rotation[r.clone()], &position[r.clone()], &orientation[r]);
+            let (fs, ts, ks, xs, qs) = (&force[r.clone()], &torque[r.clone()], &template[r.clone()], &position[r.clone()], &orientation[r]);
             let mut ok = true;
-            for (((v, w), (f, t)), ((&k, rot), (x, q))) in vs.iter_mut().zip(ws.iter_mut()).zip(fs.iter().zip(ts)).zip(ks.iter().zip(rs).zip(xs.iter().zip(qs))) {
+            for (j, (((v, w), (f, t)), (&k, (x, q)))) in vs.iter_mut().zip(ws.iter_mut()).zip(fs.iter().zip(ts)).zip(ks.iter().zip(xs.iter().zip(qs))).enumerate() {
                 let b = &inertia[k as usize];
                 *v += f * (h * b.inverse_mass());
-                let t_body = rot.tr_mul(t);
-                *w += t_body.component_mul(&b.inverse_principal()) * h;
+                if SKIP_ZERO_TORQUE && *t == Vec3::zeros() {
+                    // w += 0: nothing to add.
+                } else {
+                    let t_body = rotation(c, j, q).tr_mul(t);
+                    *w += t_body.component_mul(&b.inverse_principal()) * h;
+                }
                 ok &= finite(v) && finite(w) && finite(f) && finite(t) && finite(x) && q.coords.iter().all(|c| c.is_finite());
             }
             ok
@@ -266,7 +287,10 @@ mod tests {
         assert_eq!((&a.position, &a.orientation, &a.velocity, &a.omega_body), (&b.position, &b.orientation, &b.velocity, &b.omega_body));
         let rot: Vec<Mat3> = b.orientation.iter().map(|q| q.to_rotation_matrix().into_inner()).collect();
         kick(&mut a, 5e-7);
+        let mut c = b.clone();
         assert!(kick_rotated(&mut b, 5e-7, &rot));
+        assert!(kick_rotating(&mut c, 5e-7));
+        assert_eq!((&b.velocity, &b.omega_body), (&c.velocity, &c.omega_body), "kick_rotating differs from kick_rotated");
         assert_eq!(a.velocity, b.velocity);
         for (wa, wb) in a.omega_body.iter().zip(&b.omega_body) {
             assert!((wa - wb).norm() <= 1e-15 * wa.norm(), "{wa} vs {wb}");
