@@ -22,6 +22,9 @@
 //!   `PREFIX-N.txt` (N = sphere count) when missing, and read instead of loading and settling
 //!   when present (histories are not stored: the first steps rebuild them).
 //!
+//! After loading and after the settled-bed steps a state checksum is printed (equal hashes from
+//! two builds = bit-identical results).
+//!
 //! Rates are printed per core from the wall clock and from the process CPU time (on this shared
 //! machine the wall clock also measures the neighbours' load; CPU time at 2 threads includes
 //! rayon's idle spinning).
@@ -151,6 +154,9 @@ fn dense(label: &str, n: [usize; 3], box_mm: [f64; 3], loading_steps: usize, set
             break;
         }
     }
+    if let Some((_, a)) = runs.first() {
+        println!("{label}: state checksum after loading {:016x} (compare builds: equal = bit-identical)", checksum(a));
+    }
     if let [(_, a), (_, b), ..] = &runs[..] {
         let same = a.world.bodies.position == b.world.bodies.position && a.world.bodies.velocity == b.world.bodies.velocity;
         println!("{label}: positions and velocities after loading bit-identical between thread counts: {same}");
@@ -189,6 +195,20 @@ fn dense(label: &str, n: [usize; 3], box_mm: [f64; 3], loading_steps: usize, set
     for t in threads() {
         pool(t).install(|| time_steps(&format!("{label} settled bed"), &mut run, settled_steps, t, 1));
     }
+    println!("{label}: state checksum after the settled-bed steps {:016x}", checksum(&run));
+}
+
+/// FNV-1a hash of the bits of every body's position, orientation, velocity and omega.
+fn checksum(run: &DemRun) -> u64 {
+    let b = &run.world.bodies;
+    let mut h = 0xcbf29ce484222325u64;
+    for i in 0..b.len() {
+        let q = b.orientation[i].coords;
+        for v in b.position[i].iter().chain(q.iter()).chain(b.velocity[i].iter()).chain(b.omega_body[i].iter()) {
+            h = (h ^ v.to_bits()).wrapping_mul(0x100000001b3);
+        }
+    }
+    h
 }
 
 /// The bodies' state as text, one body a line (`{:?}` of f64 round-trips exactly).
