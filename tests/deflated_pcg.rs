@@ -9,50 +9,22 @@
 
 mod common;
 
+use common::transient_elbow::{p_entry, set_p_entry, transient_elbow};
+
 use std::path::Path;
 use std::process::Command;
 
 /// Steps of 5e-4 s from rest.
 const STEPS: usize = 3;
 
-/// The coarse elbow set up for a pimpleFoam run of [`STEPS`] steps from rest with the
-/// shipped transient solvers, fields written at 17 digits, and `libs` loading the coupling
-/// library built for the tests.
+/// The coarse elbow for [`STEPS`] steps of 5e-4 s from rest, loading the coupling library.
 fn pimple_elbow(foam: &common::OpenFoam) -> tempfile::TempDir {
-    let lib = common::coupling_lib::build_coupling_lib()
-        .parent()
-        .and_then(Path::parent)
-        .expect("platform/bin/demPimpleFoam")
-        .join("lib/liberodemCoupling.so");
-    let case = foam.elbow("coarse");
-    let p = case.path();
-    common::copy_tree(&p.join("0.orig"), &p.join("0"));
-    let end = STEPS as f64 * 5e-4;
-    let cd = std::fs::read_to_string(p.join("system/controlDict.pimple")).unwrap();
-    let cd = format!(
-        "{}\nlibs (\"{}\");\n",
-        cd[..cd.find("functions").unwrap()]
-            .replace("writePrecision  10;", "writePrecision  17;")
-            .replace("deltaT          1e-4;", "deltaT          5e-4;")
-            .replace("endTime         0.01;", &format!("endTime         {end};"))
-            .replace("writeInterval   0.01;", &format!("writeInterval   {end};")),
-        lib.display()
-    );
-    std::fs::write(p.join("system/controlDict"), cd).unwrap();
-    foam.pimple_schemes_and_solvers(p);
-    case
+    transient_elbow(foam, STEPS, 5e-4, true)
 }
 
 /// Rewrites the p entry of fvSolution.pimple (pFinal is `$p` with relTol 0).
 fn set_pressure_solver(case: &Path, solver: &str, tolerance: &str, rel_tol: &str, extra: &str) {
-    let path = case.join("system/fvSolution.pimple");
-    let text = std::fs::read_to_string(&path).unwrap();
-    let shipped = "        solver          deflatedPCG;\n        preconditioner  DIC;\n        coarseCells     2000;\n        tolerance       1e-7;\n        relTol          0.05;\n";
-    assert!(text.contains(shipped), "fvSolution.pimple's p entry changed");
-    let entry = format!(
-        "        solver          {solver};\n        preconditioner  DIC;\n        tolerance       {tolerance};\n        relTol          {rel_tol};\n{extra}"
-    );
-    std::fs::write(&path, text.replace(shipped, &entry)).unwrap();
+    set_p_entry(case, &p_entry(solver, tolerance, rel_tol, extra));
 }
 
 /// Largest |a - b| over the values of two internal fields, relative to max |a|.

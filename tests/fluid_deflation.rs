@@ -6,6 +6,8 @@
 
 mod common;
 
+use common::transient_elbow as te;
+
 use std::path::Path;
 
 use erodem::fluid::deflation::{laplacian_weights, DeflatedPcg};
@@ -17,54 +19,24 @@ use common::fields::rel_max_diff;
 use erodem::mesh::Mesh;
 
 /// The shipped p entry of fvSolution.pimple (pFinal is `$p` with relTol 0).
-const SHIPPED_P: &str = "        solver          deflatedPCG;\n        preconditioner  DIC;\n        coarseCells     2000;\n        tolerance       1e-7;\n        relTol          0.05;\n";
-
-/// The coarse elbow set up for a transient run from rest (0.orig) of `steps` steps of `dt`
-/// (s), fields written at 17 digits, with `p_entry` in place of the shipped p solver entry,
-/// U/k/ε solved to 1e-12 when `u_tight`, and controlDict loading coupling-lib when `libs`.
+/// The coarse elbow for a transient run from rest of `steps` steps of `dt` (s), with `p_entry`
+/// in place of the shipped p solver entry, U/k/ε solved to 1e-12 when `u_tight`, and
+/// controlDict loading coupling-lib when `libs`.
 fn elbow_case(of: &common::OpenFoam, steps: usize, dt: f64, p_entry: &str, u_tight: bool, libs: bool) -> tempfile::TempDir {
-    let case = of.elbow("coarse");
-    let p = case.path();
-    common::copy_tree(&p.join("0.orig"), &p.join("0"));
-    let end = steps as f64 * dt;
-    let cd = std::fs::read_to_string(p.join("system/controlDict.pimple")).unwrap();
-    let mut cd = cd[..cd.find("functions").unwrap()]
-        .replace("writePrecision  10;", "writePrecision  17;")
-        .replace("deltaT          1e-4;", &format!("deltaT          {dt};"))
-        .replace("endTime         0.01;", &format!("endTime         {end};"))
-        .replace("writeInterval   0.01;", &format!("writeInterval   {end};"));
-    if libs {
-        // pimpleFoam loads the C++ deflatedPCG as Allrun does (tests/deflated_pcg.rs).
-        let lib = common::coupling_lib::build_coupling_lib()
-            .parent()
-            .and_then(Path::parent)
-            .expect("platform/bin/demPimpleFoam")
-            .join("lib/liberodemCoupling.so");
-        cd.push_str(&format!("\nlibs (\"{}\");\n", lib.display()));
-    }
-    std::fs::write(p.join("system/controlDict"), cd).unwrap();
-    of.pimple_schemes_and_solvers(p);
-    let path = p.join("system/fvSolution.pimple");
-    let fs = std::fs::read_to_string(&path).unwrap();
-    assert!(fs.contains(SHIPPED_P), "fvSolution.pimple's p entry changed");
-    std::fs::write(&path, fs.replace(SHIPPED_P, p_entry)).unwrap();
+    let case = te::transient_elbow(of, steps, dt, libs);
+    te::set_p_entry(case.path(), p_entry);
     if u_tight {
-        let path = p.join("system/fvSolution.solvers");
-        let fs = std::fs::read_to_string(&path).unwrap();
-        let fs = fs.replace("tolerance       1e-7;\n    relTol          0.1;", "tolerance       1e-12; maxIter 5000;\n    relTol          0;");
-        assert_eq!(fs.matches("maxIter 5000").count(), 1, "fvSolution.solvers layout changed");
-        std::fs::write(&path, fs).unwrap();
+        te::tighten_u_k_epsilon(case.path());
     }
     case
 }
 
 /// A p entry: `solver` with DIC, to `tolerance` with relTol 0 (so pFinal is the same).
 fn p_entry(solver: &str, tolerance: f64) -> String {
-    format!(
-        "        solver          {solver};\n        preconditioner  DIC;\n        coarseCells     2000;\n        tolerance       {tolerance:e};\n        relTol          0;\n        maxIter         5000;\n"
-    )
+    te::p_entry(solver, &format!("{tolerance:e}"), "0", "        coarseCells     2000;
+        maxIter         5000;
+")
 }
-
 
 /// The unit-diffusivity pressure Laplacian of the elbow as the PISO builds it (−∇·∇, positive
 /// definite: the outlet fixes p), and a reproducible right-hand side scaled by cell volume.
@@ -240,17 +212,10 @@ fn the_rust_fluid_with_deflated_pcg_matches_pimplefoam_with_the_cpp_deflated_pcg
 fn elbow_settings_case(p: &str) -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     common::copy_tree(&common::repo_root().join("foam-case/elbow"), dir.path());
-    for file in ["fvSchemes", "fvSolution"] {
-        let path = dir.path().join("system").join(file);
-        let text = std::fs::read_to_string(&path).unwrap();
-        std::fs::write(&path, text.replace(&format!("{file}.simple\""), &format!("{file}.pimple\""))).unwrap();
-    }
+    common::pimple_switches(dir.path());
     let cd = dir.path().join("system/controlDict");
     std::fs::copy(dir.path().join("system/controlDict.pimple"), &cd).unwrap();
-    let path = dir.path().join("system/fvSolution.pimple");
-    let text = std::fs::read_to_string(&path).unwrap();
-    assert!(text.contains(SHIPPED_P), "fvSolution.pimple's p entry changed");
-    std::fs::write(&path, text.replace(SHIPPED_P, p)).unwrap();
+    te::set_p_entry(dir.path(), p);
     dir
 }
 
@@ -259,7 +224,7 @@ fn the_pressure_solver_name_and_coarse_cells_are_read_from_fv_solution() {
     use erodem::fluid::FluidSettings;
     let read = |p: &str| FluidSettings::read(elbow_settings_case(p).path());
     // As shipped: deflatedPCG with 2000 aggregates for p and (through `$p`) pFinal.
-    let s = read(SHIPPED_P).unwrap();
+    let s = read(te::SHIPPED_P_ENTRY).unwrap();
     assert_eq!(s.p_method, PressureSolver::DeflatedPcg { coarse_cells: 2000 });
     assert_eq!(s.p_final_method, s.p_method);
     assert_eq!((s.p_solver.tolerance, s.p_solver.rel_tol, s.p_final_solver.rel_tol), (1e-7, 0.05, 0.0));

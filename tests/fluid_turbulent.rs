@@ -65,30 +65,12 @@ fn realizable_ke_matches_pimplefoam_with_the_elbow_schemes() {
 /// The shipped elbow (coarse mesh, 29,920 cells, 4 m/s) set up for a pimpleFoam run of
 /// `steps` steps of 1e-4 s from rest, every solve to 1e-11 (p, PCG) or 1e-12 (U, k, ε).
 fn elbow_case(of: &common::OpenFoam, steps: usize) -> tempfile::TempDir {
-    let case = of.elbow("coarse");
-    let p = case.path();
-    common::copy_tree(&p.join("0.orig"), &p.join("0"));
-    let end = steps as f64 * 1e-4;
-    let cd = std::fs::read_to_string(p.join("system/controlDict.pimple")).unwrap();
-    let cd = cd[..cd.find("functions").unwrap()]
-        .replace("writePrecision  10;", "writePrecision  17;")
-        .replace("endTime         0.01;", &format!("endTime         {end};"))
-        .replace("writeInterval   0.01;", &format!("writeInterval   {end};"));
-    std::fs::write(p.join("system/controlDict"), cd).unwrap();
-    of.pimple_schemes_and_solvers(p);
+    use common::transient_elbow as te;
+    let case = te::transient_elbow(of, steps, 1e-4, false);
     // Stock pimpleFoam without the coupling library: PCG for p (pFinal is `$p` there).
-    let path = p.join("system/fvSolution.pimple");
-    let fs = std::fs::read_to_string(&path).unwrap();
-    let fs = fs
-        .replace("solver          deflatedPCG;", "solver          PCG;")
-        .replace("tolerance       1e-7;\n        relTol          0.05;", "tolerance       1e-11; maxIter 5000;\n        relTol          0;");
-    assert_eq!(fs.matches("maxIter 5000").count(), 1, "fvSolution.pimple layout changed");
-    std::fs::write(&path, fs).unwrap();
-    let path = p.join("system/fvSolution.solvers");
-    let fs = std::fs::read_to_string(&path).unwrap();
-    let fs = fs.replace("tolerance       1e-7;\n    relTol          0.1;", "tolerance       1e-12; maxIter 5000;\n    relTol          0;");
-    assert_eq!(fs.matches("maxIter 5000").count(), 1, "fvSolution.solvers layout changed");
-    std::fs::write(&path, fs).unwrap();
+    te::set_p_entry(case.path(), &te::p_entry("PCG", "1e-11", "0", "        maxIter         5000;
+"));
+    te::tighten_u_k_epsilon(case.path());
     case
 }
 

@@ -12,6 +12,7 @@ mod check_mesh;
 pub mod coupling_lib;
 pub mod elbow_flow;
 pub mod fields;
+pub mod transient_elbow;
 #[allow(unused_imports)] // each test crate uses a different part of common
 pub use check_mesh::{parse_vector, CheckMesh};
 
@@ -98,19 +99,6 @@ impl OpenFoam {
         case
     }
 
-    /// Points the elbow's committed fvSchemes and fvSolution switch files (written by
-    /// caseFunctions' `write_switch simple`) at their transient `.pimple` versions, as
-    /// `write_switch pimple` does, leaving controlDict to the caller.
-    pub fn pimple_schemes_and_solvers(&self, case: &Path) {
-        for file in ["fvSchemes", "fvSolution"] {
-            let path = case.join("system").join(file);
-            let text = std::fs::read_to_string(&path).unwrap();
-            let from = format!("#include \"{file}.simple\"");
-            assert!(text.contains(&from), "{file} is not the committed switch file");
-            std::fs::write(&path, text.replace(&from, &format!("#include \"{file}.pimple\""))).unwrap();
-        }
-    }
-
     /// Runs checkMesh in `case` and parses what it prints.
     pub fn check_mesh(&self, case: &Path) -> CheckMesh {
         CheckMesh::parse(&self.run(case, "checkMesh", &[]))
@@ -121,6 +109,19 @@ impl OpenFoam {
         let dir = tempfile::tempdir().expect("temporary folder");
         copy_tree(&repo_root().join(rel), dir.path());
         dir
+    }
+}
+
+/// Points the elbow's committed fvSchemes and fvSolution switch files (written by
+/// caseFunctions' `write_switch simple`) at their transient `.pimple` versions, as
+/// `write_switch pimple` does, leaving controlDict to the caller.
+pub fn pimple_switches(case: &Path) {
+    for file in ["fvSchemes", "fvSolution"] {
+        let path = case.join("system").join(file);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let from = format!("#include \"{file}.simple\"");
+        assert!(text.contains(&from), "{file} is not the committed switch file");
+        std::fs::write(&path, text.replace(&from, &format!("#include \"{file}.pimple\""))).unwrap();
     }
 }
 
