@@ -44,34 +44,20 @@ fn dem_properties(n: usize, sub_steps: usize) -> String {
     let spacing = 2.0 * rb + 0.6e-3;
     let r_max = R_PIPE - rb - 0.3e-3;
     let mut s = String::from("initialParticles\n(\n");
-    let mut placed = 0;
-    let mut x = -0.505;
-    'fill: while x < -0.003 {
-        let m = (r_max / spacing).floor() as i32;
-        for j in -m..=m {
-            for k in -m..=m {
-                let (y, z) = (j as f64 * spacing, k as f64 * spacing);
-                if y * y + z * z > r_max * r_max {
-                    continue;
-                }
-                let u = 2.0 * U_MEAN * (1.0 - (y * y + z * z) / (R_PIPE * R_PIPE));
-                s.push_str(&format!(
-                    "{{ position ({x} {y} {z}); velocity ({} {} {}); axis ({} {} {}); }}\n",
-                    0.9 * u,
-                    0.3 * rng.signed(),
-                    0.3 * rng.signed(),
-                    rng.signed(),
-                    rng.signed(),
-                    rng.signed() + 1e-3
-                ));
-                placed += 1;
-                if placed == n {
-                    break 'fill;
-                }
-            }
-        }
-        x += spacing;
+    let centres = common::inlet_leg_lattice(n, spacing, r_max);
+    for &(x, y, z) in &centres {
+        let u = 2.0 * U_MEAN * (1.0 - (y * y + z * z) / (R_PIPE * R_PIPE));
+        s.push_str(&format!(
+            "{{ position ({x} {y} {z}); velocity ({} {} {}); axis ({} {} {}); }}\n",
+            0.9 * u,
+            0.3 * rng.signed(),
+            0.3 * rng.signed(),
+            rng.signed(),
+            rng.signed(),
+            rng.signed() + 1e-3
+        ));
     }
+    let placed = centres.len();
     assert_eq!(placed, n, "the inlet leg holds fewer than {n} clumps on this lattice");
     s.push_str(");\n");
     format!(

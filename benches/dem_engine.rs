@@ -258,27 +258,13 @@ fn dilute(steps: usize) {
     let mut rng = common::XorShift(0x9E3779B97F4A7C15);
     let spacing = 2.0 * rb + 0.6e-3;
     let r_max = 17e-3 - rb - 0.2e-3;
-    let mut placed = 0;
-    let mut x = -0.505;
-    'fill: while x < -0.003 {
-        let m = (r_max / spacing).floor() as i32;
-        for j in -m..=m {
-            for k in -m..=m {
-                let (y, z) = (j as f64 * spacing, k as f64 * spacing);
-                if y * y + z * z > r_max * r_max {
-                    continue;
-                }
-                let q = Quat::from_scaled_axis(vec3(rng.signed(), rng.signed(), rng.signed()) * std::f64::consts::PI);
-                let v = vec3(4.0, 0.3 * rng.signed(), 0.3 * rng.signed());
-                base.world.add_body(BodyInit { template: 0, position: vec3(x, y, z), orientation: q, velocity: v, angular_velocity: vec3(rng.signed(), rng.signed(), rng.signed()) * 50.0 }).unwrap();
-                placed += 1;
-                if placed == 13_000 {
-                    break 'fill;
-                }
-            }
-        }
-        x += spacing;
+    let centres = common::inlet_leg_lattice(13_000, spacing, r_max);
+    for &(x, y, z) in &centres {
+        let q = Quat::from_scaled_axis(vec3(rng.signed(), rng.signed(), rng.signed()) * std::f64::consts::PI);
+        let v = vec3(4.0, 0.3 * rng.signed(), 0.3 * rng.signed());
+        base.world.add_body(BodyInit { template: 0, position: vec3(x, y, z), orientation: q, velocity: v, angular_velocity: vec3(rng.signed(), rng.signed(), rng.signed()) * 50.0 }).unwrap();
     }
+    let (placed, x) = (centres.len(), centres.last().map_or(0.0, |c| c.0));
     base.pipeline.prime(&mut base.world, &base.params, base.fluid.as_mut()).unwrap();
     println!("dilute: {placed} clumps of 143 spheres in the inlet leg, up to x = {x:.3} m");
     let spheres = base.world.templates[0].clump.radii.len();

@@ -69,3 +69,25 @@ impl XorShift {
         2.0 * self.unit() - 1.0
     }
 }
+
+/// Up to `n` centres (x, y, z) [m] on a square lattice of `spacing` filling the elbow's inlet
+/// leg (axis along +x, x from -0.505 m towards the bend at 0) within `r_max` of the axis,
+/// row by row in x and, within a cross-section, in (y, z) order: the starting positions of
+/// the benches' clumps in flight.
+pub fn inlet_leg_lattice(n: usize, spacing: f64, r_max: f64) -> Vec<(f64, f64, f64)> {
+    let mut out = Vec::with_capacity(n);
+    let m = (r_max / spacing).floor() as i32;
+    let mut x = -0.505;
+    while x < -0.003 && out.len() < n {
+        for j in -m..=m {
+            for k in -m..=m {
+                let (y, z) = (j as f64 * spacing, k as f64 * spacing);
+                if y * y + z * z <= r_max * r_max && out.len() < n {
+                    out.push((x, y, z));
+                }
+            }
+        }
+        x += spacing;
+    }
+    out
+}
