@@ -126,3 +126,47 @@ fn results_are_bit_identical_across_thread_counts() {
     assert_eq!(a.orientation, c.orientation);
     assert_eq!(a.omega_body, c.omega_body);
 }
+
+/// Torque-free symmetric top (moments I⊥ = 1.865e-12, I⊥, I_z = 5.89e-13 kg m², the Ar 2 clump
+/// of 1 mm), against the closed form (Landau & Lifshitz, Mechanics §33): the world angular
+/// momentum L is fixed, the symmetry axis e_z precesses about L at |L|/I⊥ (so
+/// e_z(t) = Rot(L/|L|, |L| t / I⊥) e_z(0)), and omega_z is constant. The integrator's
+/// symmetric-top flow is exact, so only round-off accumulates, about one 1.1e-16 per step:
+/// 1e5 steps of 1e-6 s with omega of 300 rad/s (2.6 precession turns) end 1.2e-11 off in L and
+/// energy, so the limit is 1e-10 on those and 1e-9 on the axis (8.6e-11 measured). With a
+/// 100 times larger step the exact flow is as good, while the five-rotation splitting (the
+/// same top with I_y 1e-9 larger, so it is not symmetric to round-off) is off by its O(dt²)
+/// error: 2.9e-5 on the axis and 1.3e-6 in energy measured, limit more than 1e-5 (the exact
+/// flow: 4.6e-14).
+#[test]
+fn torque_free_symmetric_top_precesses_as_the_closed_form() {
+    let inertia = Vec3::new(1.865e-12, 1.865e-12, 5.89e-13);
+    let q0 = Quat::from_euler_angles(0.4, -0.2, 0.9);
+    let omega_body = Vec3::new(120.0, -80.0, 260.0);
+    let run = |inertia: Vec3, dt: f64, steps: usize| {
+        let mut b = BodySet::new(vec![BodyInertia::new(4.7e-6, inertia).unwrap()]);
+        b.add(BodyInit { template: 0, position: Vec3::zeros(), orientation: q0, velocity: Vec3::zeros(), angular_velocity: q0 * omega_body }).unwrap();
+        let l0 = b.angular_momentum_world(0);
+        let e0 = rotational_energy(&b, 0);
+        for _ in 0..steps {
+            step(&mut b, dt, |_| {});
+        }
+        let rate = l0.norm() / inertia.x;
+        let precession = nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(l0), rate * dt * steps as f64);
+        let axis_err = (b.orientation[0] * Vec3::z() - precession * (q0 * Vec3::z())).norm();
+        let l_err = (b.angular_momentum_world(0) - l0).norm() / l0.norm();
+        let e_err = (rotational_energy(&b, 0) / e0 - 1.0).abs();
+        let wz_err = (b.omega_body[0].z / omega_body.z - 1.0).abs();
+        println!("I {inertia:?}, dt {dt:e}: {:.2} precession turns, axis {axis_err:.2e}, L {l_err:.2e}, energy {e_err:.2e}, omega_z {wz_err:.2e}", rate * dt * steps as f64 / std::f64::consts::TAU);
+        (b.inertia[0].symmetric_axis(), axis_err, l_err, e_err, wz_err)
+    };
+    for (dt, steps) in [(1e-6, 100_000), (1e-4, 1_000)] {
+        let (axis, axis_err, l_err, e_err, wz_err) = run(inertia, dt, steps);
+        assert_eq!(axis, Some(2));
+        assert!(axis_err < 1e-9, "dt {dt}: axis off the closed form by {axis_err:e}");
+        assert!(l_err < 1e-10 && e_err < 1e-10 && wz_err < 1e-10, "dt {dt}: L {l_err:e}, E {e_err:e}, omega_z {wz_err:e}");
+    }
+    let (axis, split_err, ..) = run(Vec3::new(inertia.x, inertia.y * (1.0 + 1e-9), inertia.z), 1e-4, 1_000);
+    assert_eq!(axis, None);
+    assert!(split_err > 1e-5, "the splitting at dt 1e-4 is off by only {split_err:e}");
+}

@@ -17,6 +17,9 @@ pub struct BodyInertia {
     inverse_mass: f64,
     inverse_principal: Vec3,
     isotropic: bool,
+    /// The body axis about which the body is a symmetric top (the other two moments equal to
+    /// round-off), 3 if none or isotropic.
+    symmetric_axis: u8,
 }
 
 impl BodyInertia {
@@ -39,17 +42,28 @@ impl BodyInertia {
         self.isotropic
     }
 
+    /// Body axis k (0, 1, 2) of a symmetric top: the moments about the two other axes are
+    /// equal to round-off (1e-12 relative) and differ from the one about k. The free rotor then
+    /// has a closed-form flow (`integrator`). `None` for isotropic and asymmetric bodies.
+    #[inline]
+    pub fn symmetric_axis(&self) -> Option<usize> {
+        (self.symmetric_axis < 3).then_some(self.symmetric_axis as usize)
+    }
+
     /// Validated mass properties: all positive and finite.
     pub fn new(mass: f64, principal: Vec3) -> Result<BodyInertia, ParticleError> {
         if mass.is_finite() && mass > 0.0 && principal.iter().all(|v| v.is_finite() && *v > 0.0) {
             let (lo, hi) = (principal.min(), principal.max());
-            Ok(BodyInertia {
-                mass,
-                principal,
-                inverse_mass: 1.0 / mass,
-                inverse_principal: principal.map(|v| 1.0 / v),
-                isotropic: hi - lo <= 1e-12 * hi,
-            })
+            let isotropic = hi - lo <= 1e-12 * hi;
+            let equal = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.max(b);
+            let symmetric_axis = match () {
+                _ if isotropic => 3,
+                _ if equal(principal.y, principal.z) => 0,
+                _ if equal(principal.z, principal.x) => 1,
+                _ if equal(principal.x, principal.y) => 2,
+                _ => 3,
+            };
+            Ok(BodyInertia { mass, principal, inverse_mass: 1.0 / mass, inverse_principal: principal.map(|v| 1.0 / v), isotropic, symmetric_axis })
         } else {
             Err(ParticleError::Inertia { mass, principal: [principal.x, principal.y, principal.z] })
         }

@@ -42,13 +42,14 @@ pub fn kick(bodies: &mut BodySet, h: f64) {
 /// of body `i`'s current orientation (the caller's, e.g. the one that placed the sub-spheres):
 /// `R^T T` costs 15 flops against the quaternion's 30, and the matrix is built once per step.
 /// `rotation` must hold one matrix per body (a shorter slice panics, so callers check the
-/// length first).
+/// length first); bodies without torque skip it (their torque term is zero either way), so
+/// their entries may be stale.
 ///
 /// Returns whether every body's state is finite after the kick (position, orientation,
 /// velocity, angular velocity, force, torque), checked in the same pass: `false` means some
 /// body must be found and removed (`BodySet::non_finite`).
 pub fn kick_rotated(bodies: &mut BodySet, h: f64, rotation: &[Mat3]) -> bool {
-    kick_checked::<false>(bodies, h, |c, k, _| rotation[c * CHUNK + k])
+    kick_checked::<true>(bodies, h, |c, k, _| rotation[c * CHUNK + k])
 }
 
 /// [`kick_rotated`] with each body's matrix built here from its orientation, the way the
@@ -125,8 +126,11 @@ pub fn kick_drift(bodies: &mut BodySet, h: f64, dt: f64) {
             for (((x, q), (v, w)), ((f, t), &k)) in xs.iter_mut().zip(qs.iter_mut()).zip(vs.iter_mut().zip(ws.iter_mut())).zip(fs.iter().zip(ts).zip(ks)) {
                 let b = &inertia[k as usize];
                 *v += f * (h * b.inverse_mass());
-                let t_body = q.inverse_transform_vector(t);
-                *w += t_body.component_mul(&b.inverse_principal()) * h;
+                // No torque (a clump in free flight): w += 0, nothing to add.
+                if *t != Vec3::zeros() {
+                    let t_body = q.inverse_transform_vector(t);
+                    *w += t_body.component_mul(&b.inverse_principal()) * h;
+                }
                 drift_one(x, q, v, w, b, dt);
             }
         });
@@ -145,6 +149,22 @@ fn drift_one(x: &mut Vec3, q: &mut Quat, v: &Vec3, w: &mut Vec3, b: &BodyInertia
     let i = &b.principal;
     let mut pi = w.component_mul(i);
     let mut qq = *q;
+    if let Some(k) = b.symmetric_axis() {
+        // A symmetric top (moments I⊥, I⊥, I_k): H = |π|²/(2 I⊥) + π_k² (1/I_k - 1/I⊥)/2. |π|²
+        // is a Casimir of the rigid body's Poisson bracket, so the two terms commute and the
+        // composition of their flows is the exact free flow, not a splitting: the first keeps π
+        // fixed in the body frame and turns the body about it by |π| dt / I⊥; the second turns
+        // the body about axis k by π_k (1/I_k - 1/I⊥) dt (and π the opposite way). Two
+        // rotations instead of the splitting's five.
+        let inv_perp = b.inverse_principal()[(k + 1) % 3];
+        qq *= small_rotation(&(pi * (inv_perp * dt)));
+        let mut rate = Vec3::zeros();
+        rate[k] = b.inverse_principal()[k] - inv_perp;
+        free_rotation(&mut qq, &mut pi, &rate, k, dt);
+        *q = renormalized(qq);
+        *w = pi.component_mul(&b.inverse_principal());
+        return;
+    }
     for (axis, frac) in [(2, 0.5), (1, 0.5), (0, 1.0), (1, 0.5), (2, 0.5)] {
         free_rotation(&mut qq, &mut pi, &b.inverse_principal(), axis, frac * dt);
     }
@@ -183,13 +203,30 @@ fn small_rotation(a: &Vec3) -> Quat {
     }
 }
 
+/// `(sin x, cos x)`. A DEM step turns a body by far less than 0.02 rad (a clump at 1,000 rad/s
+/// and dt = 1e-5 s turns 0.01 rad), and there the Taylor series to x^7 and x^8 are exact to
+/// round-off: the first omitted terms, x^9/9! and x^10/10!, are below 1.5e-21 and 3e-24, under
+/// 1e-19 of the kept sums (a double's round-off is 1.1e-16). Five of these per clump and step
+/// made libm's `sin_cos` 12 % of the dilute deck; larger angles take `sin_cos`.
+#[inline(always)]
+fn half_angle_sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() < 0.02 {
+        let x2 = x * x;
+        let s = x * (1.0 - x2 * (1.0 / 6.0 - x2 * (1.0 / 120.0 - x2 * (1.0 / 5040.0))));
+        let c = 1.0 - x2 * (1.0 / 2.0 - x2 * (1.0 / 24.0 - x2 * (1.0 / 720.0 - x2 * (1.0 / 40320.0))));
+        (s, c)
+    } else {
+        x.sin_cos()
+    }
+}
+
 /// The exact flow of H_k = pi_k²/(2 I_k) for time `h`: a rotation by θ = pi_k h / I_k about body
 /// axis `axis`, carried by the orientation, and the opposite rotation of pi in the body frame.
 #[inline]
 fn free_rotation(q: &mut Quat, pi: &mut Vec3, inverse_inertia: &Vec3, axis: usize, h: f64) {
     let theta = pi[axis] * inverse_inertia[axis] * h;
     // One sin_cos of the half angle serves both the quaternion and the rotation of pi.
-    let (hs, hc) = (0.5 * theta).sin_cos();
+    let (hs, hc) = half_angle_sin_cos(0.5 * theta);
     let (s, c) = (2.0 * hs * hc, hc * hc - hs * hs);
     let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
     let (pa, pb) = (pi[a], pi[b]);
@@ -223,6 +260,30 @@ pub fn rotational_energy(bodies: &BodySet, i: usize) -> f64 {
 mod tests {
     use super::*;
     use crate::particles::body_set::BodyInit;
+
+    /// The small-angle series against libm's sin_cos over the whole range where it is used
+    /// (|x| < 0.02) and across the switch: both are within 2 ulp of the true values (libm's are
+    /// within 1 ulp, the series' truncation is below 1e-19 relative), so they agree to 4e-16
+    /// relative; sin x and cos x also keep s² + c² = 1 to 4e-16.
+    #[test]
+    fn half_angle_series_matches_libm() {
+        let mut worst: f64 = 0.0;
+        for k in -20_000..=20_000 {
+            let x = k as f64 * 1.0000001e-6;
+            let (s, c) = half_angle_sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            if x != 0.0 {
+                worst = worst.max(((s - s0) / s0).abs());
+            }
+            worst = worst.max((c - c0).abs());
+            assert!((s * s + c * c - 1.0).abs() < 4e-16, "x = {x}: s² + c² - 1 = {}", s * s + c * c - 1.0);
+        }
+        assert!(worst < 4e-16, "series vs sin_cos: {worst:e}");
+        for x in [0.019999, 0.02, 0.5, -3.0] {
+            let ((s, c), (s0, c0)) = (half_angle_sin_cos(x), f64::sin_cos(x));
+            assert!((s - s0).abs() < 4e-16 && (c - c0).abs() < 4e-16, "x = {x}");
+        }
+    }
 
     /// A torque-free sphere spins about a fixed world axis at constant rate: after n steps its
     /// orientation is exp(omega_world n dt) q0 exactly. The isotropic drift reproduces that to
