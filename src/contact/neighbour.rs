@@ -2,8 +2,8 @@
 //! uniform grid of wall triangles that builds each body's list of nearby triangles.
 //!
 //! Both lists are valid while no body has moved more than half the skin since the build: two
-//! bodies that were farther apart than `rb_i + rb_j + skin` cannot then overlap, nor can a body
-//! reach a triangle that was farther than `rb + skin`.
+//! bodies that were farther apart than `rb_i + rb_j + skin` cannot then overlap (both move), nor
+//! can a body reach a (static) triangle that was farther than `rb + skin/2`.
 
 use std::collections::HashMap;
 
@@ -196,7 +196,7 @@ impl WallGrid {
 }
 
 /// Per-body candidate triangles (compressed rows): triangles whose closest point is within
-/// `rb + skin` of the body centre.
+/// `rb + skin/2` of the body centre (see [`wall_list_cut`]).
 #[derive(Debug, Clone, Default)]
 pub struct WallLists {
     /// Row starts, one per body plus one.
@@ -213,13 +213,23 @@ impl WallLists {
     }
 }
 
+/// Distance [m] from a body centre within which a wall triangle is kept in the body's list:
+/// `rb + skin/2`, plus 1e-9 relative for round-off. The walls are static and the lists are
+/// rebuilt once a body has moved more than `skin/2`, so a triangle farther than `rb + skin/2`
+/// at the build cannot come within `rb` (the reach of any sub-sphere) before the next build.
+/// (The pair list needs the full skin because both bodies move.)
+#[inline]
+pub fn wall_list_cut(rb: f64, skin: f64) -> f64 {
+    (rb + 0.5 * skin) * (1.0 + 1e-9)
+}
+
 /// Builds the per-body wall candidate lists.
 pub fn build_wall_lists(mesh: &WallMesh, grid: &WallGrid, position: &[Vec3], bounding_radius: &[f64], skin: f64) -> WallLists {
     let rows: Vec<Vec<u32>> = position
         .par_iter()
         .zip(bounding_radius.par_iter())
         .map(|(p, &rb)| {
-            let cut = rb + skin;
+            let cut = wall_list_cut(rb, skin);
             let mut row: Vec<u32> = grid
                 .near(p)
                 .iter()
