@@ -13,7 +13,7 @@ use rayon::prelude::*;
 
 use super::history::{HistoryTable, PairKey, WallKey, WallMemory};
 use super::kernel::{hertz_mindlin, rotate_into_tangent_plane, KernelInput, KernelOutput};
-use super::body_view::BodyView;
+use super::body_view::{hulls_overlap, sphere_in_capsule, BodyView, Capsules};
 use super::error::ContactError;
 use super::events::{StepStats, WallContactEvent};
 use super::material::{harmonic, MaterialTable, PairCoefficients};
@@ -98,6 +98,9 @@ pub struct ContactSystem {
     pair_chunks: Vec<PairChunk>,
     wall_chunks: Vec<WallChunk>,
     rebuilds: usize,
+    /// A [`ContactSystem::prebuild`] since the last `compute`, which then reports its lists as
+    /// rebuilt.
+    prebuilt: bool,
 }
 
 impl ContactSystem {
@@ -138,12 +141,18 @@ impl ContactSystem {
             pair_chunks: Vec::new(),
             wall_chunks: Vec::new(),
             rebuilds: 0,
+            prebuilt: false,
         })
     }
 
     /// The wall contacts of the last step, ordered by (body, sphere).
     pub fn wall_events(&self) -> &[WallContactEvent] {
         &self.events
+    }
+
+    /// The Verlet skin of the neighbour lists [m].
+    pub fn skin(&self) -> f64 {
+        self.params.skin
     }
 
     /// The wall mesh with its topology.
@@ -165,6 +174,7 @@ impl ContactSystem {
     /// bodies that keep their index are kept.
     pub fn invalidate_lists(&mut self) {
         self.built_at.clear();
+        self.prebuilt = false;
     }
 
     /// Renumbers the bodies after the caller removed, added or reordered some:
@@ -229,19 +239,58 @@ impl ContactSystem {
 
     /// Rebuilds the neighbour lists now.
     pub fn rebuild(&mut self, b: &BodyView) {
+        self.rebuild_lists(b.position, b.bounding_radius);
+    }
+
+    /// Rebuilds the neighbour lists from the body centres [m] and bounding radii [m] alone,
+    /// before the sub-spheres are placed: the next [`ContactSystem::compute`] then reports
+    /// `rebuilt` and reads only the sub-spheres of [`ContactSystem::mark_reachable_bodies`]. Unlike
+    /// a rebuild inside `compute`, the bounding radii are not checked against the sub-spheres:
+    /// the caller vouches for them (a rigid clump's radius holds all its spheres in any
+    /// orientation, and `compute` checked it at the first build). Its time is not in the
+    /// `neighbour_seconds` of `compute`: the caller measures it.
+    pub fn prebuild(&mut self, position: &[Vec3], bounding_radius: &[f64]) {
+        self.rebuild_lists(position, bounding_radius);
+        self.prebuilt = true;
+    }
+
+    /// Sets `out[i]` (resized to the body count) for every body whose sub-spheres the next
+    /// [`ContactSystem::compute`] reads with these centres [m] and bounding radii [m] (those of
+    /// the step's `BodyView`): the bodies of candidate pairs whose hulls overlap now (bounding
+    /// spheres and, with `capsules`, capsules: `body_view::hulls_overlap`), and those with wall
+    /// candidates. The lists must be current (built at this step or not due
+    /// for a rebuild: see [`ContactSystem::will_rebuild`]). `capsules` must be the view's
+    /// ([`BodyView::capsule_axis`]).
+    pub fn mark_reachable_bodies(&self, position: &[Vec3], bounding_radius: &[f64], capsules: Option<Capsules>, out: &mut Vec<bool>) {
+        out.clear();
+        out.resize(position.len(), false);
+        for &(i, j) in &self.pairs.pairs {
+            let (i, j) = (i as usize, j as usize);
+            // The test of `body_pair`, on the same values: a pair it skips reads no sub-sphere.
+            if hulls_overlap(position, bounding_radius, capsules, i, j) {
+                out[i] = true;
+                out[j] = true;
+            }
+        }
+        for &i in &self.wall_bodies {
+            out[i as usize] = true;
+        }
+    }
+
+    fn rebuild_lists(&mut self, position: &[Vec3], bounding_radius: &[f64]) {
         let skin = self.params.skin;
-        let rmax = b.bounding_radius.iter().cloned().fold(0.0, f64::max);
+        let rmax = bounding_radius.iter().cloned().fold(0.0, f64::max);
         let reach = rmax + skin;
         if self.wall_grid.as_ref().is_none_or(|g| g.reach < reach) {
             self.wall_grid = Some(WallGrid::new(&self.wall, reach * 1.25));
         }
-        self.pairs = build_pair_list(b.position, b.bounding_radius, skin);
-        let n = b.len();
+        self.pairs = build_pair_list(position, bounding_radius, skin);
+        let n = position.len();
         if let Some(g) = &self.wall_grid {
-            self.wall_lists = build_wall_lists(&self.wall, g, b.position, b.bounding_radius, skin);
+            self.wall_lists = build_wall_lists(&self.wall, g, position, bounding_radius, skin);
         }
         self.wall_bodies = (0..n as u32).filter(|&i| !self.wall_lists.of(i as usize).is_empty()).collect();
-        self.built_at = b.position.to_vec();
+        self.built_at = position.to_vec();
         self.rebuilds += 1;
     }
 
@@ -260,8 +309,12 @@ impl ContactSystem {
             return Err(ContactError::BadClass { what: "body", index: i, class: c as usize, len: self.n_classes });
         }
         let t0 = std::time::Instant::now();
-        let rebuilt = self.needs_rebuild(b);
-        if rebuilt {
+        let prebuilt = std::mem::take(&mut self.prebuilt);
+        if prebuilt && self.built_at.len() != n {
+            return Err(ContactError::Shape { what: "body centres of the prebuilt lists", got: self.built_at.len(), expected: n });
+        }
+        let rebuilt = prebuilt || self.needs_rebuild(b);
+        if rebuilt && !prebuilt {
             // Checked at rebuilds only (amortised): a too small bounding radius hides contacts.
             let bad = (0..n).into_par_iter().find_first(|&i| {
                 let need = b.spheres(i).map(|a| (b.sphere_position[a] - b.position[i]).norm() + b.sphere_radius[a]).fold(0.0, f64::max);
@@ -333,6 +386,9 @@ impl ContactSystem {
             }
         });
         let n_pair: usize = pair_chunks.iter().map(|c| c.hist.len()).sum();
+        // Pair results come out in key order (sorted pairs, sub-spheres ascending). Refilled
+        // before t4 so that its time counts as particle contacts, not walls.
+        self.pair_history.refill_from_slices(pair_chunks.iter().map(|c| &c.hist[..]));
         let t4 = std::time::Instant::now();
         let mut n_wall = 0;
         for c in &wall_chunks {
@@ -351,8 +407,6 @@ impl ContactSystem {
             new_pair_contacts: pair_chunks.iter().map(|c| c.new_pairs).sum(),
             rebuilt,
         };
-        // Pair results come out in key order (sorted pairs, sub-spheres ascending).
-        self.pair_history.refill_from_slices(pair_chunks.iter().map(|c| &c.hist[..]));
         self.pair_chunks = pair_chunks;
         self.events.clear();
         for c in &wall_chunks {
@@ -373,7 +427,8 @@ impl ContactSystem {
     fn body_pair(&self, b: &BodyView, i: usize, j: usize, dt: f64, cursor: &mut usize, buf: &mut PairChunk) {
         let (xi, xj) = (b.position[i], b.position[j]);
         let (rbi, rbj) = (b.bounding_radius[i], b.bounding_radius[j]);
-        if (xi - xj).norm_squared() >= (rbi + rbj) * (rbi + rbj) {
+        let capsules = b.capsules();
+        if !hulls_overlap(b.position, b.bounding_radius, capsules, i, j) {
             return;
         }
         let ctx = PairContext { b, i, j, c: self.coeff(b.material[i], b.material[j]), m_star: harmonic(b.mass[i], b.mass[j]), dt };
@@ -392,19 +447,27 @@ impl ContactSystem {
             // lens where the bounding spheres overlap); list them once instead of testing all pairs.
             let use_lens = sj.len() > 1;
             lens.clear();
+            // With capsules, the tighter hull filters the spheres instead (same order kept, so
+            // the sums are those of the unfiltered loops).
+            let inside = |p: &Vec3, r: f64, k: usize, x: &Vec3, rb: f64| match capsules {
+                Some(c) => sphere_in_capsule(p, r, x, &c.axis[k], c.radius[k]),
+                None => (p - x).norm_squared() < (rb + r) * (rb + r),
+            };
             if use_lens {
                 for bb in sj.clone() {
-                    let rb = b.sphere_radius[bb];
-                    if (b.sphere_position[bb] - xi).norm_squared() < (rbi + rb) * (rbi + rb) {
+                    if inside(&b.sphere_position[bb], b.sphere_radius[bb], i, &xi, rbi) {
                         lens.push(bb as u32);
                     }
+                }
+                if lens.is_empty() {
+                    return;
                 }
             }
             let n_lens = lens.len();
             for a in si.clone() {
                 let (pa, ra) = (b.sphere_position[a], b.sphere_radius[a]);
-                // Only spheres of i inside j's bounding sphere can touch j.
-                if (pa - xj).norm_squared() >= (rbj + ra) * (rbj + ra) {
+                // Only spheres of i inside j's hull can touch j.
+                if !inside(&pa, ra, j, &xj, rbj) {
                     continue;
                 }
                 let count = if use_lens { n_lens } else { sj.len() };
@@ -487,9 +550,11 @@ impl ContactSystem {
         let s = b.spheres(i);
         // Multi-sphere bodies: keep only the triangles within the bounding sphere now, so the
         // sub-spheres of a clump near (but not at) a wall cost one test per triangle, not 143.
-        let mut near = [0u32; WALL_NEAR_CAP];
-        let mut n_near = 0;
+        // Initialised only on that path: a single sphere (the dense decks) does not clear it.
+        let mut near: [u32; WALL_NEAR_CAP];
         let cands: &[u32] = if s.len() > 1 && all_cands.len() <= WALL_NEAR_CAP {
+            near = [0u32; WALL_NEAR_CAP];
+            let mut n_near = 0;
             let rb = b.bounding_radius[i];
             for &t in all_cands {
                 let (q, _) = closest_point_on_triangle(&xi, &self.wall.triangles[t as usize].vertices);
@@ -517,36 +582,42 @@ impl ContactSystem {
             let hi = WallKey { body: i as u32, sphere: local, feature: u32::MAX };
             let old = self.wall_history.range_from(cursor, &lo, &hi);
             let mut claimed = [false; 8];
-            let old_len = old.len().min(8);
+            let (old_start, old_len) = (old.start, old.len().min(8));
             // First pass: exact feature matches claim their old contact. At most 8 touches keep
             // their history (more than 8 walls on one sphere is not a real configuration).
             let mut disp_of: [Option<Vec3>; 8] = [None; 8];
             scratch.truncate(8);
+            let mut n_claimed = 0;
             for (t, touch) in scratch.iter().enumerate() {
-                for (k, idx) in old.clone().take(old_len).enumerate() {
-                    let (key, mem) = self.wall_history.at(idx);
+                for (k, claim) in claimed.iter_mut().enumerate().take(old_len) {
+                    let (key, mem) = self.wall_history.at(old_start + k);
                     if key.feature == touch.feature {
-                        claimed[k] = true;
+                        *claim = true;
                         disp_of[t] = Some(mem.displacement);
+                        n_claimed += 1;
                     }
                 }
             }
-            // Second pass: a new feature inherits from the unclaimed old contact of closest normal.
-            for (t, touch) in scratch.iter().enumerate() {
-                if disp_of[t].is_some() {
-                    continue;
-                }
-                let mut best: Option<(usize, f64)> = None;
-                for (k, idx) in old.clone().take(old_len).enumerate() {
-                    let (_, mem) = self.wall_history.at(idx);
-                    let cos = mem.normal.dot(&touch.normal);
-                    if !claimed[k] && cos > self.params.handover_cos && best.is_none_or(|(_, c)| cos > c) {
-                        best = Some((k, cos));
+            // Second pass: a new feature inherits from the unclaimed old contact of closest normal
+            // (features are distinct on both sides, so with every old contact claimed there is
+            // nothing left to inherit and the pass is skipped).
+            if n_claimed < old_len {
+                for (t, touch) in scratch.iter().enumerate() {
+                    if disp_of[t].is_some() {
+                        continue;
                     }
-                }
-                if let Some((k, _)) = best {
-                    claimed[k] = true;
-                    disp_of[t] = Some(rotate_into_tangent_plane(self.wall_history.at(old.start + k).1.displacement, &touch.normal));
+                    let mut best: Option<(usize, f64)> = None;
+                    for (k, &taken) in claimed.iter().enumerate().take(old_len) {
+                        let (_, mem) = self.wall_history.at(old_start + k);
+                        let cos = mem.normal.dot(&touch.normal);
+                        if !taken && cos > self.params.handover_cos && best.is_none_or(|(_, c)| cos > c) {
+                            best = Some((k, cos));
+                        }
+                    }
+                    if let Some((k, _)) = best {
+                        claimed[k] = true;
+                        disp_of[t] = Some(rotate_into_tangent_plane(self.wall_history.at(old_start + k).1.displacement, &touch.normal));
+                    }
                 }
             }
             for (t, touch) in scratch.iter().enumerate() {
@@ -589,8 +660,10 @@ impl ContactSystem {
                 });
             }
             // Keys of one sphere in feature order, so the table stays sorted.
-            let first = hist.len() - scratch.len();
-            hist[first..].sort_unstable_by_key(|e| e.0);
+            if scratch.len() > 1 {
+                let first = hist.len() - scratch.len();
+                hist[first..].sort_unstable_by_key(|e| e.0);
+            }
             touched = true;
         }
         if touched {

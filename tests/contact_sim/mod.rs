@@ -98,6 +98,8 @@ impl Spheres {
             sphere_start: &self.start,
             sphere_position: &self.x,
             sphere_radius: &self.r,
+            capsule_axis: &[],
+            capsule_radius: &[],
         };
         self.sys.compute(&view, dt, &mut self.f, &mut self.t).expect("consistent arrays")
     }
