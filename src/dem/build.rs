@@ -15,6 +15,7 @@ use crate::coupling::ParticleShape;
 use crate::erosion::{WallErosion, WallFaceIndex};
 use crate::foam::PolyMeshData;
 use crate::mesh::{Mesh, WallFace, WallSelection};
+use crate::math::Vec3;
 use crate::particles::{BodyInertia, BodyInit, BodySet, ClumpTemplate};
 
 /// Everything a DEM run needs: the state, the pipeline, the step parameters, the fluid hook.
@@ -58,6 +59,23 @@ pub fn particle_template(config: &DemConfig) -> Result<(ClumpTemplate, ParticleS
     })
 }
 
+/// A cylinder clump's principal moments (kg m²) with the two transverse ones (body x and y; z
+/// is the cylinder's axis) replaced by their mean when they differ by less than 1e-4: the
+/// filling's rings of equally spaced spheres make the union transversely isotropic up to the
+/// overlaps between rings, and the measured differences (2e-7 to 9e-6 relative for Ar 2-4 and
+/// 10 to 296 spheres) are of the size of the quadrature's own error estimate (6e-6 for Ar 2,
+/// 143 spheres; docs/particles.md). Equal moments make the clump a symmetric top, whose free
+/// rotation the integrator follows exactly in two rotations instead of five.
+pub fn transversely_isotropic(principal: Vec3) -> Vec3 {
+    let (a, b) = (principal.x, principal.y);
+    if (a - b).abs() < 1e-4 * a.max(b) {
+        let m = 0.5 * (a + b);
+        Vec3::new(m, m, principal.z)
+    } else {
+        principal
+    }
+}
+
 /// Builds the run for the case at `case` with `config` and primes it (forces of the initial
 /// state; particles that start overlapping are an error naming them).
 pub fn build_world(case: &Path, config: &DemConfig) -> Result<DemRun, DemError> {
@@ -80,15 +98,18 @@ pub fn build_world_from_mesh(mesh: Mesh, config: &DemConfig) -> Result<DemRun, D
 
     let (clump, shape) = particle_template(config)?;
     let rho = config.particles.material.density;
-    let inertia = BodyInertia::new(clump.mass(rho), clump.principal_inertia(rho))?;
+    let principal = clump.principal_inertia(rho);
+    let principal = if config.particles.shape == ShapeKind::Cylinder { transversely_isotropic(principal) } else { principal };
+    let inertia = BodyInertia::new(clump.mass(rho), principal)?;
     let mut table = MaterialTable::new(vec![config.particles.material, config.wall.material])?;
     table.set_interaction(0, 0, config.particle_particle)?;
     table.set_interaction(0, 1, config.particle_wall)?;
     // Walls never meet walls; the table wants every pair filled.
     table.set_interaction(1, 1, config.particle_wall)?;
     let patch_class = vec![1u16; mesh.patches().len()];
-    // Skin 0.1 d: 1e-4 m for the paper's 1 mm particles (the contact module's default).
-    let params = ContactParams { skin: 0.1 * config.particles.diameter, ..ContactParams::default() };
+    // Skin 0.1 d by default: 1e-4 m for the paper's 1 mm particles (the contact module's
+    // default), tuned for beds; fast dilute flows rebuild less often with a larger one.
+    let params = ContactParams { skin: config.neighbour_skin.unwrap_or(0.1 * config.particles.diameter), ..ContactParams::default() };
     let contacts = ContactSystem::new(surface.triangles.clone(), &patch_class, &table, params)?;
 
     let tracked: Vec<usize> = match &config.erosion.patches {

@@ -172,10 +172,13 @@ pub struct DemConfig {
     /// Patches through which bodies leave normally.
     pub outlets: Vec<String>,
     pub fluid: FluidSpec,
+    /// Verlet skin of the neighbour lists [m] (`neighbourSkin`); `None`: 0.1 particle
+    /// diameters. Lists are rebuilt once a body has moved half of it.
+    pub neighbour_skin: Option<f64>,
 }
 
 const TOP_KEYS: &[&str] =
-    &["timeStep", "endTime", "gravity", "particles", "wall", "interactions", "initialParticles", "output", "erosion", "injection", "outlets", "fluid", "engine", "coupling"];
+    &["timeStep", "endTime", "gravity", "particles", "wall", "interactions", "initialParticles", "output", "erosion", "injection", "outlets", "fluid", "engine", "coupling", "neighbourSkin"];
 
 /// A positive finite number from an optional entry, else the default.
 fn positive(d: &Dictionary, key: &str, default: Option<f64>, unit: &str) -> Result<f64, FoamError> {
@@ -489,6 +492,10 @@ impl DemConfig {
             None => None,
         };
         let outlets = names(d, "outlets")?.unwrap_or_default();
+        let neighbour_skin = match d.get("neighbourSkin") {
+            Some(_) => Some(positive(d, "neighbourSkin", None, "m")?),
+            None => None,
+        };
 
         let fluid = match d.opt_sub_dict("fluid")? {
             Some(f) => {
@@ -535,6 +542,7 @@ impl DemConfig {
             erosion,
             injection,
             outlets,
+            neighbour_skin,
             fluid,
         })
     }

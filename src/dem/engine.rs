@@ -26,10 +26,11 @@ use super::fluid::BodyForces;
 use super::outflow::Outflow;
 use super::statistics::DemStatistics;
 use super::{DemError, Injector};
+use crate::contact::body_view::Capsules;
 use crate::contact::{BodyView, ContactSystem, StepStats};
 use crate::coupling::ParticleShape;
 use crate::erosion::{BendGeometry, Impact, WallContactSample, WallErosion, WallFaceIndex};
-use crate::math::{Mat3, Vec3};
+use crate::math::{Mat3, Quat, Vec3};
 use crate::particles::{integrator, BodyInit, BodySet, ClumpTemplate};
 
 /// One particle type: its spheres, the shape the fluid forces see, its material class.
@@ -205,6 +206,25 @@ impl DemWorld {
     }
 }
 
+/// The capsule along body z that holds spheres `centres` [m] of `radii` [m]: half-length
+/// max |z| and radius max(sqrt(x² + y²) + r) [m] (a sphere whose centre lies within the
+/// segment's span is within its radial distance of the segment).
+fn capsule_of(centres: &[Vec3], radii: &[f64]) -> (f64, f64) {
+    let half = centres.iter().map(|c| c.z.abs()).fold(0.0, f64::max);
+    let radius = centres.iter().zip(radii).map(|(c, r)| c.x.hypot(c.y) + r).fold(0.0, f64::max);
+    (half, radius)
+}
+
+/// World-frame capsule half-axes: orientation applied to (0, 0, half-length) [m], for every
+/// body or, with `only`, for the marked ones (the others keep stale values nobody reads).
+fn capsule_axes(axis: &mut [Vec3], half: &[f64], orientation: &[Quat], only: Option<&[bool]>) {
+    axis.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, a)| {
+        if only.is_none_or(|m| m[i]) {
+            *a = orientation[i] * Vec3::new(0.0, 0.0, half[i]);
+        }
+    });
+}
+
 /// Scratch memory of the step pipeline.
 #[derive(Debug, Default)]
 pub struct DemPipeline {
@@ -217,6 +237,11 @@ pub struct DemPipeline {
     sphere_radius: Vec<f64>,
     mass: Vec<f64>,
     bounding_radius: Vec<f64>,
+    /// Per body: capsule half-length along body z [m] and radius [m] (from its template), and
+    /// the capsule's half-axis in the world frame this step (`BodyView::capsule_axis`).
+    capsule_half_length: Vec<f64>,
+    capsule_radius: Vec<f64>,
+    capsule_axis: Vec<Vec3>,
     material: Vec<u16>,
     rotation: Vec<Mat3>,
     /// Every template is one sphere at its centre of mass: the sphere positions are the body
@@ -229,6 +254,12 @@ pub struct DemPipeline {
     /// Bodies whose sub-spheres the contact system reads between list rebuilds.
     active: Vec<bool>,
     active_valid: bool,
+    /// Bodies of the current neighbour lists (`ContactSystem::mark_list_bodies`), whose
+    /// capsule axes the step computes; `pair_bodies_valid` is false once the lists changed.
+    pair_bodies: Vec<bool>,
+    pair_bodies_valid: bool,
+    /// Place every sub-sphere every step, bounding spheres only ([`DemPipeline::set_unfiltered`]).
+    place_all: bool,
     located: Vec<u32>,
     removal: Vec<usize>,
     locate_due: bool,
@@ -238,6 +269,21 @@ impl DemPipeline {
     /// An empty pipeline (scratch grows on the first step).
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// With `true`, every sub-sphere of every body is placed at every step, instead of only
+    /// those the contacts read, and body pairs are filtered by their bounding spheres alone,
+    /// without the capsules (the default, `false`, uses both shortcuts): for tests and
+    /// benchmarks, as the reference the default must equal bit for bit.
+    pub fn set_unfiltered(&mut self, on: bool) {
+        self.place_all = on;
+    }
+
+    /// Bodies whose sub-spheres the last step placed (all of them with
+    /// [`DemPipeline::set_unfiltered`]; single spheres at their centre are never placed, and
+    /// count the bodies whose omega was turned).
+    pub fn placed_bodies(&self) -> usize {
+        self.active.iter().filter(|&&a| a).count()
     }
 
     /// Whether the next step starts by locating the bodies (after a list rebuild); restart
@@ -424,6 +470,8 @@ impl DemPipeline {
         self.sphere_radius.clear();
         self.mass.clear();
         self.bounding_radius.clear();
+        self.capsule_half_length.clear();
+        self.capsule_radius.clear();
         self.material.clear();
         self.sphere_start.push(0);
         for i in 0..n {
@@ -438,6 +486,9 @@ impl DemPipeline {
             // A hair larger than the template's, so rounding in the world positions never
             // puts a sphere outside it.
             self.bounding_radius.push(t.clump.bounding_radius * (1.0 + 1e-12));
+            let (half, radius) = capsule_of(&t.clump.centres, &t.clump.radii);
+            self.capsule_half_length.push(half);
+            self.capsule_radius.push(radius * (1.0 + 1e-12));
             self.material.push(t.material);
         }
         // c + R 0 = c: single spheres at their centre of mass need neither placement nor a
@@ -445,6 +496,10 @@ impl DemPipeline {
         self.centred_spheres = w.templates.iter().all(|t| t.clump.centres.len() == 1 && t.clump.centres[0] == Vec3::zeros());
         let (ns, nr) = if self.centred_spheres { (0, 0) } else { (self.sphere_body.len(), n) };
         self.sphere_position.resize(ns, Vec3::zeros());
+        if self.centred_spheres {
+            self.capsule_radius.clear();
+        }
+        self.capsule_axis.resize(self.capsule_radius.len(), Vec3::zeros());
         self.rotation.resize(nr, Mat3::identity());
         self.omega.resize(n, Vec3::zeros());
         self.added_mass.resize(n, 0.0);
@@ -485,21 +540,55 @@ impl DemPipeline {
             w.stats.drag_samples += sums.bodies as u64;
         }
         let t1 = Instant::now();
+        // Lists built and marked before the placement, counted as neighbour time.
+        let mut list_seconds = 0.0;
         {
             let b = &w.bodies;
-            // Between list rebuilds the contact system reads only the spheres of bodies in its
-            // lists: free-flying bodies skip the placement (a rebuild places all).
-            let all = !self.active_valid || w.contacts.will_rebuild(&b.position);
-            if all {
+            if self.centred_spheres {
+                // Between list rebuilds the contact system reads only the bodies in its lists:
+                // the others' omega is not turned (a rebuild turns all).
+                if !self.active_valid || w.contacts.will_rebuild(&b.position) {
+                    self.active.clear();
+                    self.active.resize(n, true);
+                }
+            } else if !self.active_valid || self.place_all {
+                // The first step after a new layout places every sphere, and the contact system
+                // rebuilds its lists checking every bounding radius against them.
                 self.active.clear();
                 self.active.resize(n, true);
+                self.pair_bodies_valid = false;
+                capsule_axes(&mut self.capsule_axis, &self.capsule_half_length, &b.orientation, None);
+            } else {
+                // Clumps: lists due for a rebuild are built from the centres first; then only
+                // the bodies whose sub-spheres the contacts read this step are placed (bounding
+                // sphere overlapping another's, or near a wall): a clump in free flight is not.
+                let tn = Instant::now();
+                if w.contacts.will_rebuild(&b.position) {
+                    w.contacts.prebuild(&b.position, &self.bounding_radius);
+                    self.pair_bodies_valid = false;
+                }
+                // Capsule axes only for the bodies of the lists, the only ones the hull tests
+                // read (the lists' bodies change only at rebuilds).
+                if !self.pair_bodies_valid {
+                    w.contacts.mark_list_bodies(n, &mut self.pair_bodies);
+                    self.pair_bodies_valid = true;
+                }
+                capsule_axes(&mut self.capsule_axis, &self.capsule_half_length, &b.orientation, Some(&self.pair_bodies));
+                let capsules = Capsules { axis: &self.capsule_axis, radius: &self.capsule_radius };
+                w.contacts.mark_reachable_bodies(&b.position, &self.bounding_radius, Some(capsules), &mut self.active);
+                list_seconds = tn.elapsed().as_secs_f64();
             }
             let (centres, templates, tpl, active) = (&b.position, &w.templates, &b.template, &self.active);
             // One rotation matrix per body per step: it places the sub-spheres, turns omega to
-            // the world frame here and the torque to the body frame in the closing kick.
+            // the world frame here and the torque to the body frame in the closing kick. A body
+            // the contacts do not read (no sub-sphere placed, omega unread) and without fluid
+            // torque ends the step without torque, and the kick skips it: it needs no matrix.
+            let torque = &b.torque;
             let rotate = |i: usize, r: &mut Mat3, om: &mut Vec3| {
-                *r = b.orientation[i].to_rotation_matrix().into_inner();
-                *om = *r * b.omega_body[i];
+                if active[i] || torque[i] != Vec3::zeros() {
+                    *r = b.orientation[i].to_rotation_matrix().into_inner();
+                    *om = *r * b.omega_body[i];
+                }
             };
             if self.centred_spheres {
                 // Only omega turns, and only for the bodies the contact system reads (the
@@ -557,13 +646,15 @@ impl DemPipeline {
                 sphere_start: &self.sphere_start,
                 sphere_position: if self.centred_spheres { position } else { &self.sphere_position },
                 sphere_radius: &self.sphere_radius,
+                capsule_axis: if self.place_all { &[] } else { &self.capsule_axis },
+                capsule_radius: if self.place_all { &[] } else { &self.capsule_radius },
             };
             w.contacts.compute(&view, dt, force, torque)?
         };
-        if stats.rebuilt {
+        if self.centred_spheres && stats.rebuilt {
             w.contacts.mark_list_bodies(n, &mut self.active);
-            self.active_valid = true;
         }
+        self.active_valid = true;
         let t3 = Instant::now();
         self.touch_now.clear();
         self.touch_now.resize(n, false);
@@ -599,8 +690,8 @@ impl DemPipeline {
         }
         let s = &mut w.stats.seconds;
         s.fluid += (t1 - t0).as_secs_f64();
-        s.sphere_positions += (t2 - t1).as_secs_f64();
-        s.neighbour += stats.neighbour_seconds;
+        s.sphere_positions += (t2 - t1).as_secs_f64() - list_seconds;
+        s.neighbour += stats.neighbour_seconds + list_seconds;
         s.particle_contacts += stats.particle_seconds;
         s.wall_contacts += stats.wall_seconds;
         s.bookkeeping += t3.elapsed().as_secs_f64();

@@ -99,6 +99,9 @@ struct Contacts {
     wall_list_start: Vec<u32>,
     wall_list_triangles: Vec<u32>,
     rebuilds: u64,
+    /// Skin [m] the lists were built with (0 in files written before it was stored).
+    #[serde(default)]
+    skin: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -255,6 +258,7 @@ fn capture(run: &DemRun) -> StateFile {
             wall_list_start: c.wall_list_start,
             wall_list_triangles: c.wall_list_triangles,
             rebuilds: c.rebuilds as u64,
+            skin: w.contacts.skin(),
         },
         erosion: Erosion {
             archard_volume: e.archard_volume.clone(),
@@ -412,6 +416,11 @@ pub fn read_state(run: &mut DemRun, dir: &Path) -> Result<(), DemError> {
         .contacts
         .import_state(contacts, n)
         .map_err(|e| RestartError::Corrupt { path: path.clone(), what: e.to_string() })?;
+    // Lists built with another skin (`neighbourSkin` changed, or a file from before the skin
+    // was stored) may miss pairs within the present one: the next step rebuilds them.
+    if c.skin != run.world.contacts.skin() {
+        run.world.contacts.invalidate_lists();
+    }
 
     let w = &mut run.world;
     let b = s.bodies;
