@@ -56,11 +56,21 @@ fn config(text: &str) -> DemConfig {
     DemConfig::from_dictionary(&parse_dictionary(text.as_bytes(), Path::new("demProperties")).unwrap()).unwrap()
 }
 
+/// The deck with the friction and rolling friction of both interactions replaced (for settling).
+fn deck_with_friction(mu: f64) -> String {
+    DECK.replace("friction 0.6; rollingFriction 0.05;", &format!("friction {mu}; rollingFriction 0;"))
+}
+
+/// An empty run of `deck` in the walled box of `box_mm` millimetres.
+fn box_run(box_mm: [f64; 3], deck: &str) -> DemRun {
+    let mesh = Mesh::new(box_mesh(Vec3::zeros(), vec3(box_mm[0], box_mm[1], box_mm[2]) * 1e-3, [4, 4, 4], "wall")).unwrap();
+    build_world_from_mesh(mesh, &config(deck)).unwrap()
+}
+
 /// The jittered 1.2 mm lattice at rest in its box, primed (no sphere touches another or a wall).
 fn dense_run(n: [usize; 3], box_mm: [f64; 3]) -> DemRun {
     let (spacing, jitter) = (1.2e-3, 50e-6);
-    let mesh = Mesh::new(box_mesh(Vec3::zeros(), vec3(box_mm[0], box_mm[1], box_mm[2]) * 1e-3, [4, 4, 4], "wall")).unwrap();
-    let mut run = build_world_from_mesh(mesh, &config(DECK)).unwrap();
+    let mut run = box_run(box_mm, DECK);
     let mut rng = common::XorShift(0x2545F4914F6CDD1D);
     for k in 0..n[2] {
         for j in 0..n[1] {
@@ -78,6 +88,18 @@ fn dense_run(n: [usize; 3], box_mm: [f64; 3]) -> DemRun {
     run
 }
 
+/// Moves the bodies' state (and the clock) of `from` into `to` and recomputes the forces; the
+/// contact histories start afresh, as after [`read_bed`].
+fn transfer_bodies(from: &DemRun, to: &mut DemRun) {
+    to.world.bodies = from.world.bodies.clone();
+    to.world.cell = from.world.cell.clone();
+    to.world.wall_touch = from.world.wall_touch.clone();
+    to.world.time = from.world.time;
+    to.world.contacts.invalidate_lists();
+    // A bed overlaps by design: the forces are computed before the overlap is reported.
+    let _ = to.pipeline.prime(&mut to.world, &to.params, to.fluid.as_mut());
+}
+
 /// CPU time of the whole process [s].
 fn cpu_time() -> f64 {
     let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
@@ -92,10 +114,18 @@ fn time_steps(label: &str, run: &mut DemRun, steps: usize, threads: usize, spher
     let c0 = cpu_time();
     let t0 = Instant::now();
     let mut contacts = 0usize;
+    let (mut wall_touches, mut touched, mut placed) = (0usize, vec![false; run.world.bodies.len()], 0usize);
     for _ in 0..steps {
         let r = run.step().unwrap();
         // Coordination: each pair contact counts for both bodies.
         contacts += 2 * r.contacts.particle_contacts + r.contacts.wall_contacts;
+        // A few events per step at most in the dilute deck, ~1,300 on the settled 8,000 bed
+        // (0.1 % of its step): kept inside the timing.
+        wall_touches += r.contacts.wall_contacts;
+        for e in run.world.contacts.wall_events() {
+            touched[e.body as usize] = true;
+        }
+        placed += run.pipeline.placed_bodies();
     }
     let wall = t0.elapsed().as_secs_f64();
     let cpu = cpu_time() - c0;
@@ -117,6 +147,12 @@ fn time_steps(label: &str, run: &mut DemRun, steps: usize, threads: usize, spher
         split(s.sphere_positions, before.sphere_positions),
         split(s.fluid, before.fluid),
         split(s.bookkeeping, before.bookkeeping),
+    );
+    println!(
+        "  over the timed steps: {:.1} sub-sphere wall contacts per step, {} of {n} bodies touched a wall; {:.1} % of the bodies placed per step",
+        wall_touches as f64 / steps as f64,
+        touched.iter().filter(|&&t| t).count(),
+        placed as f64 / steps as f64 / n as f64 * 100.0
     );
 }
 
@@ -143,6 +179,9 @@ fn settled(run: &DemRun) -> bool {
 
 fn dense(label: &str, n: [usize; 3], box_mm: [f64; 3], loading_steps: usize, settled_steps: usize, settle_max: usize) {
     let spheres = n[0] * n[1] * n[2];
+    // Settling with another friction (rolling friction 0) packs a denser bed; it is timed with
+    // the deck's own friction.
+    let settle_mu: Option<f64> = std::env::var("ERODEM_BENCH_SETTLE_FRICTION").ok().and_then(|v| v.parse().ok());
     let mut runs: Vec<(usize, DemRun)> = Vec::new();
     for t in threads() {
         let mut run = dense_run(n, box_mm);
@@ -166,28 +205,41 @@ fn dense(label: &str, n: [usize; 3], box_mm: [f64; 3], loading_steps: usize, set
     if !phase("settled") {
         return;
     }
-    let cache = std::env::var("ERODEM_BENCH_BED").ok().map(|p| format!("{p}-{spheres}.txt"));
+    let suffix = settle_mu.map_or(String::new(), |mu| format!("-mu{mu}"));
+    let cache = std::env::var("ERODEM_BENCH_BED").ok().map(|p| format!("{p}-{spheres}{suffix}.txt"));
     if let Some(text) = cache.as_ref().and_then(|c| std::fs::read_to_string(c).ok()) {
         read_bed(&mut run, &text);
         println!("{label}: settled bed read from {}", cache.as_deref().unwrap_or_default());
     } else {
         let t0 = Instant::now();
         let mut settle = 0;
+        let mut soft = settle_mu.map(|mu| {
+            let mut s = box_run(box_mm, &deck_with_friction(mu));
+            transfer_bodies(&run, &mut s);
+            s
+        });
+        let r = soft.as_mut().unwrap_or(&mut run);
         pool(t_last).install(|| {
-            while settle < settle_max && !settled(&run) {
+            // At release the lattice is at rest (zero kinetic energy): a bed is not settled before
+            // it has fallen, so the deck's 20,000 loading steps (20 ms) always run first.
+            while settle < settle_max && (r.world.time < 20_000.0 * 1e-6 || !settled(r)) {
                 for _ in 0..1000 {
-                    run.step().unwrap();
+                    r.step().unwrap();
                 }
                 settle += 1000;
             }
         });
-        let ke = run.world.kinetic_energy() / spheres as f64 / (run.world.bodies.inertia[0].mass * 9.81 * 1e-3);
+        let ke = r.world.kinetic_energy() / spheres as f64 / (r.world.bodies.inertia[0].mass * 9.81 * 1e-3);
         println!(
-            "{label}: {settle} steps after loading to settle at {t_last} thread(s) ({:.0} s): mean kinetic energy per sphere {ke:.2e} m g d ({}), simulated time {:.4} s",
+            "{label}: {settle} more steps to settle at {t_last} thread(s){} ({:.0} s): mean kinetic energy per sphere {ke:.2e} m g d ({}), simulated time {:.4} s",
+            settle_mu.map_or(String::new(), |mu| format!(" with friction {mu} and no rolling friction")),
             t0.elapsed().as_secs_f64(),
-            if settled(&run) { "settled" } else { "NOT settled: step cap ERODEM_BENCH_SETTLE_MAX reached" },
-            run.world.time
+            if settled(r) { "settled" } else { "NOT settled: step cap ERODEM_BENCH_SETTLE_MAX reached" },
+            r.world.time
         );
+        if let Some(s) = &soft {
+            transfer_bodies(s, &mut run);
+        }
         if let Some(c) = &cache {
             std::fs::write(c, write_bed(&run)).unwrap();
         }
@@ -224,11 +276,20 @@ fn write_bed(run: &DemRun) -> String {
     out
 }
 
-/// Replaces the bodies' state by [`write_bed`]'s text and recomputes the forces.
+/// Replaces the bodies' state by [`write_bed`]'s text and recomputes the forces. With
+/// `ERODEM_BENCH_SORT_BED=1` the lines are first ordered by 1.2 mm cells (z, then y, then x):
+/// the bodies are identical spheres, so this only renumbers them, in the spatial order LIGGGHTS
+/// keeps by sorting its atoms (every 1,000 steps by default); erodem keeps the order it is
+/// given, and a bed that rearranged for long (the frictionless settling) has lost it.
 fn read_bed(run: &mut DemRun, text: &str) {
+    let mut rows: Vec<Vec<f64>> = text.lines().map(|line| line.split_whitespace().map(|s| s.parse().unwrap()).collect()).collect();
+    if std::env::var("ERODEM_BENCH_SORT_BED").is_ok_and(|v| v == "1") {
+        let cell = |v: &Vec<f64>| [v[2], v[1], v[0]].map(|x| (x / 1.2e-3).floor() as i64);
+        rows.sort_by_key(cell);
+        println!("  bed bodies ordered by 1.2 mm cells (ERODEM_BENCH_SORT_BED=1)");
+    }
     let b = &mut run.world.bodies;
-    for (i, line) in text.lines().enumerate() {
-        let v: Vec<f64> = line.split_whitespace().map(|s| s.parse().unwrap()).collect();
+    for (i, v) in rows.iter().enumerate() {
         b.position[i] = vec3(v[0], v[1], v[2]);
         b.orientation[i] = Quat::new_unchecked(nalgebra::Quaternion::new(v[6], v[3], v[4], v[5]));
         b.velocity[i] = vec3(v[7], v[8], v[9]);
@@ -247,26 +308,83 @@ fn only(deck: &str) -> bool {
     env_list("ERODEM_BENCH_ONLY", "8000,32000,dilute").iter().any(|d| d == deck)
 }
 
+/// Starting points of the dilute deck: centre [m] and unit tangent of the pipe's centreline there.
+struct ElbowLattice {
+    points: Vec<(Vec3, Vec3)>,
+    spacing: f64,
+}
+
+/// `n` points of a cubic lattice through the elbow (docs/elbow-case.md: inlet leg along +x to
+/// x = 0, bend about (0, 0, R), outlet leg along +z from z = R), within `r_max` of the
+/// centreline, at least `rb` + 5 mm from the inlet and 45 mm + `rb` from the outlet (no clump
+/// leaves in the deck's 10 ms at 4 m/s), ordered along the centreline; the spacing is the largest
+/// (1 % steps down from 6 mm) that gives `n` points.
+fn elbow_lattice(n: usize, r_max: f64, rb: f64) -> ElbowLattice {
+    let (r_bend, leg) = (0.136, 0.51);
+    // Distance to the centreline, arc length along it and the tangent, for a point in the pipe.
+    let locate = |p: Vec3| -> (f64, f64, Vec3) {
+        if p.x <= 0.0 {
+            ((p.y * p.y + p.z * p.z).sqrt(), p.x + leg, Vec3::x())
+        } else if p.z <= r_bend {
+            let theta = p.x.atan2(r_bend - p.z);
+            let rho = (p.x * p.x + (r_bend - p.z) * (r_bend - p.z)).sqrt();
+            (((rho - r_bend).powi(2) + p.y * p.y).sqrt(), leg + r_bend * theta, vec3(theta.cos(), 0.0, theta.sin()))
+        } else {
+            (((p.x - r_bend).powi(2) + p.y * p.y).sqrt(), leg + r_bend * std::f64::consts::FRAC_PI_2 + p.z - r_bend, Vec3::z())
+        }
+    };
+    let mut spacing = 6e-3;
+    loop {
+        let mut pts: Vec<(f64, usize, Vec3, Vec3)> = Vec::new();
+        let (nx, ny, nz) = ((0.68 / spacing) as i64, (0.04 / spacing) as i64, (0.68 / spacing) as i64);
+        for k in 0..=nz {
+            for j in -ny..=ny {
+                for i in 0..=nx {
+                    let p = vec3(-leg + rb + 5e-3 + i as f64 * spacing, j as f64 * spacing, -0.017 + (k as f64 + 0.5) * spacing);
+                    if p.z > r_bend + leg - 0.045 - rb || p.x > r_bend + 0.017 {
+                        continue;
+                    }
+                    let (d, s, t) = locate(p);
+                    if d <= r_max {
+                        pts.push((s, pts.len(), p, t));
+                    }
+                }
+            }
+        }
+        if pts.len() >= n {
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            // Every other point of the surplus dropped along the whole length, not at one end.
+            let keep: Vec<(Vec3, Vec3)> = (0..n).map(|k| pts[k * pts.len() / n]).map(|(_, _, p, t)| (p, t)).collect();
+            return ElbowLattice { points: keep, spacing };
+        }
+        spacing *= 0.99;
+    }
+}
+
 fn dilute(steps: usize) {
     let Some(case) = common::elbow_mesh("coarse") else { return };
     let mesh = Mesh::read(case.path()).unwrap();
-    let text = DECK.replace("shape sphere;", "shape cylinder; aspectRatio 2;") + "\noutlets (outlet);";
+    // Skin 0.3 d: at 4 m/s and 1e-6 s the default 0.1 d rebuilds every 12 steps, 0.3 d every
+    // 37 (the same trajectories; tests/dem_clump_shortcuts.rs).
+    let text = DECK.replace("shape sphere;", "shape cylinder; aspectRatio 2;") + "\noutlets (outlet);\nneighbourSkin 3e-4;";
     let t_build = Instant::now();
     let mut base = build_world_from_mesh(mesh, &config(&text)).unwrap();
     println!("dilute: clump template and world built in {:.1} s", t_build.elapsed().as_secs_f64());
     let rb = base.world.templates[0].clump.bounding_radius;
     let mut rng = common::XorShift(0x9E3779B97F4A7C15);
-    let spacing = 2.0 * rb + 0.6e-3;
-    let r_max = 17e-3 - rb - 0.2e-3;
-    let centres = common::inlet_leg_lattice(13_000, spacing, r_max);
-    for &(x, y, z) in &centres {
+    let lattice = elbow_lattice(13_000, 17e-3 - rb - 0.2e-3, rb);
+    for &(x, t) in &lattice.points {
         let q = Quat::from_scaled_axis(vec3(rng.signed(), rng.signed(), rng.signed()) * std::f64::consts::PI);
-        let v = vec3(4.0, 0.3 * rng.signed(), 0.3 * rng.signed());
-        base.world.add_body(BodyInit { template: 0, position: vec3(x, y, z), orientation: q, velocity: v, angular_velocity: vec3(rng.signed(), rng.signed(), rng.signed()) * 50.0 }).unwrap();
+        let v = t * 4.0 + vec3(rng.signed(), rng.signed(), rng.signed()) * 0.3;
+        base.world.add_body(BodyInit { template: 0, position: x, orientation: q, velocity: v, angular_velocity: vec3(rng.signed(), rng.signed(), rng.signed()) * 50.0 }).unwrap();
     }
-    let (placed, x) = (centres.len(), centres.last().map_or(0.0, |c| c.0));
+    let placed = lattice.points.len();
     base.pipeline.prime(&mut base.world, &base.params, base.fluid.as_mut()).unwrap();
-    println!("dilute: {placed} clumps of 143 spheres in the inlet leg, up to x = {x:.3} m");
+    println!(
+        "dilute: {placed} clumps of 143 spheres on a {:.2} mm cubic lattice through the whole elbow (inlet leg, bend, outlet leg), {:.2} % solids by volume",
+        lattice.spacing * 1e3,
+        placed as f64 * base.world.templates[0].clump.mass_properties.volume / 1.12004e-3 * 100.0
+    );
     let spheres = base.world.templates[0].clump.radii.len();
     for threads in threads() {
         pool(threads).install(|| {
@@ -276,7 +394,6 @@ fn dilute(steps: usize) {
             run.world.wall_touch = base.world.wall_touch.clone();
             run.pipeline.prime(&mut run.world, &run.params, run.fluid.as_mut()).unwrap();
             time_steps("dilute Ar=2 clumps", &mut run, steps, threads, spheres);
-            println!("  clumps at a wall in the last step: {} sub-sphere wall contacts", run.world.stats.wall_contacts_now);
         });
     }
 }
@@ -293,6 +410,6 @@ fn main() {
         dense("dense 32,000", [40, 40, 20], [48.0, 48.0, 30.0], steps(20_000.0), steps(20_000.0), settle_max);
     }
     if only("dilute") {
-        dilute(steps(100.0));
+        dilute(steps(10_000.0));
     }
 }
