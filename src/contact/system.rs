@@ -425,6 +425,29 @@ impl ContactSystem {
 
     /// The contacts of candidate pair (i, j): their sum, if any, is pushed to `buf.sums`.
     fn body_pair(&self, b: &BodyView, i: usize, j: usize, dt: f64, cursor: &mut usize, buf: &mut PairChunk) {
+        let (si, sj) = (b.spheres(i), b.spheres(j));
+        if si.len() == 1 && sj.len() == 1 {
+            // Two single spheres (the dense decks): the spheres' own distance test decides
+            // alone, before the pair's coefficients and reduced mass are looked up (about half
+            // the candidates of a bed do not touch). The hull test of the other path is looser
+            // (a bounding radius holds its sphere, a capsule too: `hulls_overlap`), so skipping
+            // it changes no result.
+            let (a, bb) = (si.start, sj.start);
+            let rs = b.sphere_radius[a] + b.sphere_radius[bb];
+            let d2 = (b.sphere_position[a] - b.sphere_position[bb]).norm_squared();
+            if d2 >= rs * rs || d2 == 0.0 {
+                return;
+            }
+            let ctx = PairContext { b, i, j, c: self.coeff(b.material[i], b.material[j]), m_star: harmonic(b.mass[i], b.mass[j]), dt };
+            let mut sum = PairSum { i: i as u32, j: j as u32, ..PairSum::default() };
+            let mut continued = false;
+            let PairChunk { hist, sums, new_pairs, .. } = buf;
+            if self.sphere_contact(&ctx, a, bb, 0, 0, cursor, &mut sum, hist, &mut continued) {
+                *new_pairs += usize::from(!continued);
+                sums.push(sum);
+            }
+            return;
+        }
         let (xi, xj) = (b.position[i], b.position[j]);
         let (rbi, rbj) = (b.bounding_radius[i], b.bounding_radius[j]);
         let capsules = b.capsules();
@@ -435,50 +458,41 @@ impl ContactSystem {
         let mut sum = PairSum { i: i as u32, j: j as u32, ..PairSum::default() };
         let (mut contacts, mut continued) = (0u32, false);
         let PairChunk { hist, sums, new_pairs, lens } = buf;
-        let (si, sj) = (b.spheres(i), b.spheres(j));
-        if si.len() == 1 && sj.len() == 1 {
-            // Two single spheres (the dense decks): one test, no lens, no sub-sphere loops.
-            let (a, bb) = (si.start, sj.start);
-            if self.sphere_contact(&ctx, a, bb, 0, 0, cursor, &mut sum, hist, &mut continued) {
-                contacts = 1;
-            }
-        } else {
-            // Multi-sphere bodies: only spheres of j inside i's bounding sphere can touch i (the
-            // lens where the bounding spheres overlap); list them once instead of testing all pairs.
-            let use_lens = sj.len() > 1;
-            lens.clear();
-            // With capsules, the tighter hull filters the spheres instead (same order kept, so
-            // the sums are those of the unfiltered loops).
-            let inside = |p: &Vec3, r: f64, k: usize, x: &Vec3, rb: f64| match capsules {
-                Some(c) => sphere_in_capsule(p, r, x, &c.axis[k], c.radius[k]),
-                None => (p - x).norm_squared() < (rb + r) * (rb + r),
-            };
-            if use_lens {
-                for bb in sj.clone() {
-                    if inside(&b.sphere_position[bb], b.sphere_radius[bb], i, &xi, rbi) {
-                        lens.push(bb as u32);
-                    }
-                }
-                if lens.is_empty() {
-                    return;
+        // Multi-sphere bodies: only spheres of j inside i's bounding sphere can touch i (the
+        // lens where the bounding spheres overlap); list them once instead of testing all pairs.
+        let use_lens = sj.len() > 1;
+        lens.clear();
+        // With capsules, the tighter hull filters the spheres instead (same order kept, so
+        // the sums are those of the unfiltered loops).
+        let inside = |p: &Vec3, r: f64, k: usize, x: &Vec3, rb: f64| match capsules {
+            Some(c) => sphere_in_capsule(p, r, x, &c.axis[k], c.radius[k]),
+            None => (p - x).norm_squared() < (rb + r) * (rb + r),
+        };
+        if use_lens {
+            for bb in sj.clone() {
+                if inside(&b.sphere_position[bb], b.sphere_radius[bb], i, &xi, rbi) {
+                    lens.push(bb as u32);
                 }
             }
-            let n_lens = lens.len();
-            for a in si.clone() {
-                let (pa, ra) = (b.sphere_position[a], b.sphere_radius[a]);
-                // Only spheres of i inside j's hull can touch j.
-                if !inside(&pa, ra, j, &xj, rbj) {
-                    continue;
-                }
-                let count = if use_lens { n_lens } else { sj.len() };
-                // One loop over two index sources (the lens list or all of j's spheres).
-                #[allow(clippy::needless_range_loop)]
-                for k in 0..count {
-                    let bb = if use_lens { lens[k] as usize } else { sj.start + k };
-                    let (la, lb) = ((a - si.start) as u32, (bb - sj.start) as u32);
-                    if self.sphere_contact(&ctx, a, bb, la, lb, cursor, &mut sum, hist, &mut continued) {
-                        contacts += 1;
-                    }
+            if lens.is_empty() {
+                return;
+            }
+        }
+        let n_lens = lens.len();
+        for a in si.clone() {
+            let (pa, ra) = (b.sphere_position[a], b.sphere_radius[a]);
+            // Only spheres of i inside j's hull can touch j.
+            if !inside(&pa, ra, j, &xj, rbj) {
+                continue;
+            }
+            let count = if use_lens { n_lens } else { sj.len() };
+            // One loop over two index sources (the lens list or all of j's spheres).
+            #[allow(clippy::needless_range_loop)]
+            for k in 0..count {
+                let bb = if use_lens { lens[k] as usize } else { sj.start + k };
+                let (la, lb) = ((a - si.start) as u32, (bb - sj.start) as u32);
+                if self.sphere_contact(&ctx, a, bb, la, lb, cursor, &mut sum, hist, &mut continued) {
+                    contacts += 1;
                 }
             }
         }
