@@ -99,3 +99,36 @@ fn neighbour_skin_changes_rebuilds_only() {
     let err = DemConfig::from_dictionary(&bad).unwrap_err().to_string();
     assert!(err.contains("neighbourSkin"), "{err}");
 }
+
+/// A restart file stores the skin its lists were built with. Read by a run with a larger
+/// `neighbourSkin`, those lists could miss pairs within the new skin, so `read_state` drops
+/// them and the first step rebuilds; read with the same skin, the first step does what the
+/// uninterrupted run does (here: no rebuild). Either way the trajectory goes on bit for bit as
+/// the uninterrupted run's, since a skin never changes results.
+#[test]
+fn restart_with_another_skin_rebuilds_its_lists() {
+    let mut a = run(false);
+    for _ in 0..1500 {
+        a.step().unwrap();
+    }
+    let dir = tempfile::tempdir().unwrap();
+    erodem::dem::write_state(&a, dir.path()).unwrap();
+    let mut same = run(false);
+    erodem::dem::read_state(&mut same, dir.path()).unwrap();
+    let mut other = run_deck(&format!("{DECK}\nneighbourSkin 3e-4;"), false);
+    erodem::dem::read_state(&mut other, dir.path()).unwrap();
+    assert_eq!(other.world.contacts.skin(), 3e-4);
+    let (sa, ss, so) = (a.step().unwrap(), same.step().unwrap(), other.step().unwrap());
+    assert!(!sa.contacts.rebuilt, "pick a restart step whose next step does not rebuild");
+    assert!(!ss.contacts.rebuilt, "same skin: the stored lists must be kept");
+    assert!(so.contacts.rebuilt, "another skin: the first step must rebuild the lists");
+    for _ in 0..1500 {
+        a.step().unwrap();
+        same.step().unwrap();
+        other.step().unwrap();
+    }
+    for r in [&same, &other] {
+        let (x, y) = (&a.world.bodies, &r.world.bodies);
+        assert!(x.position == y.position && x.velocity == y.velocity && x.orientation == y.orientation && x.omega_body == y.omega_body);
+    }
+}
