@@ -113,6 +113,14 @@ impl<K: Ord + Copy, V: Copy> HistoryTable<K, V> {
         debug_assert!(self.entries.windows(2).all(|w| w[0].0 < w[1].0), "history keys out of order");
     }
 
+    /// Replaces the entries by `entries`, which must be in strictly ascending key order (as
+    /// [`HistoryTable::refill_from_slices`] wants), and hands the old ones back in `entries`:
+    /// no copy, and both buffers keep their memory.
+    pub fn swap_entries(&mut self, entries: &mut Vec<(K, V)>) {
+        std::mem::swap(&mut self.entries, entries);
+        debug_assert!(self.entries.windows(2).all(|w| w[0].0 < w[1].0), "history keys out of order");
+    }
+
     /// Like [`HistoryTable::range`], but advancing `cursor` (ascending queries walk the table
     /// once); `cursor` must not be past the first key `>= lo`.
     #[inline]

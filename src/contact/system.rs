@@ -331,19 +331,45 @@ impl ContactSystem {
         // Fixed-size chunks of the sorted candidate list: each chunk's contacts come out in key
         // order, so its history lookups walk a cursor instead of searching the whole table.
         let mut pair_chunks = std::mem::take(&mut self.pair_chunks);
-        pair_chunks.resize_with(self.pairs.pairs.len().div_ceil(PAIR_CHUNK), PairChunk::default);
-        self.pairs.pairs.par_chunks(PAIR_CHUNK).zip(pair_chunks.par_iter_mut()).for_each(|(chunk, buf)| {
+        // One thread: the pairs in order into one buffer, and each touching pair's sum added to
+        // its two bodies at once. That is the order of the scatter below (ascending pairs), so
+        // the results are those of any other thread count, bit for bit, without writing every
+        // sum out and reading it back (the scatter and the history copy were a fifth of a
+        // settled 32,000 bed: memory traffic); the buffer's histories, all of them in key order,
+        // then become the table.
+        let serial = rayon::current_num_threads() == 1;
+        if serial {
+            pair_chunks.resize_with(1, PairChunk::default);
+            let buf = &mut pair_chunks[0];
             buf.hist.clear();
             buf.sums.clear();
             buf.new_pairs = 0;
-            let mut cursor = match chunk.first() {
-                Some(&(i, j)) => self.pair_history.lower_bound(&PairKey { body_i: i, body_j: j, sphere_i: 0, sphere_j: 0 }),
-                None => 0,
-            };
-            for &(i, j) in chunk {
+            let mut cursor = 0;
+            for &(i, j) in &self.pairs.pairs {
                 self.body_pair(b, i as usize, j as usize, dt, &mut cursor, buf);
+                if let Some(s) = buf.sums.pop() {
+                    let (i, j) = (s.i as usize, s.j as usize);
+                    force[i] += s.force;
+                    torque[i] += s.torque_i;
+                    force[j] -= s.force;
+                    torque[j] += s.torque_j;
+                }
             }
-        });
+        } else {
+            pair_chunks.resize_with(self.pairs.pairs.len().div_ceil(PAIR_CHUNK), PairChunk::default);
+            self.pairs.pairs.par_chunks(PAIR_CHUNK).zip(pair_chunks.par_iter_mut()).for_each(|(chunk, buf)| {
+                buf.hist.clear();
+                buf.sums.clear();
+                buf.new_pairs = 0;
+                let mut cursor = match chunk.first() {
+                    Some(&(i, j)) => self.pair_history.lower_bound(&PairKey { body_i: i, body_j: j, sphere_i: 0, sphere_j: 0 }),
+                    None => 0,
+                };
+                for &(i, j) in chunk {
+                    self.body_pair(b, i as usize, j as usize, dt, &mut cursor, buf);
+                }
+            });
+        }
         let t2 = std::time::Instant::now();
         let mut wall_chunks = std::mem::take(&mut self.wall_chunks);
         if self.wall.is_empty() {
@@ -368,9 +394,10 @@ impl ContactSystem {
         // Scatter the touching pairs in ascending pair order: every body receives its pairs'
         // contributions in that order whatever the split, so the sums do not depend on the
         // threads. Each task owns a range of bodies and scans the whole (compact) list.
+        // (One thread added them in the pair loop already.)
         let per_task = n.div_ceil(rayon::current_num_threads().max(1)).max(1);
         let chunks_ref = &pair_chunks;
-        force.par_chunks_mut(per_task).zip(torque.par_chunks_mut(per_task)).enumerate().for_each(|(c, (fs, ts))| {
+        force.par_chunks_mut(per_task).zip(torque.par_chunks_mut(per_task)).enumerate().filter(|_| !serial).for_each(|(c, (fs, ts))| {
             let lo = c * per_task;
             let len = fs.len();
             for s in chunks_ref.iter().flat_map(|c| c.sums.iter()) {
@@ -388,7 +415,12 @@ impl ContactSystem {
         let n_pair: usize = pair_chunks.iter().map(|c| c.hist.len()).sum();
         // Pair results come out in key order (sorted pairs, sub-spheres ascending). Refilled
         // before t4 so that its time counts as particle contacts, not walls.
-        self.pair_history.refill_from_slices(pair_chunks.iter().map(|c| &c.hist[..]));
+        if serial {
+            // The old entries come back into the buffer, which the next step clears.
+            self.pair_history.swap_entries(&mut pair_chunks[0].hist);
+        } else {
+            self.pair_history.refill_from_slices(pair_chunks.iter().map(|c| &c.hist[..]));
+        }
         let t4 = std::time::Instant::now();
         let mut n_wall = 0;
         for c in &wall_chunks {
