@@ -101,6 +101,9 @@ pub struct ContactSystem {
     /// A [`ContactSystem::prebuild`] since the last `compute`, which then reports its lists as
     /// rebuilt.
     prebuilt: bool,
+    /// A [`ContactSystem::will_rebuild`] since the last `compute` found the lists current: the
+    /// next `compute` does not check them again.
+    checked_current: bool,
 }
 
 impl ContactSystem {
@@ -142,6 +145,7 @@ impl ContactSystem {
             wall_chunks: Vec::new(),
             rebuilds: 0,
             prebuilt: false,
+            checked_current: false,
         })
     }
 
@@ -175,6 +179,7 @@ impl ContactSystem {
     pub fn invalidate_lists(&mut self) {
         self.built_at.clear();
         self.prebuilt = false;
+        self.checked_current = false;
     }
 
     /// Renumbers the bodies after the caller removed, added or reordered some:
@@ -207,15 +212,19 @@ impl ContactSystem {
         self.invalidate_lists();
     }
 
-    fn needs_rebuild(&self, b: &BodyView) -> bool {
-        self.will_rebuild(b.position)
-    }
-
     /// Whether the next [`ContactSystem::compute`] with these body centres [m] rebuilds the
     /// neighbour lists (the body count changed, or a body moved more than skin/2 since the last
     /// build). A rebuild reads every sub-sphere; otherwise only those of
     /// [`ContactSystem::mark_list_bodies`] are read, so a caller may place only those.
-    pub fn will_rebuild(&self, position: &[Vec3]) -> bool {
+    /// A `false` is kept for the next `compute`, which then skips its own check (one pass over
+    /// the bodies a step, not two): the centres must not move in between.
+    pub fn will_rebuild(&mut self, position: &[Vec3]) -> bool {
+        let due = self.lists_due(position);
+        self.checked_current = !due;
+        due
+    }
+
+    fn lists_due(&self, position: &[Vec3]) -> bool {
         if self.built_at.len() != position.len() {
             return true;
         }
@@ -252,6 +261,7 @@ impl ContactSystem {
     pub fn prebuild(&mut self, position: &[Vec3], bounding_radius: &[f64]) {
         self.rebuild_lists(position, bounding_radius);
         self.prebuilt = true;
+        self.checked_current = false;
     }
 
     /// Sets `out[i]` (resized to the body count) for every body whose sub-spheres the next
@@ -313,7 +323,9 @@ impl ContactSystem {
         if prebuilt && self.built_at.len() != n {
             return Err(ContactError::Shape { what: "body centres of the prebuilt lists", got: self.built_at.len(), expected: n });
         }
-        let rebuilt = prebuilt || self.needs_rebuild(b);
+        // The caller's `will_rebuild` found the lists current for these centres: no second pass.
+        let checked = std::mem::take(&mut self.checked_current) && self.built_at.len() == n;
+        let rebuilt = prebuilt || (!checked && self.lists_due(b.position));
         if rebuilt && !prebuilt {
             // Checked at rebuilds only (amortised): a too small bounding radius hides contacts.
             let bad = (0..n).into_par_iter().find_first(|&i| {
