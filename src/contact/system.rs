@@ -407,23 +407,25 @@ impl ContactSystem {
         // contributions in that order whatever the split, so the sums do not depend on the
         // threads. Each task owns a range of bodies and scans the whole (compact) list.
         // (One thread added them in the pair loop already.)
-        let per_task = n.div_ceil(rayon::current_num_threads().max(1)).max(1);
-        let chunks_ref = &pair_chunks;
-        force.par_chunks_mut(per_task).zip(torque.par_chunks_mut(per_task)).enumerate().filter(|_| !serial).for_each(|(c, (fs, ts))| {
-            let lo = c * per_task;
-            let len = fs.len();
-            for s in chunks_ref.iter().flat_map(|c| c.sums.iter()) {
-                let (i, j) = (s.i as usize, s.j as usize);
-                if let Some(k) = i.checked_sub(lo).filter(|&k| k < len) {
-                    fs[k] += s.force;
-                    ts[k] += s.torque_i;
+        if !serial {
+            let per_task = n.div_ceil(rayon::current_num_threads().max(1)).max(1);
+            let chunks_ref = &pair_chunks;
+            force.par_chunks_mut(per_task).zip(torque.par_chunks_mut(per_task)).enumerate().for_each(|(c, (fs, ts))| {
+                let lo = c * per_task;
+                let len = fs.len();
+                for s in chunks_ref.iter().flat_map(|c| c.sums.iter()) {
+                    let (i, j) = (s.i as usize, s.j as usize);
+                    if let Some(k) = i.checked_sub(lo).filter(|&k| k < len) {
+                        fs[k] += s.force;
+                        ts[k] += s.torque_i;
+                    }
+                    if let Some(k) = j.checked_sub(lo).filter(|&k| k < len) {
+                        fs[k] -= s.force;
+                        ts[k] += s.torque_j;
+                    }
                 }
-                if let Some(k) = j.checked_sub(lo).filter(|&k| k < len) {
-                    fs[k] -= s.force;
-                    ts[k] += s.torque_j;
-                }
-            }
-        });
+            });
+        }
         let n_pair: usize = pair_chunks.iter().map(|c| c.hist.len()).sum();
         // Pair results come out in key order (sorted pairs, sub-spheres ascending). Refilled
         // before t4 so that its time counts as particle contacts, not walls.
