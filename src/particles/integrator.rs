@@ -49,7 +49,7 @@ pub fn kick(bodies: &mut BodySet, h: f64) {
 /// velocity, angular velocity, force, torque), checked in the same pass: `false` means some
 /// body must be found and removed (`BodySet::non_finite`).
 pub fn kick_rotated(bodies: &mut BodySet, h: f64, rotation: &[Mat3]) -> bool {
-    kick_checked::<true>(bodies, h, |c, k, _| rotation[c * CHUNK + k])
+    kick_checked(bodies, h, |c, k, _| rotation[c * CHUNK + k])
 }
 
 /// [`kick_rotated`] with each body's matrix built here from its orientation, the way the
@@ -59,13 +59,13 @@ pub fn kick_rotated(bodies: &mut BodySet, h: f64, rotation: &[Mat3]) -> bool {
 /// A body without torque (a sphere in free flight) skips the matrix: its torque term is zero
 /// either way (the matrix product would give zeros that differ at most in sign).
 pub fn kick_rotating(bodies: &mut BodySet, h: f64) -> bool {
-    kick_checked::<true>(bodies, h, |_, _, q| q.to_rotation_matrix().into_inner())
+    kick_checked(bodies, h, |_, _, q| q.to_rotation_matrix().into_inner())
 }
 
 /// The closing kick of [`kick_rotated`] with `rotation(chunk, index in chunk, orientation)`
-/// giving each body's body-to-world matrix; `SKIP_ZERO_TORQUE` skips it for zero torques.
+/// giving each body's body-to-world matrix, which zero torques skip.
 #[inline(always)]
-fn kick_checked<const SKIP_ZERO_TORQUE: bool>(bodies: &mut BodySet, h: f64, rotation: impl Fn(usize, usize, &Quat) -> Mat3 + Sync) -> bool {
+fn kick_checked(bodies: &mut BodySet, h: f64, rotation: impl Fn(usize, usize, &Quat) -> Mat3 + Sync) -> bool {
     let BodySet { inertia, template, position, orientation, velocity, omega_body, force, torque, .. } = bodies;
     let (inertia, template, position, orientation, force, torque) = (&inertia[..], &template[..], &position[..], &orientation[..], &force[..], &torque[..]);
     let finite = |v: &Vec3| v.x.is_finite() && v.y.is_finite() && v.z.is_finite();
@@ -82,7 +82,7 @@ fn kick_checked<const SKIP_ZERO_TORQUE: bool>(bodies: &mut BodySet, h: f64, rota
             for (j, (((v, w), (f, t)), (&k, (x, q)))) in vs.iter_mut().zip(ws.iter_mut()).zip(fs.iter().zip(ts)).zip(ks.iter().zip(xs.iter().zip(qs))).enumerate() {
                 let b = &inertia[k as usize];
                 *v += f * (h * b.inverse_mass());
-                if SKIP_ZERO_TORQUE && *t == Vec3::zeros() {
+                if *t == Vec3::zeros() {
                     // w += 0: nothing to add.
                 } else {
                     let t_body = rotation(c, j, q).tr_mul(t);
