@@ -1,7 +1,7 @@
 //! The bodies as the contact pipeline reads them: flat per-body arrays plus their sub-spheres.
 
 use super::error::ContactError;
-use crate::math::Vec3;
+use crate::math::{Mat3, Vec3};
 
 /// Read-only view of the bodies (clumps or single spheres) for one step. Body `i` owns the
 /// sub-spheres `sphere_start[i]..sphere_start[i+1]`.
@@ -33,6 +33,15 @@ pub struct BodyView<'a> {
     pub capsule_axis: &'a [Vec3],
     /// Capsule radius [m] per body (see `capsule_axis`).
     pub capsule_radius: &'a [f64],
+    /// Per body, 1 / principal moment of inertia about each body axis [1/(kg m²)], for the
+    /// effective mass of a contact point off the centre (`group_damping`). Empty: every body
+    /// counts as a point mass there (right for single spheres at their centre, whose contact
+    /// arms lie along the normal).
+    pub inverse_inertia: &'a [Vec3],
+    /// Per body, the rotation from body to world frame (with `inverse_inertia`). Empty: body
+    /// and world axes coincide for the inertia (isotropic bodies). Read only for the bodies
+    /// whose sub-spheres the contacts read.
+    pub rotation: &'a [Mat3],
 }
 
 impl BodyView<'_> {
@@ -63,6 +72,12 @@ impl BodyView<'_> {
             shape("capsule_axis", self.capsule_axis.len(), n)?;
             shape("capsule_radius", self.capsule_radius.len(), n)?;
         }
+        if !self.inverse_inertia.is_empty() {
+            shape("inverse_inertia", self.inverse_inertia.len(), n)?;
+        }
+        if !self.rotation.is_empty() {
+            shape("rotation", self.rotation.len(), n)?;
+        }
         Ok(())
     }
 
@@ -70,6 +85,20 @@ impl BodyView<'_> {
     #[inline]
     pub fn capsules(&self) -> Option<Capsules<'_>> {
         (!self.capsule_axis.is_empty()).then_some(Capsules { axis: self.capsule_axis, radius: self.capsule_radius })
+    }
+
+    /// The rotational part of 1/m_eff of body `i` at `point` [m] along the unit `normal`:
+    /// `(r×n)^T I^-1 (r×n)` with r the arm from the centre of mass [1/kg]; 0 without
+    /// `inverse_inertia`.
+    #[inline]
+    pub fn rotational_inverse_mass(&self, i: usize, point: &Vec3, normal: &Vec3) -> f64 {
+        if self.inverse_inertia.is_empty() {
+            return 0.0;
+        }
+        let u = (point - self.position[i]).cross(normal);
+        // Into the body frame, where I^-1 is diagonal.
+        let u = if self.rotation.is_empty() { u } else { self.rotation[i].tr_mul(&u) };
+        u.component_mul(&u).dot(&self.inverse_inertia[i])
     }
 
     /// Index range of body `i`'s sub-spheres in the sphere arrays.

@@ -9,6 +9,7 @@
 pub mod body_view;
 pub mod error;
 pub mod events;
+pub mod group_damping;
 pub mod history;
 pub mod kernel;
 pub mod material;
@@ -27,6 +28,7 @@ pub use params::ContactParams;
 pub use body_view::BodyView;
 pub use error::ContactError;
 pub use events::{StepStats, WallContactEvent};
+pub use group_damping::ClumpDamping;
 pub use state::ContactState;
 pub use system::ContactSystem;
 pub use wall_mesh::WallMesh;

@@ -1,5 +1,7 @@
 //! Tuning values of the contact pipeline, with defaults and units.
 
+use super::group_damping::ClumpDamping;
+
 /// Parameters of [`super::ContactSystem`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactParams {
@@ -12,10 +14,13 @@ pub struct ContactParams {
     /// A wall contact whose feature key changed inherits the history of an old contact of the
     /// same sphere whose normal is within this cosine [-]; default 0.8 (about 37°).
     pub handover_cos: f64,
+    /// How the sub-sphere contacts of multi-sphere bodies are damped; default
+    /// [`ClumpDamping::Group`] (restitution independent of how many sub-spheres touch).
+    pub clump_damping: ClumpDamping,
 }
 
 impl Default for ContactParams {
     fn default() -> Self {
-        ContactParams { skin: 1e-4, rolling_omega_eps: 1e-2, handover_cos: 0.8 }
+        ContactParams { skin: 1e-4, rolling_omega_eps: 1e-2, handover_cos: 0.8, clump_damping: ClumpDamping::Group }
     }
 }

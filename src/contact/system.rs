@@ -16,6 +16,7 @@ use super::kernel::{hertz_mindlin, rotate_into_tangent_plane, KernelInput, Kerne
 use super::body_view::{hulls_overlap, sphere_in_capsule, BodyView, Capsules};
 use super::error::ContactError;
 use super::events::{StepStats, WallContactEvent};
+use super::group_damping::{damping_mass, ClumpDamping, StiffnessGroup};
 use super::material::{harmonic, MaterialTable, PairCoefficients};
 use super::neighbour::{build_pair_list, build_wall_lists, PairList, WallGrid, WallLists};
 use super::params::ContactParams;
@@ -64,6 +65,7 @@ struct WallChunk {
     hist: Vec<(WallKey, WallMemory)>,
     sums: Vec<(u32, Vec3, Vec3)>,
     scratch: Vec<WallTouch>,
+    pending: Vec<PendingWall>,
 }
 
 /// Particle-particle scratch of a chunk of candidate pairs, kept from step to step: the
@@ -76,6 +78,35 @@ struct PairChunk {
     sums: Vec<PairSum>,
     new_pairs: usize,
     lens: Vec<u32>,
+    touches: Vec<SphereTouch>,
+}
+
+/// The geometry of one touching sub-sphere pair, found before any force so that the damping
+/// of a body pair's group can depend on all of them (`group_damping`).
+#[derive(Clone, Copy)]
+struct SphereTouch {
+    /// Sphere indices in the sphere arrays and local to their bodies.
+    a: u32,
+    bb: u32,
+    la: u32,
+    lb: u32,
+    /// Unit normal from sphere bb to sphere a.
+    normal: Vec3,
+    overlap: f64,
+    /// Contact point [m].
+    point: Vec3,
+    /// R* of the two spheres [m].
+    r_star: f64,
+}
+
+/// A wall contact of one sub-sphere, found before any force of its body (`group_damping`).
+#[derive(Clone, Copy)]
+struct PendingWall {
+    sphere: u32,
+    local: u32,
+    touch: WallTouch,
+    /// The history it continues, if any.
+    disp: Option<Vec3>,
 }
 
 /// The contact pipeline: walls, material coefficients, neighbour lists, contact histories.
@@ -488,10 +519,12 @@ impl ContactSystem {
             let mut sum = PairSum { i: i as u32, j: j as u32, ..PairSum::default() };
             let mut continued = false;
             let PairChunk { hist, sums, new_pairs, .. } = buf;
-            if self.sphere_contact(&ctx, a, bb, 0, 0, cursor, &mut sum, hist, &mut continued) {
-                *new_pairs += usize::from(!continued);
-                sums.push(sum);
-            }
+            // A lone contact of two centred spheres: its arms lie along the normal, so the
+            // effective mass is m* in both damping models.
+            let touch = sphere_touch(b, a, bb, 0, 0, rs, d2);
+            self.sphere_contact(&ctx, &touch, ctx.m_star, cursor, &mut sum, hist, &mut continued);
+            *new_pairs += usize::from(!continued);
+            sums.push(sum);
             return;
         }
         let (xi, xj) = (b.position[i], b.position[j]);
@@ -501,9 +534,8 @@ impl ContactSystem {
             return;
         }
         let ctx = PairContext { b, i, j, c: self.coeff(b.material[i], b.material[j]), m_star: harmonic(b.mass[i], b.mass[j]), dt };
-        let mut sum = PairSum { i: i as u32, j: j as u32, ..PairSum::default() };
-        let (mut contacts, mut continued) = (0u32, false);
-        let PairChunk { hist, sums, new_pairs, lens } = buf;
+        let PairChunk { hist, sums, new_pairs, lens, touches } = buf;
+        touches.clear();
         // Multi-sphere bodies: only spheres of j inside i's bounding sphere can touch i (the
         // lens where the bounding spheres overlap); list them once instead of testing all pairs.
         let use_lens = sj.len() > 1;
@@ -536,53 +568,65 @@ impl ContactSystem {
             #[allow(clippy::needless_range_loop)]
             for k in 0..count {
                 let bb = if use_lens { lens[k] as usize } else { sj.start + k };
-                let (la, lb) = ((a - si.start) as u32, (bb - sj.start) as u32);
-                if self.sphere_contact(&ctx, a, bb, la, lb, cursor, &mut sum, hist, &mut continued) {
-                    contacts += 1;
+                let rs = ra + b.sphere_radius[bb];
+                let d2 = (pa - b.sphere_position[bb]).norm_squared();
+                if d2 < rs * rs && d2 != 0.0 {
+                    touches.push(sphere_touch(b, a, bb, (a - si.start) as u32, (bb - sj.start) as u32, rs, d2));
                 }
             }
         }
-        if contacts > 0 {
-            *new_pairs += usize::from(!continued);
-            sums.push(sum);
+        if touches.is_empty() {
+            return;
         }
+        // Second pass, in the same (key) order: forces with the damping of the group.
+        let group = (self.params.clump_damping == ClumpDamping::Group).then(|| {
+            let mut g = StiffnessGroup::new(xi);
+            for t in touches.iter() {
+                g.add(&t.point, &t.normal, 2.0 * ctx.c.e_star * (t.r_star * t.overlap).sqrt());
+            }
+            g
+        });
+        let mut sum = PairSum { i: i as u32, j: j as u32, ..PairSum::default() };
+        let mut continued = false;
+        let single = touches.len() == 1;
+        for t in touches.iter() {
+            let m_star = match &group {
+                None => ctx.m_star,
+                Some(g) => {
+                    let (k, c) = if single { (1.0, t.point) } else { g.along(&t.normal) };
+                    let inv = 1.0 / ctx.m_star + b.rotational_inverse_mass(i, &c, &t.normal) + b.rotational_inverse_mass(j, &c, &t.normal);
+                    let s = if single { 1.0 } else { 2.0 * ctx.c.e_star * (t.r_star * t.overlap).sqrt() };
+                    damping_mass(inv, s, k)
+                }
+            };
+            self.sphere_contact(&ctx, t, m_star, cursor, &mut sum, hist, &mut continued);
+        }
+        *new_pairs += usize::from(!continued);
+        sums.push(sum);
     }
 
-    /// Sphere `a` of body `ctx.i` against sphere `bb` of body `ctx.j` (local indices `la`, `lb`):
-    /// when they overlap, the kernel's force and torques are added to `sum`, the history to
-    /// `hist`, and true is returned.
+    /// The contact `t` of body `ctx.i`'s sphere against body `ctx.j`'s, damped with the
+    /// effective mass `m_star` [kg]: the kernel's force and torques are added to `sum`, the
+    /// history to `hist`.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn sphere_contact(&self, ctx: &PairContext, a: usize, bb: usize, la: u32, lb: u32, cursor: &mut usize, sum: &mut PairSum, hist: &mut Vec<(PairKey, Vec3)>, continued: &mut bool) -> bool {
-        let PairContext { b, i, j, c, m_star, dt } = *ctx;
-        let (pa, ra) = (b.sphere_position[a], b.sphere_radius[a]);
-        let (pb, rb) = (b.sphere_position[bb], b.sphere_radius[bb]);
-        let d = pa - pb;
-        let d2 = d.norm_squared();
-        let rs = ra + rb;
-        if d2 >= rs * rs || d2 == 0.0 {
-            return false;
-        }
-        let dist = d2.sqrt();
-        // One division, not three.
-        let nrm = d * (1.0 / dist);
-        let overlap = rs - dist;
-        // Contact point: middle of the overlap zone along the line of centres.
-        let cp = pb + nrm * (rb - 0.5 * overlap);
+    fn sphere_contact(&self, ctx: &PairContext, t: &SphereTouch, m_star: f64, cursor: &mut usize, sum: &mut PairSum, hist: &mut Vec<(PairKey, Vec3)>, continued: &mut bool) {
+        let PairContext { b, i, j, c, dt, .. } = *ctx;
+        let (a, bb) = (t.a as usize, t.bb as usize);
         let (xi, xj) = (b.position[i], b.position[j]);
-        let (arm_i, arm_j) = (cp - xi, cp - xj);
+        let (arm_i, arm_j) = (t.point - xi, t.point - xj);
         let (wi, wj) = (b.angular_velocity[i], b.angular_velocity[j]);
         let v_rel = (b.velocity[i] + wi.cross(&arm_i)) - (b.velocity[j] + wj.cross(&arm_j));
-        let key = PairKey { body_i: i as u32, body_j: j as u32, sphere_i: la, sphere_j: lb };
+        let key = PairKey { body_i: i as u32, body_j: j as u32, sphere_i: t.la, sphere_j: t.lb };
         let old = self.pair_history.seek(cursor, &key).copied();
         *continued |= old.is_some();
         let mut disp = old.unwrap_or_else(Vec3::zeros);
         let k = hertz_mindlin(
             c,
             &KernelInput {
-                normal: nrm,
-                overlap,
-                r_star: harmonic(ra, rb),
+                normal: t.normal,
+                overlap: t.overlap,
+                r_star: t.r_star,
                 m_star,
                 relative_velocity: v_rel,
                 relative_omega: wi - wj,
@@ -595,15 +639,16 @@ impl ContactSystem {
         sum.force += k.force;
         // Rolling arms |cp - x|: a sphere centred on its body's centre has them in closed form
         // (ra - overlap/2 along the normal), which saves two square roots per contact.
-        let (len_i, len_j) = if pa == xi && pb == xj { (ra - 0.5 * overlap, rb - 0.5 * overlap) } else { (arm_i.norm(), arm_j.norm()) };
+        let (pa, pb) = (b.sphere_position[a], b.sphere_position[bb]);
+        let (ra, rb) = (b.sphere_radius[a], b.sphere_radius[bb]);
+        let (len_i, len_j) = if pa == xi && pb == xj { (ra - 0.5 * t.overlap, rb - 0.5 * t.overlap) } else { (arm_i.norm(), arm_j.norm()) };
         sum.torque_i += arm_i.cross(&k.force) + k.rolling_torque_per_arm * len_i;
         sum.torque_j += arm_j.cross(&(-k.force)) - k.rolling_torque_per_arm * len_j;
-        true
     }
 
     #[allow(clippy::too_many_arguments)]
     fn body_walls(&self, b: &BodyView, i: usize, dt: f64, cursor: &mut usize, out: &mut WallChunk) {
-        let WallChunk { events, hist, sums, scratch } = out;
+        let WallChunk { events, hist, sums, scratch, pending } = out;
         let all_cands = self.wall_lists.of(i);
         let xi = b.position[i];
         let (vi, wi) = (b.velocity[i], b.angular_velocity[i]);
@@ -630,7 +675,8 @@ impl ContactSystem {
         if cands.is_empty() {
             return;
         }
-        let (mut body_force, mut body_torque, mut touched) = (Vec3::zeros(), Vec3::zeros(), false);
+        pending.clear();
+        let (mut body_force, mut body_torque) = (Vec3::zeros(), Vec3::zeros());
         for a in s.clone() {
             let local = (a - s.start) as u32;
             sphere_wall_touches(&self.wall, cands, &b.sphere_position[a], b.sphere_radius[a], scratch);
@@ -681,55 +727,99 @@ impl ContactSystem {
                 }
             }
             for (t, touch) in scratch.iter().enumerate() {
-                let tri = &self.wall.triangles[touch.triangle as usize];
-                let c = self.coeff(b.material[i], self.wall_class[touch.triangle as usize]);
-                let arm = touch.point - xi;
-                let v_rel = vi + wi.cross(&arm);
-                let mut disp = disp_of[t].unwrap_or_else(Vec3::zeros);
-                let k: KernelOutput = hertz_mindlin(
-                    c,
-                    &KernelInput {
-                        normal: touch.normal,
-                        overlap: touch.overlap,
-                        r_star: b.sphere_radius[a],
-                        m_star: b.mass[i],
-                        relative_velocity: v_rel,
-                        relative_omega: wi,
-                        rolling_omega_eps: self.params.rolling_omega_eps,
-                        dt,
-                    },
-                    &mut disp,
-                );
-                body_force += k.force;
-                body_torque += arm.cross(&k.force) + k.rolling_torque_per_arm * arm.norm();
-                hist.push((WallKey { body: i as u32, sphere: local, feature: touch.feature }, WallMemory { displacement: disp, normal: touch.normal }));
-                events.push(WallContactEvent {
-                    body: i as u32,
-                    sphere: local,
-                    triangle: touch.triangle,
-                    face: tri.face,
-                    patch: tri.patch,
-                    point: touch.point,
+                pending.push(PendingWall { sphere: a as u32, local, touch: *touch, disp: disp_of[t] });
+            }
+        }
+        if pending.is_empty() {
+            return;
+        }
+        // Second pass, in the same (body, sphere) order: forces with the damping of the body's
+        // group of wall contacts (`group_damping`). A body's wall touches can be of several
+        // wall materials: each counts with its own E*.
+        let coeff = |p: &PendingWall| self.coeff(b.material[i], self.wall_class[p.touch.triangle as usize]);
+        let stiffness = |p: &PendingWall| 2.0 * coeff(p).e_star * (b.sphere_radius[p.sphere as usize] * p.touch.overlap).sqrt();
+        // A single sphere at its centre has its arms along the normals: no rotational term.
+        let centred = s.len() == 1 && b.sphere_position[s.start] == xi;
+        let group = (self.params.clump_damping == ClumpDamping::Group && pending.len() > 1).then(|| {
+            let mut g = StiffnessGroup::new(xi);
+            for p in pending.iter() {
+                g.add(&p.touch.point, &p.touch.normal, stiffness(p));
+            }
+            g
+        });
+        let first_hist = hist.len();
+        for p in pending.iter() {
+            let (touch, a) = (&p.touch, p.sphere as usize);
+            let tri = &self.wall.triangles[touch.triangle as usize];
+            let c = coeff(p);
+            let m_star = match (&group, self.params.clump_damping) {
+                (_, ClumpDamping::PerSphere) => b.mass[i],
+                (None, _) if centred => b.mass[i],
+                (None, _) => 1.0 / (1.0 / b.mass[i] + b.rotational_inverse_mass(i, &touch.point, &touch.normal)),
+                (Some(g), _) => {
+                    let (k, centre) = g.along(&touch.normal);
+                    let rot = if centred { 0.0 } else { b.rotational_inverse_mass(i, &centre, &touch.normal) };
+                    damping_mass(1.0 / b.mass[i] + rot, stiffness(p), k)
+                }
+            };
+            let arm = touch.point - xi;
+            let v_rel = vi + wi.cross(&arm);
+            let mut disp = p.disp.unwrap_or_else(Vec3::zeros);
+            let k: KernelOutput = hertz_mindlin(
+                c,
+                &KernelInput {
                     normal: touch.normal,
                     overlap: touch.overlap,
-                    normal_force: k.normal_force,
-                    tangential_force: k.tangential_force,
-                    normal_velocity: k.normal_velocity,
-                    tangential_velocity: k.tangential_velocity,
-                    new_contact: disp_of[t].is_none(),
-                });
-            }
-            // Keys of one sphere in feature order, so the table stays sorted.
-            if scratch.len() > 1 {
-                let first = hist.len() - scratch.len();
-                hist[first..].sort_unstable_by_key(|e| e.0);
-            }
-            touched = true;
+                    r_star: b.sphere_radius[a],
+                    m_star,
+                    relative_velocity: v_rel,
+                    relative_omega: wi,
+                    rolling_omega_eps: self.params.rolling_omega_eps,
+                    dt,
+                },
+                &mut disp,
+            );
+            body_force += k.force;
+            body_torque += arm.cross(&k.force) + k.rolling_torque_per_arm * arm.norm();
+            hist.push((WallKey { body: i as u32, sphere: p.local, feature: touch.feature }, WallMemory { displacement: disp, normal: touch.normal }));
+            events.push(WallContactEvent {
+                body: i as u32,
+                sphere: p.local,
+                triangle: touch.triangle,
+                face: tri.face,
+                patch: tri.patch,
+                point: touch.point,
+                normal: touch.normal,
+                overlap: touch.overlap,
+                normal_force: k.normal_force,
+                tangential_force: k.tangential_force,
+                normal_velocity: k.normal_velocity,
+                tangential_velocity: k.tangential_velocity,
+                new_contact: p.disp.is_none(),
+            });
         }
-        if touched {
-            sums.push((i as u32, body_force, body_torque));
+        // Keys in (sphere, feature) order, so the table stays sorted (spheres come in order,
+        // the features of one sphere in the order the dedup found them).
+        if pending.len() > 1 {
+            hist[first_hist..].sort_unstable_by_key(|e| e.0);
         }
+        sums.push((i as u32, body_force, body_torque));
     }
+}
+
+/// The geometry of spheres `a` and `bb` (local indices `la`, `lb`), which overlap: `rs` is the
+/// sum of their radii, `d2 > 0` the squared distance of their centres (`rs² > d2`).
+#[inline(always)]
+fn sphere_touch(b: &BodyView, a: usize, bb: usize, la: u32, lb: u32, rs: f64, d2: f64) -> SphereTouch {
+    let (pa, pb) = (b.sphere_position[a], b.sphere_position[bb]);
+    let (ra, rb) = (b.sphere_radius[a], b.sphere_radius[bb]);
+    let dist = d2.sqrt();
+    // One division, not three.
+    let normal = (pa - pb) * (1.0 / dist);
+    let overlap = rs - dist;
+    // Contact point: middle of the overlap zone along the line of centres.
+    let point = pb + normal * (rb - 0.5 * overlap);
+    SphereTouch { a: a as u32, bb: bb as u32, la, lb, normal, overlap, point, r_star: harmonic(ra, rb) }
 }
 
 /// Restarts: the state that carries over between steps (`super::state`).

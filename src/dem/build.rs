@@ -109,7 +109,11 @@ pub fn build_world_from_mesh(mesh: Mesh, config: &DemConfig) -> Result<DemRun, D
     let patch_class = vec![1u16; mesh.patches().len()];
     // Skin 0.1 d by default: 1e-4 m for the paper's 1 mm particles (the contact module's
     // default), tuned for beds; fast dilute flows rebuild less often with a larger one.
-    let params = ContactParams { skin: config.neighbour_skin.unwrap_or(0.1 * config.particles.diameter), ..ContactParams::default() };
+    let params = ContactParams {
+        skin: config.neighbour_skin.unwrap_or(0.1 * config.particles.diameter),
+        clump_damping: config.clump_damping,
+        ..ContactParams::default()
+    };
     let contacts = ContactSystem::new(surface.triangles.clone(), &patch_class, &table, params)?;
 
     let tracked: Vec<usize> = match &config.erosion.patches {

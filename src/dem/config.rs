@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use crate::contact::{InteractionParams, Material};
+use crate::contact::{ClumpDamping, InteractionParams, Material};
 use crate::coupling::void_fraction::VolumeScheme;
 use crate::coupling::{BuoyancyMode, DragLaw, ForceModels, GanserK1, LiftModel, VoidageCorrection};
 use crate::erosion::{ArchardWear, FinnieErosion};
@@ -175,6 +175,9 @@ pub struct DemConfig {
     /// Verlet skin of the neighbour lists [m] (`neighbourSkin`); `None`: 0.1 particle
     /// diameters. Lists are rebuilt once a body has moved half of it.
     pub neighbour_skin: Option<f64>,
+    /// How clump contacts are damped (`interactions.clumpDamping`: `group`, the default, or
+    /// `perSphere`, the paper's multi-sphere model).
+    pub clump_damping: ClumpDamping,
 }
 
 const TOP_KEYS: &[&str] =
@@ -419,11 +422,16 @@ impl DemConfig {
             },
         };
 
-        let (mut pp, mut pw) = (None, None);
+        let (mut pp, mut pw, mut clump_damping) = (None, None, ClumpDamping::default());
         if let Some(i) = d.opt_sub_dict("interactions")? {
-            i.reject_unknown(&["particleParticle", "particleWall"])?;
+            i.reject_unknown(&["particleParticle", "particleWall", "clumpDamping"])?;
             pp = i.opt_sub_dict("particleParticle")?;
             pw = i.opt_sub_dict("particleWall")?;
+            if let Some(e) = i.get("clumpDamping") {
+                let w = e.as_word()?;
+                clump_damping = ClumpDamping::from_name(w)
+                    .ok_or_else(|| e.error(format!("unknown clump damping `{w}`; valid: {}", ClumpDamping::NAMES.join(", "))))?;
+            }
         }
         let particle_particle = interaction(pp, InteractionParams { restitution: 0.5, friction: 0.6, rolling_friction: 0.05 })?;
         let particle_wall = interaction(pw, InteractionParams { restitution: 0.5, friction: 0.4, rolling_friction: 0.05 })?;
@@ -543,6 +551,7 @@ impl DemConfig {
             injection,
             outlets,
             neighbour_skin,
+            clump_damping,
             fluid,
         })
     }

@@ -243,6 +243,9 @@ pub struct DemPipeline {
     capsule_radius: Vec<f64>,
     capsule_axis: Vec<Vec3>,
     material: Vec<u16>,
+    /// Per body, 1 / principal moments of inertia [1/(kg m²)] (empty with `centred_spheres`),
+    /// for the effective mass of off-centre contacts (`contact::group_damping`).
+    inverse_inertia: Vec<Vec3>,
     rotation: Vec<Mat3>,
     /// Every template is one sphere at its centre of mass: the sphere positions are the body
     /// positions and no rotation matrix is stored (the closing kick rebuilds it).
@@ -473,6 +476,7 @@ impl DemPipeline {
         self.capsule_half_length.clear();
         self.capsule_radius.clear();
         self.material.clear();
+        self.inverse_inertia.clear();
         self.sphere_start.push(0);
         for i in 0..n {
             let t = &w.templates[b.template[i] as usize];
@@ -483,6 +487,7 @@ impl DemPipeline {
             }
             self.sphere_start.push(self.sphere_body.len() as u32);
             self.mass.push(b.inertia[b.template[i] as usize].mass);
+            self.inverse_inertia.push(b.inertia[b.template[i] as usize].inverse_principal());
             // A hair larger than the template's, so rounding in the world positions never
             // puts a sphere outside it.
             self.bounding_radius.push(t.clump.bounding_radius * (1.0 + 1e-12));
@@ -498,6 +503,7 @@ impl DemPipeline {
         self.sphere_position.resize(ns, Vec3::zeros());
         if self.centred_spheres {
             self.capsule_radius.clear();
+            self.inverse_inertia.clear();
         }
         self.capsule_axis.resize(self.capsule_radius.len(), Vec3::zeros());
         self.rotation.resize(nr, Mat3::identity());
@@ -648,6 +654,9 @@ impl DemPipeline {
                 sphere_radius: &self.sphere_radius,
                 capsule_axis: if self.place_all { &[] } else { &self.capsule_axis },
                 capsule_radius: if self.place_all { &[] } else { &self.capsule_radius },
+                // Valid for every body the contacts read (placed bodies have their matrix).
+                inverse_inertia: &self.inverse_inertia,
+                rotation: if self.centred_spheres { &[] } else { &self.rotation },
             };
             w.contacts.compute(&view, dt, force, torque)?
         };

@@ -100,6 +100,8 @@ impl Spheres {
             sphere_radius: &self.r,
             capsule_axis: &[],
             capsule_radius: &[],
+            inverse_inertia: &[],
+            rotation: &[],
         };
         self.sys.compute(&view, dt, &mut self.f, &mut self.t).expect("consistent arrays")
     }
