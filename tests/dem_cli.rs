@@ -51,9 +51,10 @@ fn statistics(case: &Path) -> serde_json::Value {
 }
 
 /// A 1 mm sphere hits the floor normally at 1 m/s (no gravity) with input restitution 0.5.
-/// Reference: docs/contacts.md's measured table for the contact-end rule (contact while the
-/// overlap is positive, force clamped at zero): e = 0.5502 for input 0.5, independent of speed
-/// and stiffness; tolerance 0.5 % (here 270 steps per contact instead of the table's 1000).
+/// Reference: the damped Hertz contact's own ODE with the contact-end rule (contact while the
+/// overlap is positive, force clamped at zero), integrated by RK4 in `common::hertz` with the
+/// case's porcelain-on-steel E* computed here by hand: e = 0.5503 for input 0.5; tolerance
+/// 0.5 % (velocity Verlet at 270 steps per contact against RK4 at 20,000).
 /// Also checks the output files: csv header and rows per output time, one `.vtp` per output
 /// time listed in the `.pvd`, the statistics.
 #[test]
@@ -78,8 +79,13 @@ outlets (outlet);
     let last = rows.last().unwrap();
     assert!((last[0] - 3e-4).abs() < 1e-12);
     let e = last[7] / 1.0;
-    eprintln!("measured e = {e:.5} (table 0.5502)");
-    assert!((e - 0.5502).abs() < 0.005 * 0.5502, "e = {e}");
+    // E* of porcelain (G 1e8 Pa, nu 0.25) on steel (G 2.5e10 Pa, nu 0.32), E = 2 G (1 + nu).
+    let (e_p, e_w) = (2.0 * 1e8 * 1.25, 2.0 * 2.5e10 * 1.32);
+    let e_star = 1.0 / ((1.0 - 0.25f64.powi(2)) / e_p + (1.0 - 0.32f64.powi(2)) / e_w);
+    let m = 3000.0 * std::f64::consts::PI / 6.0 * 1e-9;
+    let (e_ref, _, _) = common::hertz::damped_hertz_ode(0.5, e_star, 5e-4, m, 1.0, 20_000);
+    eprintln!("measured e = {e:.5} (damped Hertz ODE {e_ref:.5})");
+    assert!((e - e_ref).abs() < 0.005 * e_ref, "e = {e}, ODE {e_ref}");
     let pvd = std::fs::read_to_string(dir.join("particles.pvd")).unwrap();
     for k in 0..4 {
         assert!(pvd.contains(&format!("particles_{k}.vtp")), "{pvd}");
