@@ -80,8 +80,9 @@ fn di_felice_and_schiller_naumann_match_their_printed_formulas() {
 fn haider_levenspiel_at_phi_1_follows_the_standard_sphere_curve() {
     // Reference: Brown-Lawler (2003). Measured: the PHYSICS.md HL coefficients at phi = 1
     // (b1 = 0.186, b2 = 0.653, b3 = 0.437, b4 = 7185) deviate by at most 7.8 % (near Re = 40)
-    // over Re 0.1..1e5; the brief's 6 % holds for Re < 5 and 300 < Re < 3000 only. The bound
-    // below is the measured maximum rounded up, and the 6 % band is checked where it holds.
+    // over Re 0.1..1e5. The tolerance is the correlation's own accuracy band, about 8 %
+    // (PHYSICS.md; issue 15 §6). The narrower 6 % band is checked only where the two curves
+    // are that close (Re < 5 and 300 < Re < 3000), as a guard on the curve's shape.
     let mut worst: (f64, f64) = (0.0, 0.0);
     for i in 0..=120 {
         let re = 10f64.powf(-1.0 + 6.0 * i as f64 / 120.0);
