@@ -2,6 +2,7 @@
 //! the effective restitution of the Tsuji-type damping under erodem's contact-end rule
 //! (contact while delta_n > 0, normal force clamped at >= 0).
 
+mod common;
 mod contact_sim;
 use contact_sim::*;
 use erodem::math::vec3;
@@ -64,38 +65,11 @@ fn hertz_elastic_impact_matches_closed_forms() {
 }
 
 /// High-accuracy reference of the same contact law: RK4 on m x'' = -F(x, x') in physical units
-/// with 2e5 steps per contact, contact ending when x = 0 (x = overlap), force clamped >= 0.
+/// with 2e5 steps per contact, contact ending when x = 0 (x = overlap), force clamped >= 0
+/// (`common::hertz`).
 fn reference_restitution(e: f64, v0: f64) -> f64 {
     let m = PARTICLE.density * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
-    let es = e_star_pw();
-    let l = e.ln();
-    let beta = l / (l * l + std::f64::consts::PI.powi(2)).sqrt();
-    let c = -2.0 * (5.0f64 / 6.0).sqrt() * beta;
-    let acc = |x: f64, v: f64| -> f64 {
-        if x <= 0.0 {
-            return 0.0;
-        }
-        let a = (R * x).sqrt();
-        let sn = 2.0 * es * a;
-        let f = 4.0 / 3.0 * es * a * x + c * (sn * m).sqrt() * v; // v = d(overlap)/dt
-        -(f.max(0.0)) / m
-    };
-    let tc = 2.87 * (m * m / (R * es * es * v0)).powf(0.2);
-    let h = tc / 2e5;
-    let (mut x, mut v) = (0.0, v0);
-    loop {
-        let (k1x, k1v) = (v, acc(x, v));
-        let (k2x, k2v) = (v + 0.5 * h * k1v, acc(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
-        let (k3x, k3v) = (v + 0.5 * h * k2v, acc(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
-        let (k4x, k4v) = (v + h * k3v, acc(x + h * k3x, v + h * k3v));
-        let xn = x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
-        let vn = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
-        if xn <= 0.0 && vn < 0.0 {
-            return -vn / v0;
-        }
-        x = xn;
-        v = vn;
-    }
+    common::hertz::damped_hertz_ode(e, e_star_pw(), R, m, v0, 200_000).0
 }
 
 #[test]
