@@ -1,5 +1,5 @@
 //! The coupled DEM engine's particle side (issue 6 §3b, issue 4 §4), printing figures (nothing
-//! asserted): `DemEngine::step` (`engine dem;`) on the coarse elbow (blockMesh; skipped without
+//! asserted): `CoupledDem::step` (`engine dem;`) on the coarse elbow (blockMesh; skipped without
 //! OpenFOAM) with the elbow Allrun's coupling defaults (`forceUpdate subStep; weightUpdate
 //! fluidStep; voidFraction divided;`, all fluid forces on, Haider-Levenspiel drag), DEM step
 //! 1e-6 s, and N = 1000 and 4000 Ar 2 clumps (143 spheres) in flight along the inlet leg.
@@ -25,7 +25,7 @@ mod common;
 
 use std::time::Instant;
 
-use erodem::ffi::{CoupledEngine, CouplingFields, DemEngine, FluidState};
+use erodem::coupled::{CoupledDem, CoupledEngine, CouplingFields, FluidState};
 use erodem::mesh::Mesh;
 
 const U_MEAN: f64 = 4.0;
@@ -153,7 +153,7 @@ fn main() {
         std::fs::write(case.join("constant/demProperties"), dem_properties(n, sub_steps)).unwrap();
         for threads in [1, 2] {
             pool(threads).install(|| {
-                let mut e = DemEngine::new(case, n_cells).unwrap_or_else(|e| panic!("{e}"));
+                let mut e = CoupledDem::new(case, n_cells).unwrap_or_else(|e| panic!("{e}"));
                 let mut out = CouplingFields::new(n_cells);
                 e.step(&state(0.0), &mut out).unwrap();
                 let before = e.run().world.stats.seconds;

@@ -8,6 +8,7 @@
 
 pub mod cli;
 pub mod contact;
+pub mod coupled;
 pub mod coupling;
 pub mod dem;
 pub mod erosion;

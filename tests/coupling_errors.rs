@@ -11,7 +11,8 @@ use std::ptr;
 
 use erodem::ffi::api::*;
 use erodem::ffi::sys::*;
-use erodem::ffi::{into_handle, CoupledEngine, CouplingFields, EngineError, FluidState};
+use erodem::coupled::{CoupledEngine, CouplingFields, EngineError, FluidState};
+use erodem::ffi::into_handle;
 
 /// The message `erodem_last_error` returns for `engine` (NULL: this thread's).
 fn last_error(engine: *const erodem_engine) -> String {

@@ -9,7 +9,7 @@ mod common;
 
 use common::elbow_flow::{engine, solved_elbow, write_dem_properties, SHAPE};
 use erodem::coupling::void_fraction::CellLocator;
-use erodem::ffi::{CoupledEngine, CouplingFields};
+use erodem::coupled::{CoupledEngine, CouplingFields};
 use erodem::math::Vec3;
 use erodem::mesh::Mesh;
 
@@ -219,9 +219,9 @@ fn coupled_keys_defaults_and_refusals() {
     let case = foam.tutorial("incompressible/icoFoam/cavity/cavity");
     foam.run(case.path(), "blockMesh", &[]);
     write_dem_properties(case.path(), "coupling { subSteps 2; }\nfluid { type uniform; U (1 0 0); }\n");
-    let e = erodem::ffi::DemEngine::new(case.path(), 400).err().expect("uniform refused").to_string();
+    let e = erodem::coupled::CoupledDem::new(case.path(), 400).err().expect("uniform refused").to_string();
     assert!(e.contains("takes its fluid from OpenFOAM"), "{e}");
-    let e = erodem::ffi::select_engine(case.path()).err().expect("uniform refused");
+    let e = erodem::coupled::select_engine(case.path()).err().expect("uniform refused");
     assert_eq!(erodem::ffi::FfiError::from(e).code(), erodem::ffi::sys::erodem_result::ERODEM_ERR_CASE);
 }
 
@@ -239,7 +239,7 @@ fn held_weights_survive_a_restart() {
     let dir = case.path();
     write_dem_properties(dir, &format!("coupling {{ subSteps 10; weightUpdate fluidStep; voidFraction divided; }}\n{SHAPE}{}", particles(12)));
     let (m, dt, t0) = (3usize, 1e-4, 20.0);
-    let drive = |e: &mut erodem::ffi::DemEngine, from: usize, to: usize| {
+    let drive = |e: &mut erodem::coupled::CoupledDem, from: usize, to: usize| {
         let mut out = CouplingFields::new(flow.n);
         for k in from..to {
             e.step(&flow.state(t0 + k as f64 * dt, dt), &mut out).unwrap_or_else(|err| panic!("{err}"));

@@ -4,7 +4,7 @@
 mod common;
 
 use common::elbow_flow::{engine, solved_elbow, write_dem_properties, SHAPE};
-use erodem::ffi::{CoupledEngine, CouplingFields, DemEngine};
+use erodem::coupled::{CoupledDem, CoupledEngine, CouplingFields};
 use erodem::math::Vec3;
 
 /// Restart (issue 6 §5): on one thread, an engine driven 2M fluid steps in a fixed real flow
@@ -48,7 +48,7 @@ fn restart_continues_bit_exactly() {
     );
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     let (m, dt, t0) = (15usize, 1e-4, 20.0);
-    let drive = |e: &mut DemEngine, from: usize, to: usize| {
+    let drive = |e: &mut CoupledDem, from: usize, to: usize| {
         let mut out = CouplingFields::new(flow.n);
         for k in from..to {
             e.step(&flow.state(t0 + k as f64 * dt, dt), &mut out).unwrap_or_else(|err| panic!("{err}"));

@@ -1,6 +1,6 @@
 //! `erodem run CASE --fluid rust [--end-time T] [--threads N]`: the case's transient with the
 //! pure-Rust fluid (`erodem::fluid`), coupled to the particle engine of
-//! `constant/demProperties` when the case has one (`ffi::select_engine`), writing OpenFOAM time
+//! `constant/demProperties` when the case has one (`coupled::select_engine`), writing OpenFOAM time
 //! folders at the controlDict write times.
 
 use std::io::{IsTerminal, Write};
@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use super::CliError;
-use crate::ffi::{select_engine, CoupledEngine, CouplingFields, FluidState};
+use crate::coupled::{select_engine, CoupledEngine, CouplingFields, FluidState};
 use crate::fluid::{FluidCase, StepReport};
 use crate::math::Vec3;
 
@@ -64,7 +64,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
 
 fn run_case(args: &Args) -> Result<(), CliError> {
     let ferr = |e: crate::fluid::FluidError| CliError::new(e.to_string());
-    let eerr = |e: crate::ffi::EngineError| CliError::new(e.to_string());
+    let eerr = |e: crate::coupled::EngineError| CliError::new(e.to_string());
     let mut case = FluidCase::read(&args.case).map_err(ferr)?;
     if let Some(t) = args.end_time {
         if !(t.is_finite() && t > case.solver.settings.start_time) {

@@ -177,7 +177,7 @@ pub fn build_world_from_mesh(mesh: Mesh, config: &DemConfig) -> Result<DemRun, D
     world.stats.initial = config.initial.len() as u64;
 
     let mut fluid: Box<dyn BodyForces> = match config.fluid {
-        // The OpenFOAM fluid is the coupled engine's own hook (`ffi::DemEngine`), set per step.
+        // The OpenFOAM fluid is the coupled engine's own hook (`coupled::CoupledDem`), set per step.
         FluidSpec::None | FluidSpec::OpenFoam { .. } => Box::new(NoFluid),
         FluidSpec::Uniform { u, rho, mu, models } => Box::new(UniformFluid::new(u, rho, mu, models)?),
     };

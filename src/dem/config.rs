@@ -103,7 +103,7 @@ pub enum FluidSpec {
         models: ForceModels,
     },
     /// The fluid OpenFOAM hands over each fluid step (`type openfoam;`, the default with
-    /// `engine dem;`): only the coupled engine (`ffi::DemEngine`) can run it; density and
+    /// `engine dem;`): only the coupled engine (`coupled::CoupledDem`) can run it; density and
     /// viscosity come from the solver.
     OpenFoam {
         /// The force models; gravity off (the engine applies m g), `g` = the run's gravity.

@@ -7,7 +7,7 @@ use std::path::Path;
 use std::sync::Mutex;
 use std::time::Instant;
 
-use super::engine::{select_engine, CoupledEngine, CouplingFields, FluidState};
+use crate::coupled::{select_engine, CoupledEngine, CouplingFields, FluidState};
 use super::error::FfiError;
 use super::fields::{check, finite, input, write_output};
 use super::guard::{ffi_boundary, record_thread, set_thread_error, thread_error};

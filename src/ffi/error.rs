@@ -1,6 +1,6 @@
 //! Errors of the C ABI layer and their result codes.
 
-use super::engine::EngineError;
+use crate::coupled::EngineError;
 use super::sys::erodem_result;
 
 /// Everything a call through the C ABI can fail with; [`FfiError::code`] is what C sees and the

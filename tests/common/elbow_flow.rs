@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use erodem::coupling::sampling::{FluidFields, FluidFieldsInput};
-use erodem::ffi::{DemEngine, FluidState};
+use erodem::coupled::{CoupledDem, FluidState};
 use erodem::math::Vec3;
 use erodem::mesh::Mesh;
 
@@ -90,8 +90,8 @@ pub fn write_dem_properties(case: &Path, body: &str) {
 }
 
 /// The engine of `case` (panics with its message).
-pub fn engine(case: &Path, n: usize) -> DemEngine {
-    DemEngine::new(case, n).unwrap_or_else(|e| panic!("{e}"))
+pub fn engine(case: &Path, n: usize) -> CoupledDem {
+    CoupledDem::new(case, n).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Clumps in the bend at bend angles 30°..60°, 13 mm off the centreline towards the outer wall

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use super::case::{self, CaseError};
-use super::dem_engine::DemEngine;
+use super::dem::CoupledDem;
 use super::particle_free::ParticleFree;
 
 /// Names accepted by `engine <name>;` in `constant/demProperties`.
@@ -106,7 +106,7 @@ pub fn select_engine(case: &Path) -> Result<Box<dyn CoupledEngine>, EngineError>
     let name = case::engine_name(case, ENGINE_NAMES)?;
     match name.as_str() {
         "particleFree" => Ok(Box::new(ParticleFree::new(n_cells))),
-        "dem" => Ok(Box::new(DemEngine::new(case, n_cells)?)),
+        "dem" => Ok(Box::new(CoupledDem::new(case, n_cells)?)),
         _ => Err(EngineError::UnknownEngine {
             path: case.join("constant").join("demProperties"),
             name,

@@ -42,7 +42,7 @@ fn particle(e: DemError) -> EngineError {
 }
 
 /// The coupled DEM engine (see the module doc).
-pub struct DemEngine {
+pub struct CoupledDem {
     case: PathBuf,
     run: DemRun,
     fluid: FoamFluid,
@@ -83,7 +83,7 @@ pub struct DemEngine {
     deposit_seconds: f64,
 }
 
-impl DemEngine {
+impl CoupledDem {
     /// Reads `case/constant/demProperties` and `case/constant/polyMesh` and builds the run;
     /// `n_cells` is the cell count the C ABI reported (checked against the mesh).
     pub fn new(case: &Path, n_cells: usize) -> Result<Self, EngineError> {
@@ -350,7 +350,7 @@ fn body_weights(mesh: &Mesh, scheme: VolumeScheme, clump: &crate::particles::Clu
     CellWeights::of_body(mesh, scheme, spheres.iter().copied())
 }
 
-impl CoupledEngine for DemEngine {
+impl CoupledEngine for CoupledDem {
     fn n_cells(&self) -> usize {
         self.solid.len()
     }
