@@ -11,16 +11,16 @@ use std::path::PathBuf;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Aspect ratio L/d of the cylinder (1 = the paper's sphere).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub aspect_ratio: f64,
     /// Cylinder diameter d (m).
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, default_value_t = 1e-3, allow_hyphen_values = true)]
     pub diameter: f64,
     /// Number of spheres (default: the paper's Table 1, 1 / 143 / 207 / 296 for Ar = 1..4).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub spheres: Option<usize>,
     /// Particle density (kg/m³).
-    #[arg(long, default_value_t = 3000.0)]
+    #[arg(long, default_value_t = 3000.0, allow_hyphen_values = true)]
     pub density: f64,
     /// Also write the spheres to this VTK PolyData file (.vtp) for ParaView.
     #[arg(long)]

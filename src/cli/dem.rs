@@ -18,14 +18,14 @@ pub struct Args {
     /// OpenFOAM case folder: constant/polyMesh and constant/demProperties.
     pub case: PathBuf,
     /// End time (s); overrides `endTime` of demProperties.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub end_time: Option<f64>,
     /// Resume from the DEM state saved at this output time (`latestTime`, or a time in s) in
     /// `CASE/<time>/uniform/erodem/`; default: start at 0 from demProperties.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub start_time: Option<String>,
     /// Worker threads (default: rayon's, one per core).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub threads: Option<usize>,
 }
 

@@ -14,17 +14,17 @@ pub struct Args {
     #[arg(long)]
     pub model: String,
     /// Particle Reynolds number Re_p = rho_f d_v alpha_f |w| / mu (> 0).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub re: f64,
     /// Sphericity phi in (0, 1].
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub phi: f64,
     /// Fluid volume fraction alpha_f in (0, 1], for the voidage factor alpha_f^(2-chi).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub alpha: f64,
     /// d_n/d_v for Ganser's orientation-dependent K1 (d_n: diameter of the circle of the
     /// projected area normal to the slip); without it Ganser uses the isometric K1.
-    #[arg(long = "dn-over-dv")]
+    #[arg(long = "dn-over-dv", allow_hyphen_values = true)]
     pub dn_over_dv: Option<f64>,
 }
 

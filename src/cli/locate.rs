@@ -12,10 +12,13 @@ pub struct Args {
     /// OpenFOAM case folder (its mesh is read from constant/polyMesh).
     pub case: PathBuf,
     /// x coordinate of the point (m).
+    #[arg(allow_hyphen_values = true)]
     pub x: f64,
     /// y coordinate of the point (m).
+    #[arg(allow_hyphen_values = true)]
     pub y: f64,
     /// z coordinate of the point (m).
+    #[arg(allow_hyphen_values = true)]
     pub z: f64,
 }
 

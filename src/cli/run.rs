@@ -30,10 +30,10 @@ pub struct Args {
     #[arg(long, value_enum)]
     pub fluid: FluidKind,
     /// End time (s); overrides `endTime` of system/controlDict.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub end_time: Option<f64>,
     /// Worker threads (default: rayon's, one per core).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub threads: Option<usize>,
 }
 
