@@ -94,7 +94,7 @@ fn coupled_elbow_runs_and_balances() {
     let root = common::repo_root();
     let dir = tempfile::tempdir().unwrap();
     let case = dir.path().join("elbow");
-    common::copy_tree(&root.join("foam-case/elbow"), &case);
+    common::copy_shipped("foam-case/elbow", &case);
     let props = dir.path().join("demProperties.test");
     std::fs::write(&props, dem_properties()).unwrap();
 
@@ -175,15 +175,26 @@ fn coupled_elbow_runs_and_balances() {
     let moving = balances.iter().filter(|l| !l.contains("on particles (0.000000e0 0.000000e0 0.000000e0)")).count();
     assert!(moving > 0, "the particles never exchanged momentum with the fluid");
 
-    // Table 3 statistics, and the Stokes number from the inlet flow (about 19.7 at 4 m/s:
-    // 3000 kg/m3 (1 mm)^2 4 m/s / (18 x 1.003e-3 Pa s x 34 mm)).
+    // Table 3 statistics, and the Stokes number.
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(case.join("postProcessing/erosion").join(time).join("summary.json")).unwrap()).unwrap();
     let st = &summary; // summary.json keeps the statistics at the top level (docs/erosion.md)
     assert!(st["injected"].as_u64().unwrap() > 0, "no particle injected: {st}");
     assert!(st["particle_wall_collisions"].as_u64().unwrap() >= 1, "no wall collision counted: {st}");
-    let st_number = st["stokes"]["stokes_number"].as_f64().expect("summary.json has the Stokes number");
-    assert!((st_number / 19.71 - 1.0).abs() < 0.05, "St {st_number}: the inlet bulk velocity is 4 m/s within the cells' 1-2 %");
+    // St = rho_p d² U / (18 mu D) (PHYSICS.md) from the case's inputs, with d the cylinder's
+    // diameter (1 mm, the paper's choice for its cylinders; the engine reports which d it
+    // took): rho_p 3000 kg/m³ (demProperties above), U 4 m/s (the inlet's fixedValue), mu
+    // 1.003e-3 Pa s (PHYSICS.md; the case's rho nu = 998.2 x 1.004809e-6), D 34 mm: 19.55.
+    // Tolerance 2 %: the engine's U is the bulk velocity of the cells next to the inlet
+    // (area-weighted), not the face value, and the wall cells of the developing boundary layer
+    // carry it about 1 % off 4 m/s on this mesh.
+    let stokes = &st["stokes"];
+    assert_eq!(stokes["diameter_kind"], "cylinder_diameter", "{stokes}");
+    assert_eq!(stokes["diameter"].as_f64(), Some(1e-3), "{stokes}");
+    let expected = 3000.0 * 1e-3 * 1e-3 * 4.0 / (18.0 * 1.003e-3 * 0.034);
+    let st_number = stokes["stokes_number"].as_f64().expect("summary.json has the Stokes number");
+    eprintln!("St {st_number:.4} (U {} m/s), independent {expected:.4} (U 4 m/s)", stokes["velocity"]);
+    assert!((st_number / expected - 1.0).abs() < 0.02, "St {st_number} against {expected:.4}: {stokes}");
     assert!(stdout.contains("bend: maximum erosion rate"), "Allrun did not report the bend's erosion:\n{stdout}");
     assert!(log.lines().any(|l| l.starts_with("erodem:") && l.contains("DEM") && l.contains("exchange")), "no time split in the log");
 }

@@ -211,8 +211,8 @@ fn the_rust_fluid_with_deflated_pcg_matches_pimplefoam_with_the_cpp_deflated_pcg
 /// fvSolution selected and its p entry replaced by `p`.
 fn elbow_settings_case(p: &str) -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
-    common::copy_tree(&common::repo_root().join("foam-case/elbow"), dir.path());
-    common::pimple_switches(dir.path());
+    common::copy_shipped("foam-case/elbow", dir.path());
+    common::write_switch(dir.path(), "pimple");
     let cd = dir.path().join("system/controlDict");
     std::fs::copy(dir.path().join("system/controlDict.pimple"), &cd).unwrap();
     te::set_p_entry(dir.path(), p);

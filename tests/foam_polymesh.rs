@@ -152,15 +152,11 @@ fn inconsistent_mesh_is_an_error_naming_the_file() {
     assert!(e.contains("nowhere/constant/polyMesh/points"), "{e}");
 }
 
-/// The project's elbow (`foam-case/elbow`, merged from its own branch), coarse mesh: ascii and
-/// binary parses agree with checkMesh. Skipped loudly while the case is not in the tree.
+/// The project's elbow (`foam-case/elbow`), coarse mesh through its `Allrun --mesh-only`: the
+/// parsed counts and patches agree with checkMesh's.
 #[test]
 fn elbow_coarse_matches_checkmesh() {
     let Some(of) = common::openfoam("elbow_coarse_matches_checkmesh") else { return };
-    if !common::repo_root().join("foam-case/elbow/Allrun").exists() {
-        eprintln!("\n*** SKIPPED elbow_coarse_matches_checkmesh: foam-case/elbow is not in this tree yet ***\n");
-        return;
-    }
     let case = of.repo_case("foam-case/elbow");
     let status = std::process::Command::new("bash")
         .arg(case.path().join("Allrun"))

@@ -80,6 +80,8 @@ def check(cmd, log):
 def run(a):
     if not os.path.isfile("makeBlockMeshDict.py"):
         raise PostError(f"{os.getcwd()}: no makeBlockMeshDict.py here (run inside a copy of foam-case/elbow)")
+    # blockMesh reads the steady switch files, which the case does not track (caseFunctions)
+    check(["bash", "-c", ". ./caseFunctions && write_switch simple"], "log.writeSwitch")
     check([sys.executable, "makeBlockMeshDict.py", a.mesh], "log.makeBlockMeshDict")
     check(["blockMesh"], "log.blockMesh")
     with open(os.path.join("constant", "demProperties"), "w") as f:

@@ -93,6 +93,12 @@ def execute(a, k, n, name, params, run_dir):
         shutil.rmtree(run_dir)
     shutil.copytree(a.case, run_dir, ignore=shutil.ignore_patterns("postProcessing*", "log.*", "processor*",
                                                                    MARKER))
+    # The copy starts from the case as committed: its Allclean removes what an earlier run in
+    # the case left there (mesh, time folders, switch files; docs/elbow-case.md).
+    if os.access(os.path.join(run_dir, "Allclean"), os.X_OK):
+        r = subprocess.run(["./Allclean"], cwd=run_dir, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        if r.returncode != 0:
+            raise PostError(f"{run_dir}/Allclean failed: {r.stderr.strip()}")
     with open(os.path.join(run_dir, "erodem-study.json"), "w") as f:
         json.dump(dict(params, runner=a.runner), f, indent=1)
     argv = runner_argv(a, params)

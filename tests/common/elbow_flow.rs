@@ -130,22 +130,13 @@ pub fn bend_case(foam: &super::OpenFoam) -> tempfile::TempDir {
     let case = foam.elbow("coarse");
     let dir = case.path();
     super::copy_tree(&dir.join("0.orig"), &dir.join("0"));
-    let switch = |mode: &str, end: &str| {
-        let status = std::process::Command::new("bash")
-            .arg("-c")
-            .arg(format!(". ./caseFunctions && write_switch {mode} {end}"))
-            .current_dir(dir)
-            .status()
-            .unwrap();
-        assert!(status.success());
-    };
-    switch("simple", "30");
+    super::write_switch(dir, "simple 30");
     foam.run(dir, "simpleFoam", &[]);
     for f in ["U", "p", "k", "epsilon", "nut"] {
         std::fs::copy(dir.join("30").join(f), dir.join("0").join(f)).unwrap();
     }
     std::fs::remove_dir_all(dir.join("30")).unwrap();
-    switch("pimple", "0.001");
+    super::write_switch(dir, "pimple 0.001");
     let control = dir.join("system/controlDict");
     let text = std::fs::read_to_string(&control).unwrap().replace("writeInterval   0.001;", "writeInterval   0.0005;");
     std::fs::write(&control, text).unwrap();

@@ -1,8 +1,9 @@
 //! Shared helpers for integration tests that run Debian's OpenFOAM for real.
 //!
-//! `openfoam()` returns `None` (and prints a loud SKIPPED line) where OpenFOAM is not installed,
-//! so `cargo test` works on a bare machine; under CI (`CI` set) or with
-//! `ERODEM_REQUIRE_OPENFOAM=1` a missing OpenFOAM fails the test instead.
+//! What a missing requirement (OpenFOAM, python3, the post-processing venv) does is decided in
+//! one place, [`missing`]: outside CI the test prints a loud SKIPPED line and passes, so
+//! `cargo test` works on a bare machine; under CI (`CI` set) or with `ERODEM_REQUIRE_OPENFOAM`
+//! set (scripts/test sets it) it fails instead.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
@@ -21,21 +22,35 @@ pub const TUTORIALS: &str = "/usr/share/doc/openfoam-examples/examples";
 /// `WM_PROJECT_DIR` that Debian's binaries need at run time (their etc/ lives there).
 pub const WM_PROJECT_DIR: &str = "/usr/share/openfoam";
 
+/// Whether every requirement of the tests must be present: under CI (`CI` set) or with
+/// `ERODEM_REQUIRE_OPENFOAM` set (scripts/test sets it), whatever the value.
+pub fn requirements_required() -> bool {
+    std::env::var_os("CI").is_some() || std::env::var_os("ERODEM_REQUIRE_OPENFOAM").is_some()
+}
+
+/// The one decision for a test (or a check within one) whose requirement is missing (`what`
+/// says which): panics naming it and `fix` where requirements are required
+/// ([`requirements_required`]), else prints a loud SKIPPED line; the caller then returns
+/// without checking.
+pub fn missing(test: &str, what: &str, fix: &str) {
+    if requirements_required() {
+        panic!("{test}: {what}, which is required here (CI or ERODEM_REQUIRE_OPENFOAM set); {fix}");
+    }
+    eprintln!("\n*** SKIPPED {test}: {what} ({fix}) ***\n");
+}
+
 pub struct OpenFoam {
     _private: (),
 }
 
-/// OpenFOAM if installed; otherwise `None` after a SKIPPED line, or a panic under CI.
+/// OpenFOAM if installed; otherwise `None` after [`missing`]'s SKIPPED line, or its panic
+/// under CI.
 pub fn openfoam(test: &str) -> Option<OpenFoam> {
     let found = Path::new("/usr/bin/blockMesh").exists() && Path::new(WM_PROJECT_DIR).exists();
     if found {
         return Some(OpenFoam { _private: () });
     }
-    let required = std::env::var_os("CI").is_some() || std::env::var_os("ERODEM_REQUIRE_OPENFOAM").is_some();
-    if required {
-        panic!("{test}: OpenFOAM is required here (CI or ERODEM_REQUIRE_OPENFOAM set) but /usr/bin/blockMesh is missing; run scripts/install");
-    }
-    eprintln!("\n*** SKIPPED {test}: OpenFOAM is not installed (run scripts/install) ***\n");
+    missing(test, "OpenFOAM is not installed (no /usr/bin/blockMesh)", "run scripts/install");
     None
 }
 
@@ -83,10 +98,12 @@ impl OpenFoam {
         dir
     }
 
-    /// The shipped elbow case (`foam-case/elbow`) in a fresh temporary folder, meshed with
+    /// The shipped elbow case (`foam-case/elbow`, as [`copy_shipped`] copies it) in a fresh
+    /// temporary folder with the steady switch files ([`write_switch`]), meshed with
     /// `makeBlockMeshDict.py RESOLUTION` (`coarse` or `paper`) and blockMesh.
     pub fn elbow(&self, resolution: &str) -> tempfile::TempDir {
         let case = self.repo_case("foam-case/elbow");
+        write_switch(case.path(), "simple");
         let out = Command::new("python3")
             .arg(case.path().join("makeBlockMeshDict.py"))
             .arg(resolution)
@@ -104,29 +121,69 @@ impl OpenFoam {
         CheckMesh::parse(&self.run(case, "checkMesh", &[]))
     }
 
-    /// Copies a case shipped in this repository (path relative to the repository root).
+    /// A case shipped in this repository (path relative to the repository root) in a fresh
+    /// temporary folder, as [`copy_shipped`] copies it.
     pub fn repo_case(&self, rel: &str) -> tempfile::TempDir {
         let dir = tempfile::tempdir().expect("temporary folder");
-        copy_tree(&repo_root().join(rel), dir.path());
+        copy_shipped(rel, dir.path());
         dir
     }
 }
 
-/// Points the elbow's committed fvSchemes and fvSolution switch files (written by
-/// caseFunctions' `write_switch simple`) at their transient `.pimple` versions, as
-/// `write_switch pimple` does, leaving controlDict to the caller.
-pub fn pimple_switches(case: &Path) {
-    for file in ["fvSchemes", "fvSolution"] {
-        let path = case.join("system").join(file);
-        let text = std::fs::read_to_string(&path).unwrap();
-        let from = format!("#include \"{file}.simple\"");
-        assert!(text.contains(&from), "{file} is not the committed switch file");
-        std::fs::write(&path, text.replace(&from, &format!("#include \"{file}.pimple\""))).unwrap();
-    }
+/// Writes the elbow case's switch files (system/controlDict, fvSchemes, fvSolution; not
+/// tracked) in `case` with caseFunctions' `write_switch ARGS` (`simple`, `pimple ENDTIME`,
+/// ...), as Allrun does. It writes controlDict too, so a test that needs its own controlDict
+/// writes it afterwards.
+pub fn write_switch(case: &Path, args: &str) {
+    let out = Command::new("bash")
+        .arg("-c")
+        .arg(format!(". ./caseFunctions && write_switch {args}"))
+        .current_dir(case)
+        .output()
+        .expect("bash");
+    assert!(out.status.success(), "write_switch {args} in {}: {}", case.display(), String::from_utf8_lossy(&out.stderr));
 }
 
 pub fn repo_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Copies what the repository ships under `rel` (a folder relative to the repository root)
+/// into `to`: its tracked files and any new ones git does not ignore (`git ls-files --cached
+/// --others --exclude-standard`), never what an earlier run left there (mesh, time folders,
+/// logs, switch files: the case's .gitignore), so a test sees the case as committed plus the
+/// user's edits. `.gz` files are written uncompressed, as in [`copy_tree`]. Outside a git
+/// checkout (a source archive) the whole folder is copied and its `Allclean`, if it has one,
+/// restores the copy.
+pub fn copy_shipped(rel: &str, to: &Path) {
+    let root = repo_root();
+    let listed = Command::new("git")
+        .arg("-C")
+        .arg(&root)
+        .args(["ls-files", "-z", "--cached", "--others", "--exclude-standard", "--"])
+        .arg(rel)
+        .output();
+    match listed {
+        Ok(out) if out.status.success() && !out.stdout.is_empty() => {
+            for name in out.stdout.split(|b| *b == 0).filter(|n| !n.is_empty()) {
+                let name = Path::new(std::str::from_utf8(name).expect("UTF-8 file names"));
+                let src = root.join(name);
+                if !src.is_file() {
+                    continue; // tracked but deleted in the working tree
+                }
+                let dst = to.join(name.strip_prefix(rel).expect("git lists the paths under rel"));
+                std::fs::create_dir_all(dst.parent().unwrap()).unwrap();
+                copy_file(&src, &dst);
+            }
+        }
+        _ => {
+            copy_tree(&root.join(rel), to);
+            if to.join("Allclean").is_file() {
+                let out = Command::new(to.join("Allclean")).output().expect("run Allclean");
+                assert!(out.status.success(), "Allclean in {}: {}", to.display(), String::from_utf8_lossy(&out.stderr));
+            }
+        }
+    }
 }
 
 /// Recursive copy; `.gz` files are written uncompressed without the suffix.
@@ -135,16 +192,23 @@ pub fn copy_tree(from: &Path, to: &Path) {
     for entry in std::fs::read_dir(from).unwrap_or_else(|e| panic!("{}: {e}", from.display())) {
         let entry = entry.unwrap();
         let src = entry.path();
-        let name = entry.file_name();
         if entry.file_type().unwrap().is_dir() {
-            copy_tree(&src, &to.join(&name));
-        } else if let Some(stem) = name.to_str().and_then(|n| n.strip_suffix(".gz")) {
-            let out = Command::new("gzip").arg("-dc").arg(&src).output().expect("gzip");
-            assert!(out.status.success(), "gzip -dc {}", src.display());
-            std::fs::write(to.join(stem), out.stdout).unwrap();
+            copy_tree(&src, &to.join(entry.file_name()));
         } else {
-            std::fs::copy(&src, to.join(&name)).unwrap();
+            copy_file(&src, &to.join(entry.file_name()));
         }
+    }
+}
+
+/// Copies one file to `to`; a `.gz` file is written uncompressed, without the suffix.
+fn copy_file(src: &Path, to: &Path) {
+    let name = to.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+    if let Some(stem) = name.strip_suffix(".gz") {
+        let out = Command::new("gzip").arg("-dc").arg(src).output().expect("gzip");
+        assert!(out.status.success(), "gzip -dc {}", src.display());
+        std::fs::write(to.with_file_name(stem), out.stdout).unwrap();
+    } else {
+        std::fs::copy(src, to).unwrap_or_else(|e| panic!("copy {}: {e}", src.display()));
     }
 }
 

@@ -6,14 +6,16 @@ use std::path::{Path, PathBuf};
 /// The p entry of the shipped `system/fvSolution.pimple` (pFinal is `$p` with relTol 0).
 pub const SHIPPED_P_ENTRY: &str = "        solver          deflatedPCG;\n        preconditioner  DIC;\n        coarseCells     2000;\n        tolerance       1e-7;\n        relTol          0.05;\n";
 
-/// The coarse elbow from rest (`0.orig`), meshed, with the `.pimple` switch files and a
-/// controlDict of `steps` steps of `dt` s written once at the end at 17 digits (no function
-/// objects); with `libs`, controlDict loads the coupling library built for the tests, as
-/// Allrun does, so a stock pimpleFoam has deflatedPCG.
+/// The coarse elbow from rest (`0.orig`), meshed, with the `.pimple` switch files
+/// (`write_switch pimple`) and, in place of its controlDict, one of `steps` steps of `dt` s
+/// written once at the end at 17 digits (no function objects); with `libs`, controlDict loads
+/// the coupling library built for the tests, as Allrun does, so a stock pimpleFoam has
+/// deflatedPCG.
 pub fn transient_elbow(of: &super::OpenFoam, steps: usize, dt: f64, libs: bool) -> tempfile::TempDir {
     let case = of.elbow("coarse");
     let p = case.path();
     super::copy_tree(&p.join("0.orig"), &p.join("0"));
+    super::write_switch(p, "pimple");
     let end = steps as f64 * dt;
     let cd = std::fs::read_to_string(p.join("system/controlDict.pimple")).unwrap();
     let mut cd = cd[..cd.find("functions").unwrap()]
@@ -25,7 +27,6 @@ pub fn transient_elbow(of: &super::OpenFoam, steps: usize, dt: f64, libs: bool) 
         cd.push_str(&format!("\nlibs (\"{}\");\n", coupling_lib_so().display()));
     }
     std::fs::write(p.join("system/controlDict"), cd).unwrap();
-    super::pimple_switches(p);
     case
 }
 
