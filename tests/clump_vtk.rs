@@ -1,6 +1,8 @@
 //! The VTK writer: files read back by an XML parser (roxmltree, and Python's xml.etree when
 //! python3 is installed) give back exactly the values written.
 
+mod common;
+
 use base64::Engine;
 use erodem::math::Vec3;
 use erodem::output::pvd::PvdSeries;
@@ -66,7 +68,8 @@ fn vtp_round_trips_in_both_encodings() {
     }
 }
 
-/// Parses the file with Python's xml.etree and counts points and arrays, if python3 exists.
+/// Parses the file with Python's xml.etree and counts points and arrays; without python3 the
+/// check is skipped loudly, or fails under CI (`common::missing`).
 fn python_check(path: &std::path::Path, n: usize) {
     let script = "import sys, xml.etree.ElementTree as E\n\
 r = E.parse(sys.argv[1]).getroot()\n\
@@ -77,7 +80,7 @@ print(p.get('NumberOfPoints'), len(r.findall('.//PointData/DataArray')))";
             assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), format!("{n} 3"));
         }
         Ok(out) => panic!("python3 xml.etree rejected the file: {}", String::from_utf8_lossy(&out.stderr)),
-        Err(_) => eprintln!("SKIPPED python3 xml.etree check: python3 not found"),
+        Err(e) => common::missing("python3 xml.etree check of the .vtp", &format!("python3 cannot be started ({e})"), "install python3 (scripts/install)"),
     }
 }
 

@@ -27,11 +27,7 @@ fn venv_python(test: &str) -> Option<PathBuf> {
     if py.exists() {
         return Some(py);
     }
-    let required = std::env::var_os("CI").is_some() || std::env::var_os("ERODEM_REQUIRE_OPENFOAM").is_some();
-    if required {
-        panic!("{test}: the post-processing venv {} is required here (CI or ERODEM_REQUIRE_OPENFOAM set); run scripts/install", py.display());
-    }
-    eprintln!("\n*** SKIPPED {test}: no post-processing venv at {} (run scripts/install) ***\n", py.display());
+    common::missing(test, &format!("no post-processing venv at {}", py.display()), "run scripts/install");
     None
 }
 
