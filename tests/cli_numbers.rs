@@ -33,6 +33,17 @@ fn refused(args: &[&str], names: &str) -> String {
     stderr
 }
 
+/// The committed cavity case (its mesh, 0/ and system/; no later time) in a temporary folder,
+/// with `constant/NAME` holding `body` after a FoamFile header.
+fn cavity_with(name: &str, body: &str) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    common::copy_shipped("tests/corpus/cavity-ascii", dir.path());
+    std::fs::remove_dir_all(dir.path().join("0.5")).unwrap();
+    let header = format!("FoamFile {{ version 2.0; format ascii; class dictionary; object {name}; }}\n");
+    std::fs::write(dir.path().join("constant").join(name), header + body).unwrap();
+    dir
+}
+
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
@@ -85,19 +96,14 @@ fn clump_takes_exponents_and_names_negative_values() {
 
 #[test]
 fn dem_takes_exponents_and_names_negative_values() {
-    let dir = tempfile::tempdir().unwrap();
-    common::copy_shipped("tests/corpus/cavity-ascii", dir.path());
-    std::fs::remove_dir_all(dir.path().join("0.5")).unwrap();
-    std::fs::write(
-        dir.path().join("constant/demProperties"),
-        "FoamFile { version 2.0; format ascii; class dictionary; object demProperties; }
-timeStep 1e-6; endTime 1e-5; gravity (0 0 0);
+    let dir = cavity_with(
+        "demProperties",
+        "timeStep 1e-6; endTime 1e-5; gravity (0 0 0);
 particles { shape sphere; diameter 1e-3; density 3000; }
 initialParticles ( { position (0.05 0.05 0.005); velocity (-0.1 0 0); } );
 output { interval 5e-6; }
 ",
-    )
-    .unwrap();
+    );
     let case = s(dir.path());
     ok(&["dem", case, "--end-time", "2e-05", "--threads", "+1"]);
     assert!(dir.path().join("2e-5").is_dir(), "no output at --end-time 2e-05");
@@ -111,14 +117,7 @@ output { interval 5e-6; }
 
 #[test]
 fn run_takes_exponents_and_names_negative_values() {
-    let dir = tempfile::tempdir().unwrap();
-    common::copy_shipped("tests/corpus/cavity-ascii", dir.path());
-    std::fs::remove_dir_all(dir.path().join("0.5")).unwrap();
-    std::fs::write(
-        dir.path().join("constant/transportProperties"),
-        "FoamFile { version 2.0; format ascii; class dictionary; object transportProperties; }\nnu 0.01;\n",
-    )
-    .unwrap();
+    let dir = cavity_with("transportProperties", "nu 0.01;\n");
     let case = s(dir.path());
     refused(&["run", case, "--fluid", "rust", "--end-time", "-5e-03"], "--end-time must be a time after the start time");
     refused(&["run", case, "--fluid", "rust", "--threads", "-2"], "invalid value '-2' for '--threads");

@@ -185,9 +185,9 @@ fn coupled_elbow_runs_and_balances() {
     // diameter (1 mm, the paper's choice for its cylinders; the engine reports which d it
     // took): rho_p 3000 kg/m³ (demProperties above), U 4 m/s (the inlet's fixedValue), mu
     // 1.003e-3 Pa s (PHYSICS.md; the case's rho nu = 998.2 x 1.004809e-6), D 34 mm: 19.55.
-    // Tolerance 2 %: the engine's U is the bulk velocity of the cells next to the inlet
-    // (area-weighted), not the face value, and the wall cells of the developing boundary layer
-    // carry it about 1 % off 4 m/s on this mesh.
+    // Tolerance 2 %: the engine's U is the area-weighted velocity of the cells next to the
+    // inlet, not the face value 4 m/s; with the boundary layer developing from the uniform
+    // inlet profile it came out 3.985 m/s (-0.4 %, St 19.47) in this run.
     let stokes = &st["stokes"];
     assert_eq!(stokes["diameter_kind"], "cylinder_diameter", "{stokes}");
     assert_eq!(stokes["diameter"].as_f64(), Some(1e-3), "{stokes}");
