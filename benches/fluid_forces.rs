@@ -41,7 +41,7 @@ fn main() {
             (fluid, state)
         })
         .collect();
-    let shape = ParticleShape { d_v: 1.442e-3, phi: 0.832, volume: 1.571e-9, d_n: Some(1.2e-3) };
+    let shape = ParticleShape { d_v: 1.442e-3, phi: 0.832, volume: 1.571e-9, d_n: Some(1.2e-3), ideal: None };
     let laws = [
         DragLaw::SchillerNaumann,
         DragLaw::DiFelice,

@@ -16,7 +16,7 @@ fn models(buoyancy: BuoyancyMode) -> ForceModels {
 
 /// Velocity and displacement (m/s, m) after 1 s from rest, explicit Euler with dt = 1 ms.
 fn run(m: &ForceModels, grad_p: Vec3) -> (Vec3, Vec3) {
-    let shape = ParticleShape { d_v: 1.442e-3, phi: 0.832, volume: std::f64::consts::PI * 1.442e-3f64.powi(3) / 6.0, d_n: None };
+    let shape = ParticleShape { d_v: 1.442e-3, phi: 0.832, volume: std::f64::consts::PI * 1.442e-3f64.powi(3) / 6.0, d_n: None, ideal: None };
     let mass = RHO * shape.volume; // neutrally buoyant
     let fluid = FluidSample { grad_p, ..FluidSample::still(RHO, MU) };
     let (mut v, mut x) = (Vec3::zeros(), Vec3::zeros());

@@ -48,7 +48,7 @@ proptest! {
         let v_p = if zero_slip { u } else { u - w };
         let fluid = FluidSample { u, curl_u: curl, alpha_f, ..FluidSample::still(rho, mu) };
         let volume = std::f64::consts::PI * d_v.powi(3) / 6.0;
-        let shape = ParticleShape { d_v, phi, volume, d_n: Some(dn_over_dv * d_v) };
+        let shape = ParticleShape { d_v, phi, volume, d_n: Some(dn_over_dv * d_v), ideal: None };
         let state = ParticleState { mass: 2500.0 * volume, velocity: v_p, angular_velocity: omega };
         let f = fluid_forces(&models, &fluid, &shape, &state).unwrap();
         for x in [f.drag, f.lift, f.virtual_mass, f.pressure, f.buoyancy, f.gravity, f.total] {

@@ -99,7 +99,7 @@ fn cylinder_settles_faster_end_on_than_broadside_under_oriented_ganser() {
     let law = DragLaw::Ganser(GanserK1::ProjectedArea);
     let mut speeds = vec![];
     for (name, d_n) in [("end-on", d), ("broadside", (4.0 * d * l / PI).sqrt())] {
-        let shape = ParticleShape { d_v, phi, volume, d_n: Some(d_n) };
+        let shape = ParticleShape { d_v, phi, volume, d_n: Some(d_n), ideal: None };
         let expected = terminal_by_balance(law, d_v, phi, Some(d_n / d_v));
         let (got, _) = terminal_by_ode(&models(law), &shape);
         let err = (got - expected).abs() / expected;

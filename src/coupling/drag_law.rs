@@ -184,6 +184,20 @@ impl PreparedDrag {
     pub fn is_none(&self) -> bool {
         matches!(self, Self::None)
     }
+
+    /// Ganser with K1 = 3/(d_n/d_v + 2 phi^-0.5) for `dn_over_dv` > 0 (checked) at sphericity
+    /// `phi` (the one it was prepared with) and its K2 kept: the per-particle K1 of the
+    /// orientation-dependent option. Any other law is returned unchanged.
+    #[inline]
+    pub fn with_dn_over_dv(self, phi: f64, dn_over_dv: f64) -> Result<Self, CouplingError> {
+        Ok(match self {
+            Self::Ganser { k2, .. } => {
+                let k1 = ganser::k1(positive("d_n/d_v", dn_over_dv)?, phi);
+                Self::Ganser { k1, k2, ln_k1k2: (k1 * k2).ln() }
+            }
+            other => other,
+        })
+    }
 }
 
 /// Ganser's (K1, K2) for the K1 `option`; `projectedArea` needs d_n/d_v.

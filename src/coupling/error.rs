@@ -22,7 +22,7 @@ pub enum CouplingError {
     #[error("{quantity} = {value} is out of range: {expected}")]
     OutOfRange { quantity: &'static str, value: f64, expected: &'static str },
     /// The orientation-dependent Ganser K1 was chosen but no d_n was given.
-    #[error("Ganser with K1 projectedArea needs d_n (the diameter of the circle of the particle's projected area normal to the slip velocity); set ParticleShape::d_n or choose K1 isometric")]
+    #[error("Ganser with K1 projectedArea needs d_n (the diameter of the circle of the particle's projected area normal to the slip velocity); give ParticleShape::d_n, or ParticleShape::ideal with the body's orientation (ShapeForces::forces_oriented), or choose K1 isometric")]
     MissingProjectedDiameter,
     /// Two force options that together would count a force wrongly.
     #[error("inconsistent force models: {0}")]

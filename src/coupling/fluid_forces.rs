@@ -12,12 +12,12 @@
 //! - gravity m_p g and buoyancy -rho_f V_p g, buoyancy counted once (see `BuoyancyMode`).
 
 use super::drag_force::prepared_drag;
-use super::drag_law::PreparedDrag;
+use super::drag_law::{DragLaw, GanserK1, PreparedDrag};
 use super::error::CouplingError;
 use super::force_models::{BuoyancyMode, ForceModels};
 use super::inputs::{FluidSample, ParticleShape, ParticleState};
 use super::lift::lift_force;
-use crate::math::Vec3;
+use crate::math::{Quat, Vec3};
 
 /// The fluid forces on one particle (world frame, N) and the coefficients an integrator needs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -75,15 +75,23 @@ pub struct ShapeForces {
     models: ForceModels,
     shape: ParticleShape,
     drag: PreparedDrag,
+    /// Ganser with K1 `projectedArea` and the shape's `ideal` given: K1 follows the body's
+    /// orientation in [`Self::forces_oriented`] (d_n from [`ParticleShape::projected_diameter`]).
+    oriented_k1: bool,
 }
 
 impl ShapeForces {
-    /// Checks `models` and `shape` and prepares the drag law for the shape.
+    /// Checks `models` and `shape` and prepares the drag law for the shape. Ganser
+    /// `projectedArea` needs the shape's `d_n` or its `ideal` shape.
     pub fn new(models: &ForceModels, shape: &ParticleShape) -> Result<Self, CouplingError> {
         models.check()?;
         shape.check()?;
-        let drag = models.drag.prepare(shape.phi, shape.d_n.map(|d_n| d_n / shape.d_v))?;
-        Ok(Self { models: *models, shape: *shape, drag })
+        let oriented_k1 = models.drag == DragLaw::Ganser(GanserK1::ProjectedArea) && shape.ideal.is_some();
+        let fixed = shape.d_n.map(|d_n| d_n / shape.d_v);
+        // With an ideal shape K1 is set per call; d_n/d_v = 1 (the isometric K1) only fills the
+        // slot, and `forces` refuses to use it without a fixed d_n.
+        let drag = models.drag.prepare(shape.phi, if oriented_k1 { fixed.or(Some(1.0)) } else { fixed })?;
+        Ok(Self { models: *models, shape: *shape, drag, oriented_k1 })
     }
 
     /// The shape these forces are for.
@@ -96,13 +104,39 @@ impl ShapeForces {
         &self.models
     }
 
-    /// The fluid forces on a particle of this shape in `state` in `fluid` (both checked).
+    /// The fluid forces on a particle of this shape in `state` in `fluid` (both checked), with
+    /// the shape's fixed d_n for Ganser `projectedArea` (an error if it has none: use
+    /// [`Self::forces_oriented`]).
     pub fn forces(&self, fluid: &FluidSample, state: &ParticleState) -> Result<FluidForces, CouplingError> {
-        let (models, shape) = (&self.models, &self.shape);
         fluid.check()?;
         state.check()?;
+        if self.oriented_k1 && self.shape.d_n.is_none() {
+            return Err(CouplingError::MissingProjectedDiameter);
+        }
+        self.evaluate(fluid, state, &self.drag)
+    }
+
+    /// [`Self::forces`] for a body at orientation `q` (body to world): with Ganser
+    /// `projectedArea` and an ideal shape, K1 is that of d_n at this orientation and slip
+    /// ([`ParticleShape::projected_diameter`]); otherwise the same as `forces`.
+    pub fn forces_oriented(&self, fluid: &FluidSample, state: &ParticleState, q: &Quat) -> Result<FluidForces, CouplingError> {
+        if !self.oriented_k1 {
+            return self.forces(fluid, state);
+        }
+        fluid.check()?;
+        state.check()?;
+        let shape = &self.shape;
+        let d_n = shape.projected_diameter(q, &(fluid.u - state.velocity)).ok_or(CouplingError::MissingProjectedDiameter)?;
+        let drag = self.drag.with_dn_over_dv(shape.phi, d_n / shape.d_v)?;
+        self.evaluate(fluid, state, &drag)
+    }
+
+    /// The forces with the drag law `drag` prepared for this shape (inputs checked by the caller).
+    #[inline]
+    fn evaluate(&self, fluid: &FluidSample, state: &ParticleState, drag: &PreparedDrag) -> Result<FluidForces, CouplingError> {
+        let (models, shape) = (&self.models, &self.shape);
         let w = fluid.u - state.velocity;
-        let d = prepared_drag(&self.drag, models.voidage, shape.d_v, fluid.rho, fluid.mu, fluid.alpha_f, &w)?;
+        let d = prepared_drag(drag, models.voidage, shape.d_v, fluid.rho, fluid.mu, fluid.alpha_f, &w)?;
 
         let omega_rel = 0.5 * fluid.curl_u - state.angular_velocity;
         let lift = lift_force(models.lift, shape.d_v, fluid.rho, fluid.mu, &omega_rel, &w);

@@ -2,7 +2,9 @@
 //! particle's shape and its motion. The caller interpolates; this module only computes forces.
 
 use super::error::{finite_vec, positive, unit_fraction, CouplingError};
-use crate::math::Vec3;
+use crate::math::{Quat, Vec3};
+use crate::particles::projected_area::area_equivalent_diameter;
+use crate::particles::IdealShape;
 
 /// The fluid at one particle's centre (world frame, SI units).
 ///
@@ -61,24 +63,57 @@ pub struct ParticleShape {
     /// Particle volume V_p (m³); used for virtual mass, pressure gradient and buoyancy.
     pub volume: f64,
     /// Diameter of the circle with the particle's projected area normal to the slip velocity
-    /// (m), for Ganser's orientation-dependent K1; `None` where not known. The clump geometry
-    /// helper provides projected areas A: d_n = sqrt(4 A/pi).
+    /// (m), for Ganser's orientation-dependent K1, fixed whatever the orientation; `None` where
+    /// not known. Used only when `ideal` is `None` or no orientation is given.
     pub d_n: Option<f64>,
+    /// The ideal shape the particle stands for, in its body frame (cylinder axis = body z):
+    /// with an orientation ([`crate::coupling::ShapeForces::forces_oriented`]), Ganser's d_n
+    /// is computed at every call from its projected area normal to the slip velocity
+    /// ([`ParticleShape::projected_diameter`]). `None`: d_n is the fixed `d_n`.
+    pub ideal: Option<IdealShape>,
 }
 
 impl ParticleShape {
-    /// A sphere of diameter `d` (m): d_v = d, phi = 1, V = pi d³/6, d_n = d.
+    /// A sphere of diameter `d` (m): d_v = d, phi = 1, V = pi d³/6, d_n = d (any orientation).
     pub fn sphere(d: f64) -> Self {
-        Self { d_v: d, phi: 1.0, volume: std::f64::consts::PI * d * d * d / 6.0, d_n: Some(d) }
+        Self { d_v: d, phi: 1.0, volume: std::f64::consts::PI * d * d * d / 6.0, d_n: Some(d), ideal: Some(IdealShape::Sphere { diameter: d }) }
     }
 
-    /// Checks the ranges: d_v, volume > 0, phi in (0, 1], d_n > 0 when given.
+    /// Ganser's d_n (m) of a body of this shape at orientation `q` (body to world) for the slip
+    /// velocity `w` = u_f - v_p (world frame): the diameter of the circle with the area A of
+    /// the ideal shape projected along w, d_n = sqrt(4 A/pi). For the cylinder (diameter d,
+    /// length L, axis a = q e_z, cos t = |a·w|/|w|) A = (pi d²/4)|cos t| + d L |sin t|
+    /// ([`IdealShape::projected_area`]); for a sphere A = pi d²/4, d_n = d. At w = 0 the
+    /// direction is undefined: the orientation average A = S/4 (Cauchy's formula for a convex
+    /// body of surface area S) is used. The ideal shape, not the union of the clump's spheres:
+    /// the clumps approximate the cylinder, and the union's projected area (its bumps) is not
+    /// what Ganser's correlation was fitted with. `None` without `ideal`: the fixed `d_n`.
+    pub fn projected_diameter(&self, q: &Quat, w: &Vec3) -> Option<f64> {
+        let Some(ideal) = &self.ideal else { return self.d_n };
+        // |w|² > 0 (not only a component): a slip so small that its square underflows has no
+        // direction to normalise either.
+        let area = if w.norm_squared() > 0.0 { ideal.projected_area(&q.inverse_transform_vector(w)) } else { 0.25 * ideal.surface_area() };
+        Some(area_equivalent_diameter(area))
+    }
+
+    /// Checks the ranges: d_v, volume > 0, phi in (0, 1], d_n and the ideal shape's sizes > 0
+    /// when given.
     pub fn check(&self) -> Result<(), CouplingError> {
         positive("volume-equivalent diameter d_v (m)", self.d_v)?;
         unit_fraction("sphericity phi", self.phi)?;
         positive("particle volume (m3)", self.volume)?;
         if let Some(d_n) = self.d_n {
             positive("projected-area diameter d_n (m)", d_n)?;
+        }
+        match self.ideal {
+            Some(IdealShape::Sphere { diameter }) => {
+                positive("ideal sphere diameter (m)", diameter)?;
+            }
+            Some(IdealShape::Cylinder { diameter, length }) => {
+                positive("ideal cylinder diameter (m)", diameter)?;
+                positive("ideal cylinder length (m)", length)?;
+            }
+            None => {}
         }
         Ok(())
     }

@@ -51,9 +51,11 @@ pub fn particle_template(config: &DemConfig) -> Result<(ClumpTemplate, ParticleS
         ShapeKind::Cylinder => {
             let n = p.clump_spheres.unwrap_or_else(|| ClumpTemplate::default_sphere_count(p.aspect_ratio));
             let t = ClumpTemplate::cylinder(p.diameter, p.aspect_ratio, n)?;
-            // Drag sees the clump's volume and the ideal cylinder's sphericity (docs/particles.md).
+            // Drag sees the clump's volume and the ideal cylinder's sphericity (docs/particles.md),
+            // and for Ganser `projectedArea` the ideal cylinder's projected area at the body's
+            // orientation (docs/fluid-forces.md).
             let volume = t.mass_properties.volume;
-            let shape = ParticleShape { d_v: t.mass_properties.volume_equivalent_diameter(), phi: t.shape.sphericity(), volume, d_n: None };
+            let shape = ParticleShape { d_v: t.mass_properties.volume_equivalent_diameter(), phi: t.shape.sphericity(), volume, d_n: None, ideal: Some(t.shape) };
             (t, shape)
         }
     })

@@ -67,11 +67,13 @@ impl PreparedShapes {
 
 /// The fluid forces on body `i` of `bodies` in `fluid`, with `prepared[k]` the forces of its
 /// template k ([`PreparedShapes::forces`]): the per-body evaluation every fluid hook shares.
+/// The body's orientation goes in, so Ganser `projectedArea` sees its current d_n
+/// ([`ParticleShape::projected_diameter`]).
 #[inline]
 pub fn body_fluid_forces(prepared: &[ShapeForces], bodies: &BodySet, i: usize, fluid: &FluidSample) -> Result<FluidForces, CouplingError> {
     let k = bodies.template[i] as usize;
     let state = ParticleState { mass: bodies.inertia[k].mass, velocity: bodies.velocity[i], angular_velocity: bodies.angular_velocity_world(i) };
-    prepared[k].forces(fluid, &state)
+    prepared[k].forces_oriented(fluid, &state, &bodies.orientation[i])
 }
 
 /// No fluid: nothing is added.
