@@ -290,7 +290,16 @@ fn fluid_models(d: Option<&Dictionary>, gravity: Vec3) -> Result<ForceModels, De
         m.drag = DragLaw::from_name(w).map_err(|e| named("drag", e))?;
     }
     if let Some(w) = d.opt_word("ganserK1")? {
-        m.drag = m.drag.with_ganser_k1(GanserK1::from_name(w).map_err(|e| named("ganserK1", e))?);
+        let k1 = GanserK1::from_name(w).map_err(|e| named("ganserK1", e))?;
+        if !matches!(m.drag, DragLaw::Ganser(_)) {
+            // `with_ganser_k1` leaves other laws alone: the option would be dropped unseen.
+            return Err(DemError::Foam(d.entry("ganserK1")?.error(format!(
+                "`ganserK1 {w};` is an option of `drag Ganser;`, but the drag law is `{}`{}; remove ganserK1 or set `drag Ganser;`",
+                m.drag.name(),
+                if d.get("drag").is_none() { " (the default)" } else { "" }
+            ))));
+        }
+        m.drag = m.drag.with_ganser_k1(k1);
     }
     if let Some(w) = d.opt_word("voidage")? {
         m.voidage = VoidageCorrection::from_name(w).map_err(|e| named("voidage", e))?;
