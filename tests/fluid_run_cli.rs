@@ -11,6 +11,13 @@ fn erodem(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_erodem")).args(args).output().expect("erodem runs")
 }
 
+/// Appends water's density to the case's transportProperties.
+fn add_rho(case: &std::path::Path) {
+    let path = case.join("constant/transportProperties");
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(&path, text + "rho [1 -3 0 0 0 0 0] 998.2;\n").unwrap();
+}
+
 #[test]
 fn run_writes_time_folders_openfoam_reads() {
     let Some(of) = common::openfoam("fluid_run_cli") else { return };
@@ -42,7 +49,9 @@ fn run_writes_time_folders_openfoam_reads() {
     let b = std::fs::read_to_string(lib.path().join("0.05/k")).unwrap();
     assert_eq!(a, b);
 
-    // A particle engine from constant/demProperties, stepped each fluid step.
+    // A particle engine from constant/demProperties, stepped each fluid step (the coupled run
+    // needs the density in transportProperties).
+    add_rho(case.path());
     std::fs::write(
         case.path().join("constant/demProperties"),
         "FoamFile { version 2.0; format ascii; class dictionary; object demProperties; }\nengine particleFree;\n",
@@ -78,6 +87,14 @@ output { interval 0.01; }
 ",
     )
     .unwrap();
+    // The channel's transportProperties has no `rho` (the fluid alone does not need it): with
+    // particles that is refused, naming the file and the key, instead of running with 1 kg/m³.
+    let out = erodem(&["run", case.path().to_str().unwrap(), "--fluid", "rust", "--end-time", "0.03"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "ran without rho: {err}");
+    assert!(err.contains("constant/transportProperties") && err.contains("no `rho`"), "{err}");
+    assert!(!case.path().join("0.01").exists(), "nothing written before the refusal");
+    add_rho(case.path());
     let out = erodem(&["run", case.path().to_str().unwrap(), "--fluid", "rust", "--end-time", "0.03"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");

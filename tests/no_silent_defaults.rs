@@ -2,15 +2,22 @@
 //! without a word are refused with the file and key, or said in the log and counted.
 //! None of these needs OpenFOAM (box meshes built in code, the corpus cavity).
 
+mod common;
 
 use std::path::Path;
+use std::process::Command;
 
 use erodem::dem::{DemConfig, DemError};
 use erodem::foam::parse_dictionary;
+use erodem::math::Vec3;
 
 fn config(text: &str) -> Result<DemConfig, DemError> {
     let dict = parse_dictionary(text.as_bytes(), Path::new("constant/demProperties")).expect("dictionary");
     DemConfig::from_dictionary(&dict)
+}
+
+fn erodem(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_erodem")).args(args).output().expect("erodem runs")
 }
 
 /// `ganserK1` is an option of `drag Ganser;`; with another law (given or the default) it was
@@ -26,4 +33,55 @@ fn ganser_k1_with_another_drag_law_is_refused() {
     for k1 in ["isometric", "projectedArea"] {
         config(&deck(&format!("drag Ganser; ganserK1 {k1};"))).unwrap_or_else(|e| panic!("{k1}: {e}"));
     }
+}
+
+/// The corpus cavity (400 cells) with a transportProperties holding `nu` only, as icoFoam's.
+fn cavity_without_rho() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    common::copy_tree(&common::repo_root().join("tests/corpus/cavity-ascii"), dir.path());
+    let _ = std::fs::remove_dir_all(dir.path().join("0.5"));
+    std::fs::write(
+        dir.path().join("constant/transportProperties"),
+        "FoamFile { version 2.0; format ascii; class dictionary; object transportProperties; }\nnu 0.01;\n",
+    )
+    .unwrap();
+    dir
+}
+
+/// The Rust fluid used rho = 1 kg/m³ when transportProperties has none: with particles, drag,
+/// buoyancy and the momentum source were then ~1000× too small for water, silently. Without
+/// particles rho is not needed (p is kinematic) and the fluid still runs; with particles
+/// `erodem run` refuses, and the solver refuses a non-zero particle source, both naming the
+/// file and the key.
+#[test]
+fn rust_fluid_without_rho_refuses_particles() {
+    let dir = cavity_without_rho();
+    let mut case = erodem::fluid::FluidCase::read(dir.path()).expect("the fluid alone reads");
+    assert_eq!(case.solver.settings.rho, None);
+    let n = case.solver.mesh.n_cells();
+    case.solver.set_particle_source(&vec![0.0; n], &vec![Vec3::zeros(); n]).expect("a zero source needs no rho");
+    let mut ksl = vec![0.0; n];
+    ksl[7] = 3.0;
+    let e = case.solver.set_particle_source(&ksl, &vec![Vec3::zeros(); n]).unwrap_err().to_string();
+    assert!(e.contains("constant/transportProperties") && e.contains("no `rho`"), "{e}");
+
+    std::fs::write(
+        dir.path().join("constant/demProperties"),
+        "FoamFile { version 2.0; format ascii; class dictionary; object demProperties; }\nengine particleFree;\n",
+    )
+    .unwrap();
+    let out = erodem(&["run", dir.path().to_str().unwrap(), "--fluid", "rust", "--end-time", "0.01"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "ran with particles and no rho: {err}");
+    assert!(err.contains("transportProperties") && err.contains("no `rho`") && err.contains("demProperties"), "{err}");
+
+    // With rho the same run goes (and a bad rho is refused, naming it).
+    let tp = dir.path().join("constant/transportProperties");
+    let text = std::fs::read_to_string(&tp).unwrap();
+    std::fs::write(&tp, format!("{text}rho -5;\n")).unwrap();
+    let e = erodem::fluid::FluidCase::read(dir.path()).err().expect("negative rho refused").to_string();
+    assert!(e.contains("transportProperties") && e.contains("rho -5"), "{e}");
+    std::fs::write(&tp, format!("{text}rho [1 -3 0 0 0 0 0] 998.2;\n")).unwrap();
+    let out = erodem(&["run", dir.path().to_str().unwrap(), "--fluid", "rust", "--end-time", "0.01"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }

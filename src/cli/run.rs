@@ -75,7 +75,20 @@ fn run_case(args: &Args) -> Result<(), CliError> {
         }
         case.solver.settings.end_time = t;
     }
-    let mut engine: Option<Box<dyn CoupledEngine>> = if args.case.join("constant/demProperties").is_file() {
+    let coupled = args.case.join("constant/demProperties").is_file();
+    // The particles' drag, buoyancy and momentum source scale with rho: no default (water
+    // would be 1000× off with 1), as demPimpleFoam reads it from the same file.
+    let rho = match case.solver.settings.rho {
+        Some(r) => r,
+        None if coupled => {
+            return Err(CliError::new(format!(
+                "{}: no `rho` (fluid density, kg/m³, e.g. `rho [1 -3 0 0 0 0 0] 998.2;`); the particles of constant/demProperties need it for drag, buoyancy and the momentum source",
+                args.case.join("constant/transportProperties").display()
+            )))
+        }
+        None => 1.0,
+    };
+    let mut engine: Option<Box<dyn CoupledEngine>> = if coupled {
         let mut e = select_engine(&args.case).map_err(eerr)?;
         e.restart(&case.time_name()).map_err(eerr)?;
         Some(e)
@@ -126,7 +139,7 @@ fn run_case(args: &Args) -> Result<(), CliError> {
                 curl_u: &cu,
                 dudt: &du,
                 alpha: &s.alpha,
-                rho: st.rho,
+                rho,
                 nu: st.nu,
             };
             e.step(&fs, &mut coupling).map_err(eerr)?;

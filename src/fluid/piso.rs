@@ -224,6 +224,14 @@ impl FluidSolver {
                 expected: n,
             });
         }
+        if self.settings.rho.is_none() && (ksl.iter().any(|&k| k != 0.0) || sexp.iter().any(|s| s != &Vec3::zeros())) {
+            // Ksl and Sexp are divided by rho: a guessed density would scale the particles'
+            // momentum exchange silently (1000× for water with rho 1).
+            return Err(FluidError::Case {
+                file: "constant/transportProperties".into(),
+                message: "no `rho` (fluid density, kg/m³, e.g. `rho [1 -3 0 0 0 0 0] 998.2;`): the particle source needs it".into(),
+            });
+        }
         self.ksl.copy_from_slice(ksl);
         self.sexp.copy_from_slice(sexp);
         Ok(())
@@ -278,7 +286,9 @@ impl FluidSolver {
                 grad_u: &grad_u0,
                 nu_eff: &nu_eff,
                 nu_eff_b: &nu_eff_b,
-                rho: st.rho,
+                // Without `rho` the particle source is zero (set_particle_source): any value
+                // divides it alike.
+                rho: st.rho.unwrap_or(1.0),
                 dt,
                 convection: st.convection,
                 bounded: st.bounded_u,

@@ -59,8 +59,11 @@ pub enum ViscousForm {
 pub struct FluidSettings {
     /// Kinematic viscosity ν (m²/s), `constant/transportProperties` `nu`.
     pub nu: f64,
-    /// Fluid density (kg/m³), `rho` in transportProperties (default 1): divides `Ksl` and `Sexp`.
-    pub rho: f64,
+    /// Fluid density (kg/m³), `rho` in transportProperties: divides `Ksl` and `Sexp`. `None`
+    /// when the file has none: the fluid alone does not need it (p is kinematic, p/rho), and a
+    /// particle source is then refused ([`super::FluidSolver::set_particle_source`]), as
+    /// demPimpleFoam refuses a transportProperties without `rho`.
+    pub rho: Option<f64>,
     /// Time step (s), controlDict `deltaT`.
     pub dt: f64,
     /// Start time (s): controlDict `startTime` (`startFrom latestTime` takes the latest time folder).
@@ -184,7 +187,12 @@ impl FluidSettings {
             }
         }
         let nu = dimensioned(&tp, "nu")?.ok_or_else(|| case_err(&tp_path, "no `nu` (kinematic viscosity, m²/s)"))?;
-        let rho = dimensioned(&tp, "rho")?.unwrap_or(1.0);
+        let rho = dimensioned(&tp, "rho")?;
+        if let Some(r) = rho {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(case_err(&tp_path, format!("rho {r}: the fluid density must be positive (kg/m³)")));
+            }
+        }
 
         let cd_path = case.join("system/controlDict");
         let cd = read_dictionary(&cd_path)?;
