@@ -7,13 +7,20 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use erodem::dem::{DemConfig, DemError};
+use erodem::dem::{build_world_from_mesh, DemConfig, DemError, DemRun};
 use erodem::foam::parse_dictionary;
-use erodem::math::Vec3;
+use erodem::math::{vec3, Vec3};
+use erodem::mesh::block::box_mesh;
+use erodem::mesh::Mesh;
 
 fn config(text: &str) -> Result<DemConfig, DemError> {
     let dict = parse_dictionary(text.as_bytes(), Path::new("constant/demProperties")).expect("dictionary");
     DemConfig::from_dictionary(&dict)
+}
+
+fn run_in_box(text: &str, min: Vec3, max: Vec3, n: [usize; 3]) -> DemRun {
+    let mesh = Mesh::new(box_mesh(min, max, n, "wall")).expect("mesh");
+    build_world_from_mesh(mesh, &config(text).expect("config")).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn erodem(args: &[&str]) -> std::process::Output {
@@ -84,4 +91,41 @@ fn rust_fluid_without_rho_refuses_particles() {
     std::fs::write(&tp, format!("{text}rho [1 -3 0 0 0 0 0] 998.2;\n")).unwrap();
     let out = erodem(&["run", dir.path().to_str().unwrap(), "--fluid", "rust", "--end-time", "0.01"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// An aspect ratio outside Table 1 got round(72 Ar) spheres silently. Now the count and why
+/// are printed where the clump is built for a run (the run's messages) and by `erodem clump`
+/// (stderr, and `spheres_from` in its JSON). round(72 × 2.5) = 180.
+#[test]
+fn aspect_ratio_outside_table_1_says_its_sphere_count() {
+    let deck = |ar: &str| {
+        format!(
+            "timeStep 1e-6; endTime 1; gravity (0 0 0);
+             particles {{ shape cylinder; diameter 1e-3; aspectRatio {ar}; }}"
+        )
+    };
+    let (min, max) = (vec3(-5e-3, -5e-3, -5e-3), vec3(5e-3, 5e-3, 5e-3));
+    let run = run_in_box(&deck("2.5"), min, max, [1, 1, 1]);
+    assert_eq!(run.world.templates[0].clump.len(), 180);
+    let note: Vec<&String> = run.world.messages.iter().filter(|m| m.contains("Table 1")).collect();
+    assert_eq!(note.len(), 1, "{:?}", run.world.messages);
+    assert!(note[0].contains("180 spheres") && note[0].contains("72 x 2.5") && note[0].contains("clumpSpheres"), "{}", note[0]);
+    // Table 1's ratios, or a given count: nothing to say.
+    let run = run_in_box(&deck("2"), min, max, [1, 1, 1]);
+    assert!(run.world.messages.is_empty(), "{:?}", run.world.messages);
+    let run = run_in_box(&format!("{}\nparticles {{ shape cylinder; aspectRatio 2.5; clumpSpheres 40; }}", "timeStep 1e-6; endTime 1;"), min, max, [1, 1, 1]);
+    assert!(run.world.messages.is_empty(), "{:?}", run.world.messages);
+
+    let json = |out: &std::process::Output| serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap();
+    let out = erodem(&["clump", "--aspect-ratio", "2.5"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("not in the paper's Table 1") && err.contains("180 spheres") && err.contains("--spheres"), "{err}");
+    let j = json(&out);
+    assert_eq!(j["spheres"], 180);
+    assert_eq!(j["spheres_from"], "72 x Ar");
+    let out = erodem(&["clump", "--aspect-ratio", "2"]);
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(json(&out)["spheres_from"], "table1");
+    assert_eq!(json(&erodem(&["clump", "--aspect-ratio", "2.5", "--spheres", "40"]))["spheres_from"], "given");
 }

@@ -38,6 +38,9 @@ pub struct ClumpReport {
     /// m
     pub length: f64,
     pub spheres: usize,
+    /// Where the sphere count comes from: `given` (--spheres), `table1` (the paper's Table 1)
+    /// or `72 x Ar` (an aspect ratio outside Table 1: round(72 Ar)).
+    pub spheres_from: &'static str,
     /// Volume of the union of the spheres (m³).
     pub volume: f64,
     /// Volume of the ideal shape (m³).
@@ -98,6 +101,11 @@ pub fn report(args: &Args, t: &ClumpTemplate) -> ClumpReport {
         diameter: args.diameter,
         length,
         spheres: t.len(),
+        spheres_from: match (args.spheres, ClumpTemplate::sphere_count_note(args.aspect_ratio)) {
+            (Some(_), _) => "given",
+            (None, None) => "table1",
+            (None, Some(_)) => "72 x Ar",
+        },
         volume: mp.volume,
         volume_ideal: t.shape.volume(),
         mass: t.mass(rho),
@@ -125,6 +133,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         return Err(CliError::new(format!("--density must be a positive density in kg/m³, got {}", args.density)));
     }
     let t = template(args)?;
+    if args.spheres.is_none() {
+        if let Some(note) = ClumpTemplate::sphere_count_note(args.aspect_ratio) {
+            eprintln!("erodem clump: {note}; pass --spheres N to choose another");
+        }
+    }
     if let Some(path) = &args.vtk {
         let arrays = [PointArray { name: "radius", values: PointValues::Scalars(&t.radii) }];
         write_vtp_file(path, &t.centres, &arrays, Encoding::Ascii).map_err(|e| CliError::new(format!("--vtk: {e}")))?;

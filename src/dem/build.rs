@@ -165,6 +165,11 @@ pub fn build_world_from_mesh(mesh: Mesh, config: &DemConfig) -> Result<DemRun, D
         time: 0.0,
         messages: Vec::new(),
     };
+    if config.particles.shape == ShapeKind::Cylinder && config.particles.clump_spheres.is_none() {
+        if let Some(note) = ClumpTemplate::sphere_count_note(config.particles.aspect_ratio) {
+            world.messages.push(format!("demProperties particles: {note}; set `clumpSpheres` to choose another"));
+        }
+    }
     for (k, p) in config.initial.iter().enumerate() {
         world.add_body(BodyInit { template: 0, position: p.position, orientation: p.orientation, velocity: p.velocity, angular_velocity: p.angular_velocity })?;
         if world.cell[k] == u32::MAX {

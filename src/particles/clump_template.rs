@@ -38,13 +38,29 @@ pub struct ClumpTemplate {
 
 impl ClumpTemplate {
     /// Spheres per clump by default: Table 1 for Ar = 1..4, otherwise round(72 Ar) (the table's
-    /// mean of 72 spheres per diameter of length).
+    /// mean of 72 spheres per diameter of length); [`Self::sphere_count_note`] says which.
     pub fn default_sphere_count(aspect_ratio: f64) -> usize {
-        TABLE1_COUNTS
-            .iter()
-            .find(|(ar, _)| (ar - aspect_ratio).abs() < 1e-9)
-            .map(|&(_, n)| n)
-            .unwrap_or_else(|| (72.0 * aspect_ratio).round().max(1.0) as usize)
+        Self::table1_count(aspect_ratio).unwrap_or_else(|| (72.0 * aspect_ratio).round().max(1.0) as usize)
+    }
+
+    /// The Table 1 count for `aspect_ratio` (within 1e-9), `None` for any other ratio.
+    fn table1_count(aspect_ratio: f64) -> Option<usize> {
+        TABLE1_COUNTS.iter().find(|(ar, _)| (ar - aspect_ratio).abs() < 1e-9).map(|&(_, n)| n)
+    }
+
+    /// `None` when [`Self::default_sphere_count`] takes its count from Table 1; otherwise the
+    /// sentence to print, with the count used and why (so an aspect ratio outside the table
+    /// never gets its sphere count silently).
+    pub fn sphere_count_note(aspect_ratio: f64) -> Option<String> {
+        if Self::table1_count(aspect_ratio).is_some() {
+            return None;
+        }
+        let table: Vec<String> = TABLE1_COUNTS.iter().map(|(ar, n)| format!("Ar {ar}: {n}")).collect();
+        Some(format!(
+            "aspect ratio {aspect_ratio} is not in the paper's Table 1 ({}): the clump gets round(72 x {aspect_ratio}) = {} spheres (the table's mean of 72 spheres per diameter of length)",
+            table.join(", "),
+            Self::default_sphere_count(aspect_ratio)
+        ))
     }
 
     /// A single sphere of diameter `diameter` (m): the paper's Ar = 1 particle.
