@@ -7,11 +7,13 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use erodem::dem::{build_world_from_mesh, DemConfig, DemError, DemRun};
+use erodem::coupling::ParticleShape;
+use erodem::dem::{build_world_from_mesh, BodyForces, DemConfig, DemError, DemRun, FluidStepSums, UniformFluid};
 use erodem::foam::parse_dictionary;
 use erodem::math::{vec3, Vec3};
 use erodem::mesh::block::box_mesh;
 use erodem::mesh::Mesh;
+use erodem::particles::BodySet;
 
 fn config(text: &str) -> Result<DemConfig, DemError> {
     let dict = parse_dictionary(text.as_bytes(), Path::new("constant/demProperties")).expect("dictionary");
@@ -91,6 +93,63 @@ fn rust_fluid_without_rho_refuses_particles() {
     std::fs::write(&tp, format!("{text}rho [1 -3 0 0 0 0 0] 998.2;\n")).unwrap();
     let out = erodem(&["run", dir.path().to_str().unwrap(), "--fluid", "rust", "--end-time", "0.01"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// A uniform stream whose velocity cannot be had at any point: what `velocity_at` answers for a
+/// point in no cell (or before the fluid has fields).
+struct Unlocatable(UniformFluid);
+
+impl BodyForces for Unlocatable {
+    fn add_forces(&mut self, bodies: &BodySet, shapes: &[ParticleShape], force: &mut [Vec3], torque: &mut [Vec3], added_mass: &mut [f64]) -> Result<FluidStepSums, DemError> {
+        self.0.add_forces(bodies, shapes, force, torque, added_mass)
+    }
+
+    fn velocity_at(&self, _: &Vec3) -> Option<Vec3> {
+        None
+    }
+}
+
+/// Injection with `velocity fluid` at a point without a fluid velocity gave the body zero
+/// velocity silently. Now each is said (the first 20 in the messages the CLI and the coupled
+/// engine print) and counted (`injected_at_rest` in statistics.json).
+#[test]
+fn injection_without_a_fluid_velocity_is_said_and_counted() {
+    // 1 mm spheres, one due per step (m / dt = 1.571e-6 kg / 1e-5 s), at the xMin patch of a
+    // 4 × 4 × 2 cm box.
+    let text = "timeStep 1e-5; endTime 1; gravity (0 0 0);
+        particles { shape sphere; diameter 1e-3; density 3000; }
+        fluid { type uniform; U (0.5 0 0); }
+        injection { patch xMin; massFlowRate 0.1571; velocity fluid; seed 5; }";
+    let (min, max) = (vec3(0.0, -0.02, -0.01), vec3(0.04, 0.02, 0.01));
+    let steps = 30;
+    // As configured: the stream's velocity, nothing said.
+    let mut run = run_in_box(text, min, max, [4, 4, 2]);
+    for _ in 0..steps {
+        run.step().unwrap();
+    }
+    let w = &run.world;
+    assert!(w.stats.injected >= 25, "{} injected", w.stats.injected);
+    assert_eq!(w.stats.injected_at_rest, 0);
+    assert!(w.messages.iter().all(|m| !m.contains("velocity fluid")), "{:?}", w.messages);
+    assert!(w.bodies.velocity.iter().all(|v| (v - vec3(0.5, 0.0, 0.0)).norm() < 0.1), "injected with the stream's velocity");
+
+    // No fluid velocity at the points: injected at rest, said and counted.
+    let mut run = run_in_box(text, min, max, [4, 4, 2]);
+    let uniform = UniformFluid::new(vec3(0.5, 0.0, 0.0), 998.2, 1.003e-3, erodem::coupling::ForceModels::default()).unwrap();
+    run.fluid = Box::new(Unlocatable(uniform));
+    let mut messages = Vec::new();
+    for _ in 0..steps {
+        run.step().unwrap();
+        messages.append(&mut run.world.messages);
+    }
+    let stats = &run.world.stats;
+    assert!(stats.injected >= 25);
+    assert_eq!(stats.injected_at_rest, stats.injected, "every injected body lacked the fluid velocity");
+    let said: Vec<&String> = messages.iter().filter(|m| m.contains("velocity fluid") && m.contains("injected at rest")).collect();
+    assert_eq!(said.len() as u64, stats.injected.min(erodem::dem::engine::INJECTED_AT_REST_MESSAGES), "{messages:?}");
+    assert!(said.last().unwrap().contains("further ones are only counted"), "{said:?}");
+    let json: serde_json::Value = serde_json::from_str(&stats.to_json()).unwrap();
+    assert_eq!(json["injected_at_rest"], stats.injected);
 }
 
 /// An aspect ratio outside Table 1 got round(72 Ar) spheres silently. Now the count and why

@@ -95,6 +95,10 @@ pub struct DemWorld {
     pub messages: Vec<String>,
 }
 
+/// Injected bodies at rest for want of a fluid velocity that get a message each; the rest are
+/// only counted ([`DemStatistics::injected_at_rest`]).
+pub const INJECTED_AT_REST_MESSAGES: u64 = 20;
+
 /// [`DemWorld::bend_state`]: not yet seen upstream of the bend's outlet plane (e.g. placed
 /// downstream of it).
 pub const BEND_UNSEEN: u8 = 0;
@@ -450,7 +454,22 @@ impl DemPipeline {
         for b in &new {
             let v = match velocity {
                 InjectionVelocity::Given(v) => v,
-                InjectionVelocity::Fluid => fluid.velocity_at(&b.position).unwrap_or_else(Vec3::zeros),
+                InjectionVelocity::Fluid => match fluid.velocity_at(&b.position) {
+                    Some(v) => v,
+                    None => {
+                        // Injected at rest, said and counted (DemStatistics::injected_at_rest).
+                        w.stats.injected_at_rest += 1;
+                        if w.stats.injected_at_rest <= INJECTED_AT_REST_MESSAGES {
+                            let x = b.position;
+                            w.messages.push(format!(
+                                "t = {:.6e} s: injection `velocity fluid`: no fluid velocity at ({:.6e}, {:.6e}, {:.6e}) m (the point is in no cell, or the fluid has no fields yet): particle {} injected at rest{}",
+                                w.time, x.x, x.y, x.z, w.bodies.next_id(),
+                                if w.stats.injected_at_rest == INJECTED_AT_REST_MESSAGES { "; further ones are only counted (statistics.json `injected_at_rest`)" } else { "" }
+                            ));
+                        }
+                        Vec3::zeros()
+                    }
+                },
             };
             w.add_body(BodyInit { template, position: b.position, orientation: b.orientation, velocity: v, angular_velocity: Vec3::zeros() })?;
         }

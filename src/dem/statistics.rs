@@ -19,6 +19,11 @@ pub struct DemStatistics {
     pub injected: u64,
     /// Injection attempts that found no free place and waited for a later step.
     pub injection_deferred: u64,
+    /// Bodies injected with `velocity fluid` where no fluid velocity could be had (the point in
+    /// no cell, or no fluid fields yet): injected at rest, each reported in the log (the first
+    /// `engine::INJECTED_AT_REST_MESSAGES`).
+    #[serde(default)]
+    pub injected_at_rest: u64,
     /// Bodies whose centre crossed the bend's outlet section, each once (`DemWorld::bend`;
     /// 0 when the run has no bend geometry).
     #[serde(default)]
