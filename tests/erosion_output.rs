@@ -240,6 +240,7 @@ fn summary_json_keys_round_trip() {
         lost: 1,
         simulated_time: 0.75,
         stokes: Some(stokes),
+        untracked_wall_samples: 17,
     };
     let path = write_summary(dir.path(), "0.75", &stats, None).unwrap();
     assert_eq!(path, dir.path().join("postProcessing/erosion/0.75/summary.json"));
@@ -261,7 +262,8 @@ fn summary_json_keys_round_trip() {
             "particles_through_elbow",
             "simulated_time",
             "stokes",
-            "time"
+            "time",
+            "untracked_wall_samples"
         ]
     );
     assert_eq!(json["time"], "0.75");
@@ -269,6 +271,7 @@ fn summary_json_keys_round_trip() {
     assert_eq!(json["particle_particle_collisions"], 56789);
     assert_eq!(json["mean_drag_force"], 1.25e-5);
     assert_eq!(json["lambda"], serde_json::Value::Null);
+    assert_eq!(json["untracked_wall_samples"], 17);
     assert_eq!(json["stokes"]["diameter_kind"], "cylinder_diameter");
     assert_eq!(json["stokes"]["diameter"], 1e-3);
     assert_eq!(json["stokes"]["stokes_number"], expected_st);

@@ -188,3 +188,30 @@ fn aspect_ratio_outside_table_1_says_its_sphere_count() {
     assert_eq!(json(&out)["spheres_from"], "table1");
     assert_eq!(json(&erodem(&["clump", "--aspect-ratio", "2.5", "--spheres", "40"]))["spheres_from"], "given");
 }
+
+/// `untracked_samples` (contact samples on wall faces outside `erosion.patches`) was counted and
+/// never reported. A sphere thrown by gravity against the xMin wall while only zMin tracks
+/// erosion: every sample is untracked, and summary.json says how many (the count the erosion
+/// totals hold), with nothing on the tracked faces.
+#[test]
+fn untracked_wall_samples_are_reported() {
+    let text = "timeStep 1e-6; endTime 1; gravity (-9.81 0 0);
+        particles { shape sphere; diameter 1e-3; density 3000; }
+        erosion { patches (zMin); }
+        initialParticles ( { position (0.55e-3 0 0); velocity (-0.05 0 0); } );";
+    let mut run = run_in_box(text, vec3(0.0, -5e-3, -5e-3), vec3(1e-2, 5e-3, 5e-3), [2, 2, 2]);
+    for _ in 0..2000 {
+        run.step().unwrap();
+    }
+    let samples = run.world.erosion.untracked_samples;
+    // One impact of ~50 steps (Hertz contact time at 0.05 m/s) before it bounces off.
+    assert!(samples > 10, "the sphere hit xMin: {samples} untracked samples");
+    assert!(run.world.erosion.normal_energy.iter().all(|&e| e == 0.0), "zMin was not touched");
+    let case = tempfile::tempdir().unwrap();
+    let t = run.world.time;
+    erodem::dem::output::write_erosion(&mut run, case.path(), "0.002", t, "test").unwrap();
+    let summary = case.path().join("postProcessing/erosion/0.002/summary.json");
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(json["untracked_wall_samples"], samples);
+    assert_eq!(run.untracked_reported, samples, "the log line was printed for this count");
+}

@@ -30,6 +30,9 @@ pub struct DemRun {
     pub erosion_faces: Vec<WallFace>,
     /// Whether the erosion profile warnings were shown already (once per run).
     pub erosion_warned: bool,
+    /// `world.erosion.untracked_samples` when last reported in the log (reported again only
+    /// when it grew).
+    pub untracked_reported: u64,
     /// Bulk flow velocity U (m/s) and fluid dynamic viscosity mu (Pa s) for the run's Stokes
     /// number in summary.json: |U| of a uniform fluid; the coupled engine sets it from the
     /// inlet flux at each write; `None` leaves St out.
@@ -191,5 +194,5 @@ pub fn build_world_from_mesh(mesh: Mesh, config: &DemConfig) -> Result<DemRun, D
         FluidSpec::Uniform { u, mu, .. } => Some((u.norm(), mu)),
         _ => None,
     };
-    Ok(DemRun { world, pipeline, params, fluid, config: config.clone(), mesh, erosion_faces: all_faces, erosion_warned: false, stokes_flow })
+    Ok(DemRun { world, pipeline, params, fluid, config: config.clone(), mesh, erosion_faces: all_faces, erosion_warned: false, untracked_reported: 0, stokes_flow })
 }

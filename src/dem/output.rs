@@ -132,8 +132,20 @@ pub fn write_erosion(run: &mut DemRun, case: &Path, time_name: &str, duration: f
     let mut stats = w.stats.run_statistics();
     stats.simulated_time = duration;
     stats.stokes = stokes_report(run);
+    stats.untracked_wall_samples = w.erosion.untracked_samples;
+    if w.erosion.untracked_samples > run.untracked_reported {
+        eprintln!("{prefix}: {}", untracked_note(w.erosion.untracked_samples));
+        run.untracked_reported = w.erosion.untracked_samples;
+    }
     crate::erosion::write_summary(case, time_name, &stats, written.profiles.as_ref())?;
     Ok(())
+}
+
+/// The log line for `samples` > 0 particle-wall contact samples on untracked wall faces.
+pub fn untracked_note(samples: u64) -> String {
+    format!(
+        "{samples} particle-wall contact sample(s) so far on wall faces outside `erosion.patches`: not in any face's erosion totals (summary.json `untracked_wall_samples`)"
+    )
 }
 
 /// The run's Stokes number St = rho_p d² U / (18 mu D) (PHYSICS.md, paper §3.2): d is the

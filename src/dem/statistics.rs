@@ -94,6 +94,8 @@ impl DemStatistics {
             lost: self.lost,
             simulated_time: self.time,
             stokes: None,
+            // The erosion totals hold it (`WallErosion::untracked_samples`): set by the caller.
+            untracked_wall_samples: 0,
         }
     }
 

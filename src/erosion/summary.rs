@@ -70,6 +70,10 @@ pub struct RunStatistics {
     pub simulated_time: f64,
     /// The run's Stokes number, `None` when not computed.
     pub stokes: Option<StokesReport>,
+    /// Particle-wall contact samples (sub-sphere contacts × DEM steps) on wall faces outside
+    /// the erosion patches (`erosion.patches`): not accumulated in any face's totals (-).
+    #[serde(default)]
+    pub untracked_wall_samples: u64,
 }
 
 /// The contents of `summary.json`: the statistics' keys at the top level, plus `time` and the
