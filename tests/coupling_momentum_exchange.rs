@@ -41,9 +41,7 @@ const POSITIONS: [[f64; 3]; 6] =
     [[0.025, 0.025, 0.005], [0.0501, 0.05, 0.005], [0.0702, 0.0349, 0.005], [0.04, 0.07, 0.005], [0.075, 0.0751, 0.004], [0.0152, 0.0598, 0.006]];
 
 fn case() -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    common::copy_tree(&common::repo_root().join("tests/corpus/cavity-ascii"), dir.path());
-    let _ = std::fs::remove_dir_all(dir.path().join("0.5"));
+    let dir = common::corpus_cavity();
     let particles: String = POSITIONS.iter().map(|p| format!("    {{ position ({} {} {}); }}\n", p[0], p[1], p[2])).collect();
     std::fs::write(
         dir.path().join("constant/demProperties"),

@@ -141,15 +141,7 @@ fn results_do_not_depend_on_the_thread_count() {
     // fields are bit-for-bit the same with 1 and 2 threads (the cavity mesh of the corpus, no
     // OpenFOAM needed).
     let run = |threads: usize| {
-        let dir = tempfile::tempdir().unwrap();
-        common::copy_tree(&common::repo_root().join("tests/corpus/cavity-ascii"), dir.path());
-        let _ = std::fs::remove_dir_all(dir.path().join("0.5"));
-        // The corpus keeps only the mesh under constant/: the tutorial's viscosity.
-        std::fs::write(
-            dir.path().join("constant/transportProperties"),
-            "FoamFile { version 2.0; format ascii; class dictionary; object transportProperties; }\nnu 0.01;\n",
-        )
-        .unwrap();
+        let dir = common::corpus_cavity();
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut case = FluidCase::read(dir.path()).expect("read cavity");

@@ -44,19 +44,6 @@ fn ganser_k1_with_another_drag_law_is_refused() {
     }
 }
 
-/// The corpus cavity (400 cells) with a transportProperties holding `nu` only, as icoFoam's.
-fn cavity_without_rho() -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    common::copy_tree(&common::repo_root().join("tests/corpus/cavity-ascii"), dir.path());
-    let _ = std::fs::remove_dir_all(dir.path().join("0.5"));
-    std::fs::write(
-        dir.path().join("constant/transportProperties"),
-        "FoamFile { version 2.0; format ascii; class dictionary; object transportProperties; }\nnu 0.01;\n",
-    )
-    .unwrap();
-    dir
-}
-
 /// The Rust fluid used rho = 1 kg/m³ when transportProperties has none: with particles, drag,
 /// buoyancy and the momentum source were then ~1000× too small for water, silently. Without
 /// particles rho is not needed (p is kinematic) and the fluid still runs; with particles
@@ -64,7 +51,8 @@ fn cavity_without_rho() -> tempfile::TempDir {
 /// file and the key.
 #[test]
 fn rust_fluid_without_rho_refuses_particles() {
-    let dir = cavity_without_rho();
+    // The corpus cavity: its transportProperties holds `nu` only, as icoFoam's.
+    let dir = common::corpus_cavity();
     let mut case = erodem::fluid::FluidCase::read(dir.path()).expect("the fluid alone reads");
     assert_eq!(case.solver.settings.rho, None);
     let n = case.solver.mesh.n_cells();

@@ -129,6 +129,22 @@ pub fn repo_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// A copy of the corpus cavity (`tests/corpus/cavity-ascii`: 400 cells of 5 × 5 × 10 mm,
+/// walls `movingWall` and `fixedWalls`) at time 0 (its 0.5 results removed), with a
+/// transportProperties holding the tutorial's `nu 0.01` only (the corpus keeps only the mesh
+/// under constant/; no `rho`, as icoFoam's).
+pub fn corpus_cavity() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().expect("temporary folder");
+    copy_tree(&repo_root().join("tests/corpus/cavity-ascii"), dir.path());
+    let _ = std::fs::remove_dir_all(dir.path().join("0.5"));
+    std::fs::write(
+        dir.path().join("constant/transportProperties"),
+        "FoamFile { version 2.0; format ascii; class dictionary; object transportProperties; }\nnu 0.01;\n",
+    )
+    .unwrap();
+    dir
+}
+
 /// Recursive copy; `.gz` files are written uncompressed without the suffix.
 pub fn copy_tree(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();
