@@ -1,6 +1,8 @@
 //! Cost of the per-particle fluid forces, for each drag law: prints ns per particle, for
 //! `fluid_forces` (models and shape checked, drag-law shape constants evaluated at every call)
-//! and for `ShapeForces::forces` (prepared once per shape, as the DEM fluid hooks do).
+//! and for `ShapeForces::forces` (prepared once per shape), and Ganser `projectedArea` through
+//! `ShapeForces::forces_oriented` (d_n of the ideal cylinder at each body's orientation, as the
+//! DEM fluid hooks call it).
 //! Run with `cargo bench --bench fluid_forces`. Inputs are from a seeded generator; alpha_f in
 //! [0.945, 0.995], so the voidage power is not the trivial alpha_f = 1.
 
@@ -8,7 +10,8 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use erodem::coupling::{fluid_forces, DragLaw, FluidSample, ForceModels, GanserK1, LiftModel, ParticleShape, ParticleState, ShapeForces};
-use erodem::math::vec3;
+use erodem::math::{vec3, Quat, Vec3};
+use erodem::particles::IdealShape;
 
 /// A small linear congruential generator: reproducible inputs without a dependency.
 struct Lcg(u64);
@@ -70,4 +73,20 @@ fn main() {
         let shaped = time(&|fluid, state| prepared.forces(fluid, state).map(|f| f.total).unwrap_or_default());
         println!("  {:<40} {one_shot:6.1} {shaped:6.1}", format!("{law:?} + {lift:?}"));
     }
+    // d_n from the ideal Ar 2 cylinder at random orientations, per call.
+    let cylinder = ParticleShape { d_n: None, ideal: Some(IdealShape::Cylinder { diameter: 1e-3, length: 2e-3 }), ..shape };
+    let models = ForceModels { drag: DragLaw::Ganser(GanserK1::ProjectedArea), ..ForceModels::default() };
+    let prepared = ShapeForces::new(&models, &cylinder).expect("valid models and shape");
+    let orientations: Vec<Quat> = (0..n).map(|_| Quat::from_scaled_axis(vec3(rng.next(), rng.next(), rng.next()) * 6.0)).collect();
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let start = Instant::now();
+        let mut sum = Vec3::zeros();
+        for ((fluid, state), q) in inputs.iter().zip(&orientations) {
+            sum += prepared.forces_oriented(black_box(fluid), black_box(state), black_box(q)).map(|f| f.total).unwrap_or_default();
+        }
+        black_box(sum);
+        best = best.min(start.elapsed().as_secs_f64());
+    }
+    println!("  {:<40} {:>6} {:6.1}  (ShapeForces::forces_oriented, ideal cylinder)", "Ganser(ProjectedArea) + RubinowKeller", "-", best / n as f64 * 1e9);
 }
