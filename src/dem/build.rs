@@ -30,6 +30,9 @@ pub struct DemRun {
     pub erosion_faces: Vec<WallFace>,
     /// Whether the erosion profile warnings were shown already (once per run).
     pub erosion_warned: bool,
+    /// `world.erosion.untracked_samples` when last reported in the log (reported again only
+    /// when it grew).
+    pub untracked_reported: u64,
     /// Bulk flow velocity U (m/s) and fluid dynamic viscosity mu (Pa s) for the run's Stokes
     /// number in summary.json: |U| of a uniform fluid; the coupled engine sets it from the
     /// inlet flux at each write; `None` leaves St out.
@@ -51,9 +54,11 @@ pub fn particle_template(config: &DemConfig) -> Result<(ClumpTemplate, ParticleS
         ShapeKind::Cylinder => {
             let n = p.clump_spheres.unwrap_or_else(|| ClumpTemplate::default_sphere_count(p.aspect_ratio));
             let t = ClumpTemplate::cylinder(p.diameter, p.aspect_ratio, n)?;
-            // Drag sees the clump's volume and the ideal cylinder's sphericity (docs/particles.md).
+            // Drag sees the clump's volume and the ideal cylinder's sphericity (docs/particles.md),
+            // and for Ganser `projectedArea` the ideal cylinder's projected area at the body's
+            // orientation (docs/fluid-forces.md).
             let volume = t.mass_properties.volume;
-            let shape = ParticleShape { d_v: t.mass_properties.volume_equivalent_diameter(), phi: t.shape.sphericity(), volume, d_n: None };
+            let shape = ParticleShape { d_v: t.mass_properties.volume_equivalent_diameter(), phi: t.shape.sphericity(), volume, d_n: None, ideal: Some(t.shape) };
             (t, shape)
         }
     })
@@ -167,6 +172,11 @@ pub fn build_world_from_mesh(mesh: Mesh, config: &DemConfig) -> Result<DemRun, D
         time: 0.0,
         messages: Vec::new(),
     };
+    if config.particles.shape == ShapeKind::Cylinder && config.particles.clump_spheres.is_none() {
+        if let Some(note) = ClumpTemplate::sphere_count_note(config.particles.aspect_ratio) {
+            world.messages.push(format!("demProperties particles: {note}; set `clumpSpheres` to choose another"));
+        }
+    }
     for (k, p) in config.initial.iter().enumerate() {
         world.add_body(BodyInit { template: 0, position: p.position, orientation: p.orientation, velocity: p.velocity, angular_velocity: p.angular_velocity })?;
         if world.cell[k] == u32::MAX {
@@ -188,5 +198,5 @@ pub fn build_world_from_mesh(mesh: Mesh, config: &DemConfig) -> Result<DemRun, D
         FluidSpec::Uniform { u, mu, .. } => Some((u.norm(), mu)),
         _ => None,
     };
-    Ok(DemRun { world, pipeline, params, fluid, config: config.clone(), mesh, erosion_faces: all_faces, erosion_warned: false, stokes_flow })
+    Ok(DemRun { world, pipeline, params, fluid, config: config.clone(), mesh, erosion_faces: all_faces, erosion_warned: false, untracked_reported: 0, stokes_flow })
 }
