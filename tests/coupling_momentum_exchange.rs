@@ -23,7 +23,7 @@ mod common;
 use std::f64::consts::PI;
 
 use erodem::coupling::void_fraction::CellLocator;
-use erodem::ffi::{CoupledEngine, CouplingFields, DemEngine, FluidState};
+use erodem::coupled::{CoupledDem, CoupledEngine, CouplingFields, FluidState};
 use erodem::math::{vec3, Vec3};
 use erodem::mesh::Mesh;
 
@@ -63,7 +63,7 @@ initialParticles
 }
 
 /// Total momentum of the particles (kg m/s).
-fn momentum(e: &DemEngine) -> Vec3 {
+fn momentum(e: &CoupledDem) -> Vec3 {
     let b = &e.run().world.bodies;
     (0..b.len()).map(|i| b.inertia[b.template[i] as usize].mass * b.velocity[i]).sum()
 }
@@ -73,7 +73,7 @@ fn particles_and_fluid_exchange_opposite_momentum() {
     let dir = case();
     let mesh = Mesh::read(dir.path()).unwrap();
     let n = mesh.n_cells();
-    let mut e = DemEngine::new(dir.path(), n).unwrap_or_else(|err| panic!("{err}"));
+    let mut e = CoupledDem::new(dir.path(), n).unwrap_or_else(|err| panic!("{err}"));
     assert_eq!(e.run().world.bodies.len(), POSITIONS.len());
 
     // The frozen stream: uniform U, no pressure gradient, no vorticity, steady.
