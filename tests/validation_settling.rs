@@ -1,0 +1,66 @@
+//! The settling validation case (foam-case/validation/settling, issue 17 §1) through
+//! `scripts/validate`, as a user runs it: demPimpleFoam with one 100 µm sphere settling from rest
+//! in a quiescent fluid (CFDEMcoupling's settlingTestMPI set-up), for Schiller-Naumann and
+//! Haider-Levenspiel drag, against the ODE of each law's own balance (integrated in the script,
+//! independently of erodem's Rust code).
+//!
+//! Tolerances (the script's, checked here from its summary.json): the velocity at 0.1 s (six
+//! relaxation times, at terminal within 0.25 %) within 1 % of the ODE's, and the largest
+//! difference over the 40 writes within 1 % of the terminal velocity. What is left is the fluid
+//! the particle drags along in two-way coupling (4 mm cells, 40 particle diameters: the measured
+//! 0.25 % above the ODE at 0.1 s) and the DEM step's lag (dt/2tau = 3e-4).
+
+mod common;
+
+use std::process::Command;
+
+#[test]
+fn settling_sphere_follows_the_drag_balance() {
+    let test = "settling_sphere_follows_the_drag_balance";
+    let Some(_foam) = common::openfoam(test) else { return };
+    // scripts/validate runs with the Python of $ERODEM_DEPS/venv (scripts/install makes it).
+    let deps = std::env::var_os("ERODEM_DEPS")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::PathBuf::from(std::env::var_os("HOME").unwrap_or_default()).join(".local/share/erodem"));
+    let py = deps.join("venv/bin/python");
+    if !py.exists() {
+        common::missing(test, &format!("no post-processing venv at {}", py.display()), "run scripts/install");
+        return;
+    }
+    // The cases as shipped, in a folder of their own (never what a run left in the checkout).
+    let dir = tempfile::tempdir().unwrap();
+    common::copy_shipped("foam-case/validation", dir.path());
+    let lib = common::test_profile_cdylib();
+    let out = Command::new(common::repo_root().join("scripts/validate"))
+        .args(["settling", "--root"])
+        .arg(dir.path())
+        .env("ERODEM_LIB", &lib)
+        .env("ERODEM_ROOT", common::repo_root())
+        .env("WM_PROJECT_DIR", common::WM_PROJECT_DIR)
+        .output()
+        .expect("scripts/validate");
+    let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    println!("{log}");
+    assert!(out.status.success(), "scripts/validate settling failed:\n{log}");
+    let summary: Vec<serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
+    let names: Vec<&str> = summary.iter().map(|e| e["quantity"].as_str().unwrap()).collect();
+    for law in ["SchillerNaumann", "HaiderLevenspiel"] {
+        for q in ["terminalVelocity", "velocityHistoryMaxError"] {
+            assert!(names.contains(&format!("{q}@{law}").as_str()), "{q}@{law} missing: {names:?}");
+        }
+    }
+    for e in &summary {
+        for key in ["case", "quantity", "unit", "measured", "reference", "tolerance", "holds"] {
+            assert!(e.get(key).is_some(), "entry without {key}: {e}");
+        }
+        let (m, r, tol) = (e["measured"].as_f64().unwrap(), e["reference"].as_f64().unwrap(), e["tolerance"].as_f64().unwrap());
+        let scale = if r != 0.0 { r.abs() } else { 1.0 };
+        assert!((m - r).abs() <= tol * scale && e["holds"] == true, "{e}");
+    }
+    // The Schiller-Naumann terminal velocity (its balance solved by bisection outside erodem):
+    // 0.13734 m/s; the
+    // run at 0.1 s within 1 % of it.
+    let v = summary.iter().find(|e| e["quantity"] == "terminalVelocity@SchillerNaumann").unwrap()["measured"].as_f64().unwrap();
+    assert!((v / 0.13734 - 1.0).abs() < 0.01, "terminal velocity {v}");
+    assert!(dir.path().join("settling.png").is_file(), "no figure");
+}
