@@ -17,49 +17,17 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 VALIDATION = ROOT / "foam-case" / "validation"
-CASES = ["settling"]
+CASES = ["settling", "clumpSettling"]
 
-# ---- settling: one sphere from rest in a quiescent fluid (CFDEMcoupling's settlingTestMPI) ----
-SETTLING = {"d": 1e-4, "rho_p": 3000.0, "rho_f": 10.0, "nu": 1e-5, "g": 9.81}
-SETTLING_LAWS = ["SchillerNaumann", "HaiderLevenspiel"]
-
-
-def drag_factor(law, re):
-    """F_d / (3 pi mu d |w|) = C_D Re / 24 of a sphere (PHYSICS.md; alpha_f = 1)."""
-    if re <= 0.0:
-        return 1.0
-    if law == "SchillerNaumann":
-        # Schiller & Naumann (1933); C_D = 0.44 above Re 1000.
-        return 1.0 + 0.15 * re ** 0.687 if re < 1000.0 else 0.44 * re / 24.0
-    if law == "HaiderLevenspiel":
-        # Haider & Levenspiel (1989) at sphericity 1.
-        phi = 1.0
-        b1 = math.exp(2.3288 - 6.4581 * phi + 2.4486 * phi ** 2)
-        b2 = 0.0964 + 0.5565 * phi
-        b3 = math.exp(4.905 - 13.8944 * phi + 18.4222 * phi ** 2 - 10.2599 * phi ** 3)
-        b4 = math.exp(1.4681 + 12.2584 * phi - 20.7322 * phi ** 2 + 15.8855 * phi ** 3)
-        cd = 24.0 / re * (1.0 + b1 * re ** b2) + b3 * re / (b4 + re)
-        return cd * re / 24.0
-    raise ValueError(f"no reference for drag law {law}")
-
-
-def settling_ode(law, times):
-    """The drag law's own balance, m dv/dt = (rho_p - rho_f) V g - 3 pi mu d v f(Re), by RK4 at
-    1e-6 s from rest: the velocities [m/s] at `times` [s] and the terminal velocity."""
-    p = SETTLING
-    mu = p["nu"] * p["rho_f"]
-    vol = math.pi * p["d"] ** 3 / 6.0
-    m = p["rho_p"] * vol
-    weight = (p["rho_p"] - p["rho_f"]) * vol * p["g"]
-
-    def drag(v):
-        return 3.0 * math.pi * mu * p["d"] * v * drag_factor(law, p["rho_f"] * v * p["d"] / mu)
-
+# ---- the particle's own balance, shared by the settling cases ----
+def balance_ode(weight, m_eff, drag, times):
+    """m_eff dv/dt = weight - drag(v) from rest, by RK4 at 1e-6 s: the velocities [m/s] at
+    `times` [s] and the terminal velocity (drag(v_t) = weight, by bisection)."""
     lo, hi = 0.0, 10.0
     for _ in range(200):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if drag(mid) < weight else (lo, mid)
-    acc = lambda v: (weight - drag(v)) / m
+    acc = lambda v: (weight - drag(v)) / m_eff
     h, v, t, out = 1e-6, 0.0, 0.0, []
     for target in sorted(times):
         while t < target - 0.5 * h:
@@ -71,12 +39,87 @@ def settling_ode(law, times):
             v += step / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
             t += step
         out.append(v)
-    return out, lo, p["rho_p"] * p["d"] ** 2 / (18.0 * mu)
+    return out, lo
+
+
+def haider_levenspiel(re, phi):
+    """C_D of Haider & Levenspiel (1989) at sphericity phi (PHYSICS.md)."""
+    b1 = math.exp(2.3288 - 6.4581 * phi + 2.4486 * phi ** 2)
+    b2 = 0.0964 + 0.5565 * phi
+    b3 = math.exp(4.905 - 13.8944 * phi + 18.4222 * phi ** 2 - 10.2599 * phi ** 3)
+    b4 = math.exp(1.4681 + 12.2584 * phi - 20.7322 * phi ** 2 + 15.8855 * phi ** 3)
+    return 24.0 / re * (1.0 + b1 * re ** b2) + b3 * re / (b4 + re)
+
+
+def ganser(re, phi, dn_over_dv=None):
+    """C_D of Ganser (1993), K1 isometric or from d_n/d_v (PHYSICS.md)."""
+    k1 = 3.0 / (1.0 + 2.0 * phi ** -0.5) if dn_over_dv is None else 3.0 / (dn_over_dv + 2.0 * phi ** -0.5)
+    k2 = 10.0 ** (1.8148 * (-math.log10(phi)) ** 0.5743)
+    x = re * k1 * k2
+    return k2 * (24.0 / x * (1.0 + 0.1118 * x ** 0.6567) + 0.4305 / (1.0 + 3305.0 / x))
+
+
+def drag_force(cd_of_re, rho_f, mu, d):
+    """|F_d|(v) = 1/2 C_D(Re) rho_f (pi d²/4) v², Re = rho_f d v / mu (alpha_f = 1)."""
+    def f(v):
+        if v <= 0.0:
+            return 0.0
+        return 0.5 * cd_of_re(rho_f * d * v / mu) * rho_f * math.pi * d * d / 4.0 * v * v
+    return f
+
+
+# ---- settling: one sphere from rest in a quiescent fluid (CFDEMcoupling's settlingTestMPI) ----
+SETTLING = {"d": 1e-4, "rho_p": 3000.0, "rho_f": 10.0, "nu": 1e-5, "g": 9.81}
+SETTLING_LAWS = {
+    # Schiller & Naumann (1933); C_D = 0.44 above Re 1000.
+    "SchillerNaumann": lambda re: 24.0 / re * (1.0 + 0.15 * re ** 0.687) if re < 1000.0 else 0.44,
+    "HaiderLevenspiel": lambda re: haider_levenspiel(re, 1.0),
+}
+
+
+def settling_ode(law, times):
+    """The drag law's own balance, m dv/dt = (rho_p - rho_f) V g - F_d(v) (no virtual mass, as
+    the case): velocities at `times` and the terminal velocity."""
+    p = SETTLING
+    vol = math.pi * p["d"] ** 3 / 6.0
+    drag = drag_force(SETTLING_LAWS[law], p["rho_f"], p["nu"] * p["rho_f"], p["d"])
+    return balance_ode((p["rho_p"] - p["rho_f"]) * vol * p["g"], p["rho_p"] * vol, drag, times)
+
+
+# ---- clumpSettling: Table 1's Ar 2 clump from rest in still water, axis horizontal ----
+# The ideal cylinder d 1 mm, L 2 mm (the clump's volume is the cylinder's to 8e-6): d_v =
+# (1.5 d² L)^(1/3), phi = 0.832 (PHYSICS.md), d_n of the broadside view sqrt(4 d L / pi).
+CLUMP = {"d": 1e-3, "L": 2e-3, "rho_p": 3000.0, "rho_f": 998.2, "mu": 1.003e-3, "g": 9.81, "c_vm": 0.5}
+CLUMP_RUNS = {
+    "HaiderLevenspiel": ["--drag", "HaiderLevenspiel"],
+    "Ganser": ["--drag", "Ganser"],
+    "GanserProjectedArea": ["--drag", "Ganser", "--ganser-k1", "projectedArea"],
+}
+
+
+def clump_ode(law, times):
+    """(m + C_vm rho_f V) dv/dt = (rho_p - rho_f) V g - F_d(v): the case has virtual mass on."""
+    p = CLUMP
+    d, length = p["d"], p["L"]
+    vol = math.pi * d * d * length / 4.0
+    dv = (1.5 * d * d * length) ** (1.0 / 3.0)
+    area = 2.0 * math.pi * (d / 2.0) ** 2 + math.pi * d * length
+    phi = math.pi * dv * dv / area
+    dn = math.sqrt(4.0 * d * length / math.pi)
+    cd = {
+        "HaiderLevenspiel": lambda re: haider_levenspiel(re, phi),
+        "Ganser": lambda re: ganser(re, phi),
+        "GanserProjectedArea": lambda re: ganser(re, phi, dn / dv),
+    }[law]
+    drag = drag_force(cd, p["rho_f"], p["mu"], dv)
+    return balance_ode((p["rho_p"] - p["rho_f"]) * vol * p["g"], (p["rho_p"] + p["c_vm"] * p["rho_f"]) * vol, drag, times)
 
 
 def read_history(case):
+    """Times [s], settling speeds -v_z [m/s] and angular speeds [rad/s] of the one particle."""
     rows = list(csv.DictReader(open(case / "postProcessing" / "dem" / "particles.csv")))
-    return [float(r["time"]) for r in rows], [-float(r["vz"]) for r in rows]
+    spin = [math.sqrt(sum(float(r[k]) ** 2 for k in ("wx", "wy", "wz"))) for r in rows]
+    return [float(r["time"]) for r in rows], [-float(r["vz"]) for r in rows], spin
 
 
 def run_case(case, args):
@@ -95,8 +138,8 @@ def validate_settling(root, figures):
     histories = {}
     for law in SETTLING_LAWS:
         run_case(case, ["--drag", law])
-        t, v = read_history(case)
-        ref, v_t, _tau = settling_ode(law, t)
+        t, v, _ = read_history(case)
+        ref, v_t = settling_ode(law, t)
         print(f"[validate] settling, {law}: terminal velocity of the ODE {v_t:.6g} m/s", flush=True)
         histories[law] = (t, v, ref)
         # Terminal velocity: the last write (6 relaxation times tau = rho_p d^2/(18 mu) = 16.7 ms
@@ -109,14 +152,46 @@ def validate_settling(root, figures):
         err = max(abs(a - b) for a, b in zip(v, ref)) / v_t
         entries.append(dict(case="settling", quantity=f"velocityHistoryMaxError@{law}", unit="-",
                             measured=err, reference=0.0, tolerance=0.01))
+    if figures:
+        draw_history(histories, "settling: d 100 um, rho_p 3000, rho_f 10 kg/m3, nu 1e-5 m2/s", Path(figures) / "settling.png")
+    return judged(entries)
+
+
+def judged(entries):
     for e in entries:
         e["holds"] = abs(e["measured"] - e["reference"]) <= e["tolerance"] * (abs(e["reference"]) if e["reference"] else 1.0)
-    if figures:
-        draw_settling(histories, figures)
     return entries
 
 
-def draw_settling(histories, out_dir):
+def validate_clump_settling(root, figures):
+    """Entries of summary.json for clumpSettling, one Allrun per drag law."""
+    case = root / "clumpSettling"
+    entries, histories = [], {}
+    for law, args in CLUMP_RUNS.items():
+        run_case(case, args)
+        t, v, spin = read_history(case)
+        ref, v_t = clump_ode(law, t)
+        print(f"[validate] clumpSettling, {law}: terminal velocity of the ODE {v_t:.6g} m/s", flush=True)
+        histories[law] = (t, v, ref)
+        # At 0.2 s, about six times v_t/g' (g' = g (1 - rho_f/rho_p)/(1 + C_vm rho_f/rho_p)),
+        # at terminal. Tolerance 2 %: the water the clump drags along in two-way coupling (8 mm
+        # cells, 326 clump volumes; estimated 1 %, measured 0.5 %).
+        entries.append(dict(case="clumpSettling", quantity=f"terminalVelocity@{law}", unit="m/s",
+                            measured=v[-1], reference=ref[-1], tolerance=0.02))
+        err = max(abs(a - b) for a, b in zip(v, ref)) / v_t
+        entries.append(dict(case="clumpSettling", quantity=f"velocityHistoryMaxError@{law}", unit="-",
+                            measured=err, reference=0.0, tolerance=0.02))
+        # The orientation: the model puts no hydrodynamic torque on a body that does not spin
+        # (no orientation-dependent lift or pitching moment), so the clump keeps the broadside
+        # orientation it is released in (the one a real cylinder settles in at Re ~ 300).
+        entries.append(dict(case="clumpSettling", quantity=f"maxAngularSpeed@{law}", unit="rad/s",
+                            measured=max(spin), reference=0.0, tolerance=1e-9))
+    if figures:
+        draw_history(histories, "clumpSettling: Ar 2 clump (d 1 mm, L 2 mm, rho_p 3000) in water, axis horizontal", Path(figures) / "clumpSettling.png")
+    return judged(entries)
+
+
+def draw_history(histories, title, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -126,11 +201,10 @@ def draw_settling(histories, out_dir):
         ax.plot([x * 1e3 for x in t], ref, "-", lw=1, label=f"ODE of the drag balance, {law}")
     ax.set_xlabel("time [ms]")
     ax.set_ylabel("settling velocity [m/s]")
-    ax.set_title("settling: d 100 um, rho_p 3000, rho_f 10 kg/m3, nu 1e-5 m2/s")
+    ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    path = Path(out_dir) / "settling.png"
     fig.savefig(path, dpi=120)
     print(f"[validate] figure {path}")
 
@@ -149,9 +223,9 @@ def main(argv=None):
     figures = None if a.no_figures else Path(a.figures or root)
     entries = []
     for c in a.cases:
-        entries += {"settling": validate_settling}[c](root, figures)
+        entries += {"settling": validate_settling, "clumpSettling": validate_clump_settling}[c](root, figures)
     for e in entries:
-        print(f"{e['case']:10s} {e['quantity']:40s} measured {e['measured']:.6g} {e['unit']}, reference "
+        print(f"{e['case']:13s} {e['quantity']:46s} measured {e['measured']:.6g} {e['unit']}, reference "
               f"{e['reference']:.6g}, tolerance {e['tolerance']:.3g} -> {'holds' if e['holds'] else 'FAILS'}")
     (root / "summary.json").write_text(json.dumps(entries, indent=2) + "\n")
     print(f"[validate] {root / 'summary.json'}")

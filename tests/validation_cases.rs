@@ -1,22 +1,24 @@
-//! The settling validation case (foam-case/validation/settling, issue 17 §1) through
-//! `scripts/validate`, as a user runs it: demPimpleFoam with one 100 µm sphere settling from rest
-//! in a quiescent fluid (CFDEMcoupling's settlingTestMPI set-up), for Schiller-Naumann and
-//! Haider-Levenspiel drag, against the ODE of each law's own balance (integrated in the script,
-//! independently of erodem's Rust code).
-//!
-//! Tolerances (the script's, checked here from its summary.json): the velocity at 0.1 s (six
-//! relaxation times, at terminal within 0.25 %) within 1 % of the ODE's, and the largest
-//! difference over the 40 writes within 1 % of the terminal velocity. What is left is the fluid
-//! the particle drags along in two-way coupling (4 mm cells, 40 particle diameters: the measured
-//! 0.25 % above the ODE at 0.1 s) and the DEM step's lag (dt/2tau = 3e-4).
+//! The validation cases of foam-case/validation (issue 17 §1) through `scripts/validate`, as a
+//! user runs them, against references the script computes itself (independently of erodem's
+//! Rust code; docs/validation.md):
+//! - settling: demPimpleFoam with one 100 µm sphere settling from rest in a quiescent fluid
+//!   (CFDEMcoupling's settlingTestMPI set-up), Schiller-Naumann and Haider-Levenspiel drag,
+//!   against the ODE of each law's own balance: the velocity at 0.1 s (six relaxation times)
+//!   within 1 % of the ODE's, the largest difference over the 40 writes within 1 % of the
+//!   terminal velocity (measured 0.25 %: the fluid the particle drags along in two-way coupling,
+//!   4 mm cells, and the DEM step's lag dt/2tau = 3e-4);
+//! - clumpSettling: Table 1's Ar 2 clump settling broadside in water, Haider-Levenspiel and
+//!   Ganser (isometric and projected-area K1), against the balance with virtual mass: 2 %
+//!   (measured 0.4-0.5 %, the water it drags along in 8 mm cells), and no spin (the model puts
+//!   no torque on a body that does not spin, so it keeps its orientation).
 
 mod common;
 
 use std::process::Command;
 
 #[test]
-fn settling_sphere_follows_the_drag_balance() {
-    let test = "settling_sphere_follows_the_drag_balance";
+fn validation_cases_hold() {
+    let test = "validation_cases_hold";
     let Some(_foam) = common::openfoam(test) else { return };
     // scripts/validate runs with the Python of $ERODEM_DEPS/venv (scripts/install makes it).
     let deps = std::env::var_os("ERODEM_DEPS")
@@ -32,7 +34,7 @@ fn settling_sphere_follows_the_drag_balance() {
     common::copy_shipped("foam-case/validation", dir.path());
     let lib = common::test_profile_cdylib();
     let out = Command::new(common::repo_root().join("scripts/validate"))
-        .args(["settling", "--root"])
+        .arg("--root")
         .arg(dir.path())
         .env("ERODEM_LIB", &lib)
         .env("ERODEM_ROOT", common::repo_root())
@@ -41,12 +43,19 @@ fn settling_sphere_follows_the_drag_balance() {
         .expect("scripts/validate");
     let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     println!("{log}");
-    assert!(out.status.success(), "scripts/validate settling failed:\n{log}");
+    assert!(out.status.success(), "scripts/validate failed:\n{log}");
     let summary: Vec<serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
     let names: Vec<&str> = summary.iter().map(|e| e["quantity"].as_str().unwrap()).collect();
-    for law in ["SchillerNaumann", "HaiderLevenspiel"] {
-        for q in ["terminalVelocity", "velocityHistoryMaxError"] {
-            assert!(names.contains(&format!("{q}@{law}").as_str()), "{q}@{law} missing: {names:?}");
+    let expected = [
+        ("settling", &["SchillerNaumann", "HaiderLevenspiel"][..], &["terminalVelocity", "velocityHistoryMaxError"][..]),
+        ("clumpSettling", &["HaiderLevenspiel", "Ganser", "GanserProjectedArea"][..], &["terminalVelocity", "velocityHistoryMaxError", "maxAngularSpeed"][..]),
+    ];
+    for (case, laws, quantities) in expected {
+        for law in laws {
+            for q in quantities {
+                let name = format!("{q}@{law}");
+                assert!(summary.iter().any(|e| e["case"] == case && e["quantity"] == name.as_str()), "{case} {name} missing: {names:?}");
+            }
         }
     }
     for e in &summary {
@@ -62,5 +71,7 @@ fn settling_sphere_follows_the_drag_balance() {
     // run at 0.1 s within 1 % of it.
     let v = summary.iter().find(|e| e["quantity"] == "terminalVelocity@SchillerNaumann").unwrap()["measured"].as_f64().unwrap();
     assert!((v / 0.13734 - 1.0).abs() < 0.01, "terminal velocity {v}");
-    assert!(dir.path().join("settling.png").is_file(), "no figure");
+    for fig in ["settling.png", "clumpSettling.png"] {
+        assert!(dir.path().join(fig).is_file(), "no figure {fig}");
+    }
 }
