@@ -10,7 +10,10 @@
 //! - clumpSettling: Table 1's Ar 2 clump settling broadside in water, Haider-Levenspiel and
 //!   Ganser (isometric and projected-area K1), against the balance with virtual mass: 2 %
 //!   (measured 0.4-0.5 %, the water it drags along in 8 mm cells), and no spin (the model puts
-//!   no torque on a body that does not spin, so it keeps its orientation).
+//!   no torque on a body that does not spin, so it keeps its orientation);
+//! - elbowPressureDrop: the coarse elbow's steady water flow at 4 m/s (simpleFoam in a copy of
+//!   foam-case/elbow) against Haaland's smooth-pipe friction and Rennels & Hudson's bend loss:
+//!   5 % (measured 0.4 % below).
 
 mod common;
 
@@ -50,6 +53,7 @@ fn validation_cases_hold() {
         ("settling", &["SchillerNaumann", "HaiderLevenspiel"][..], &["terminalVelocity", "velocityHistoryMaxError"][..]),
         ("clumpSettling", &["HaiderLevenspiel", "Ganser", "GanserProjectedArea"][..], &["terminalVelocity", "velocityHistoryMaxError", "maxAngularSpeed"][..]),
     ];
+    assert!(summary.iter().any(|e| e["case"] == "elbowPressureDrop" && e["quantity"] == "pressureDrop@4"), "elbow pressure drop missing: {names:?}");
     for (case, laws, quantities) in expected {
         for law in laws {
             for q in quantities {
@@ -71,7 +75,7 @@ fn validation_cases_hold() {
     // run at 0.1 s within 1 % of it.
     let v = summary.iter().find(|e| e["quantity"] == "terminalVelocity@SchillerNaumann").unwrap()["measured"].as_f64().unwrap();
     assert!((v / 0.13734 - 1.0).abs() < 0.01, "terminal velocity {v}");
-    for fig in ["settling.png", "clumpSettling.png"] {
+    for fig in ["settling.png", "clumpSettling.png", "elbowPressureDrop.png"] {
         assert!(dir.path().join(fig).is_file(), "no figure {fig}");
     }
 }

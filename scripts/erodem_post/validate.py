@@ -17,7 +17,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 VALIDATION = ROOT / "foam-case" / "validation"
-CASES = ["settling", "clumpSettling"]
+CASES = ["settling", "clumpSettling", "elbowPressureDrop"]
 
 # ---- the particle's own balance, shared by the settling cases ----
 def balance_ode(weight, m_eff, drag, times):
@@ -113,6 +113,80 @@ def clump_ode(law, times):
     }[law]
     drag = drag_force(cd, p["rho_f"], p["mu"], dv)
     return balance_ode((p["rho_p"] - p["rho_f"]) * vol * p["g"], (p["rho_p"] + p["c_vm"] * p["rho_f"]) * vol, drag, times)
+
+
+# ---- elbowPressureDrop: the elbow's steady water flow at 4 m/s (foam-case/elbow, no particles) ----
+ELBOW = {"D": 0.034, "R_over_D": 4.0, "straight_D": 30.0, "U": 4.0, "rho": 998.2, "mu": 1.003e-3}
+
+
+def elbow_reference():
+    """Darcy-Weisbach over the 30 D of straight pipe with the smooth-pipe friction factor of
+    Haaland (1983), 1/sqrt(f) = -1.8 log10(6.9/Re), plus the loss coefficient of the 90-degree
+    bend of R/D = 4 by Rennels & Hudson (2012, Pipe Flow, eq. 15.2, the bend's own friction
+    included): the pressure drop [Pa], with f and K."""
+    e = ELBOW
+    re = e["rho"] * e["U"] * e["D"] / e["mu"]
+    f = (-1.8 * math.log10(6.9 / re)) ** -2
+    theta, rd = math.pi / 2.0, e["R_over_D"]
+    s = math.sin(theta / 2.0)
+    k = f * theta * rd + (0.10 + 2.4 * f) * s + 6.6 * f * (math.sqrt(s) + s) / rd ** (4.0 * theta / math.pi)
+    return (f * e["straight_D"] + k) * 0.5 * e["rho"] * e["U"] ** 2, f, k, re
+
+
+def shipped_copy(src, dst):
+    """The files git ships under `src` (never what an earlier run left there) copied to `dst`."""
+    import shutil
+    listed = subprocess.run(["git", "-C", str(ROOT), "ls-files", "-z", "--cached", "--others", "--exclude-standard", "--", str(src.relative_to(ROOT))],
+                            capture_output=True, check=True).stdout.split(b"\0")
+    if dst.exists():
+        shutil.rmtree(dst)
+    for name in filter(None, listed):
+        rel = Path(name.decode()).relative_to(src.relative_to(ROOT))
+        (dst / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / name.decode(), dst / rel)
+
+
+def validate_elbow_pressure_drop(root, figures):
+    """The coarse elbow's steady pressure drop (simpleFoam, realizable k-epsilon, standard wall
+    functions) against the smooth-pipe and bend-loss correlations."""
+    run = root / "elbowPressureDrop"
+    shipped_copy(ROOT / "foam-case" / "elbow", run)
+    env = dict(os.environ, ERODEM_ROOT=str(ROOT))
+    cmd = [str(run / "Allrun"), "--no-particles", "--velocity", str(ELBOW["U"])]
+    print(f"[validate] {' '.join(cmd)} (a copy of foam-case/elbow)", flush=True)
+    out = subprocess.run(cmd, check=True, env=env, capture_output=True, text=True).stdout
+    print(out, end="", flush=True)
+
+    def last(name):
+        rows = [l.split() for l in open(run / "postProcessing" / name / "0" / "surfaceFieldValue.dat") if not l.startswith("#") and l.strip()]
+        return float(rows[-1][1])
+
+    dp = (last("pressureInlet") - last("pressureOutlet")) * ELBOW["rho"]
+    ref, f, k, re = elbow_reference()
+    print(f"[validate] elbowPressureDrop: Re {re:.0f}, Haaland f {f:.5f}, Rennels-Hudson K {k:.3f}: {ref:.1f} Pa; CFD {dp:.1f} Pa", flush=True)
+    # Tolerance 5 %: the smooth-pipe correlations differ by 1-2 % (Blasius 1.6 % below Haaland),
+    # the bend-loss coefficients by 4 % (Ito 1960: 0.207 against 0.215), the uniform inlet
+    # profile adds a few % of developing-flow loss, and wall functions at y+ ~ 50 carry a few %
+    # in the wall shear (docs/elbow-case.md).
+    if figures:
+        draw_bars(dp, ref, Path(figures) / "elbowPressureDrop.png")
+    return judged([dict(case="elbowPressureDrop", quantity=f"pressureDrop@{ELBOW['U']:g}", unit="Pa",
+                        measured=dp, reference=ref, tolerance=0.05)])
+
+
+def draw_bars(dp, ref, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    ax.bar(["simpleFoam (coarse elbow)", "Haaland + Rennels-Hudson"], [dp, ref], color=["C0", "C1"])
+    ax.axhspan(0.95 * ref, 1.05 * ref, color="C1", alpha=0.15, label="reference ± 5 %")
+    ax.set_ylabel("pressure drop inlet -> outlet [Pa]")
+    ax.set_title("elbowPressureDrop: water at 4 m/s, D 34 mm, R = 4D", fontsize=9)
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    print(f"[validate] figure {path}")
 
 
 def read_history(case):
@@ -223,11 +297,20 @@ def main(argv=None):
     figures = None if a.no_figures else Path(a.figures or root)
     entries = []
     for c in a.cases:
-        entries += {"settling": validate_settling, "clumpSettling": validate_clump_settling}[c](root, figures)
+        entries += {"settling": validate_settling, "clumpSettling": validate_clump_settling,
+                    "elbowPressureDrop": validate_elbow_pressure_drop}[c](root, figures)
     for e in entries:
-        print(f"{e['case']:13s} {e['quantity']:46s} measured {e['measured']:.6g} {e['unit']}, reference "
+        print(f"{e['case']:17s} {e['quantity']:46s} measured {e['measured']:.6g} {e['unit']}, reference "
               f"{e['reference']:.6g}, tolerance {e['tolerance']:.3g} -> {'holds' if e['holds'] else 'FAILS'}")
-    (root / "summary.json").write_text(json.dumps(entries, indent=2) + "\n")
+    # The entries of cases not run this time stay as they were.
+    summary = root / "summary.json"
+    kept = []
+    if summary.is_file():
+        try:
+            kept = [e for e in json.loads(summary.read_text()) if e.get("case") not in a.cases]
+        except (ValueError, AttributeError):
+            print(f"[validate] {summary} was not a list of entries: rewritten", flush=True)
+    summary.write_text(json.dumps(kept + entries, indent=2) + "\n")
     print(f"[validate] {root / 'summary.json'}")
     held = sum(e["holds"] for e in entries)
     print(f"validate: {held} passed, {len(entries) - held} failed")
