@@ -122,8 +122,7 @@ ELBOW = {"D": 0.034, "R_over_D": 4.0, "straight_D": 30.0, "U": 4.0, "rho": 998.2
 def elbow_reference():
     """Darcy-Weisbach over the 30 D of straight pipe with the smooth-pipe friction factor of
     Haaland (1983), 1/sqrt(f) = -1.8 log10(6.9/Re), plus the loss coefficient of the 90-degree
-    bend of R/D = 4 by Rennels & Hudson (2012, Pipe Flow, eq. 15.2, the bend's own friction
-    included): the pressure drop [Pa], with f and K."""
+    bend of R/D = 4 by Rennels & Hudson (2012, Pipe Flow; the bend's own friction included): the pressure drop [Pa], with f and K."""
     e = ELBOW
     re = e["rho"] * e["U"] * e["D"] / e["mu"]
     f = (-1.8 * math.log10(6.9 / re)) ** -2
@@ -154,8 +153,10 @@ def validate_elbow_pressure_drop(root, figures):
     env = dict(os.environ, ERODEM_ROOT=str(ROOT))
     cmd = [str(run / "Allrun"), "--no-particles", "--velocity", str(ELBOW["U"])]
     print(f"[validate] {' '.join(cmd)} (a copy of foam-case/elbow)", flush=True)
-    out = subprocess.run(cmd, check=True, env=env, capture_output=True, text=True).stdout
-    print(out, end="", flush=True)
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    print(done.stdout + done.stderr, end="", flush=True)
+    if done.returncode != 0:
+        raise SystemExit(f"validate: the elbow's Allrun failed (exit {done.returncode}); its logs are in {run}")
 
     def last(name):
         rows = [l.split() for l in open(run / "postProcessing" / name / "0" / "surfaceFieldValue.dat") if not l.startswith("#") and l.strip()]
