@@ -42,6 +42,9 @@ pub enum Command {
     /// Run the particles of a case (DEM only: no fluid or a uniform one), writing postProcessing/dem/.
     Dem(dem::Args),
     /// Run a case's transient with the Rust fluid (and its particles), writing time folders.
+    ///
+    /// The Rust fluid runs as one process (threads: --threads), never decomposed: for parallel
+    /// runs through OpenFOAM's decomposition use demPimpleFoam (docs/parallel.md).
     Run(run::Args),
 }
 
