@@ -97,6 +97,8 @@ struct SphereTouch {
     point: Vec3,
     /// R* of the two spheres [m].
     r_star: f64,
+    /// Normal stiffness S_n [N/m], set where a group needs it.
+    stiffness: f64,
 }
 
 /// A wall contact of one sub-sphere, found before any force of its body (`group_damping`).
@@ -107,6 +109,8 @@ struct PendingWall {
     touch: WallTouch,
     /// The history it continues, if any.
     disp: Option<Vec3>,
+    /// Normal stiffness S_n [N/m], set where a group needs it.
+    stiffness: f64,
 }
 
 /// The contact pipeline: walls, material coefficients, neighbour lists, contact histories.
@@ -578,25 +582,27 @@ impl ContactSystem {
         if touches.is_empty() {
             return;
         }
-        // Second pass, in the same (key) order: forces with the damping of the group.
-        let group = (self.params.clump_damping == ClumpDamping::Group).then(|| {
+        // Second pass, in the same (key) order: forces with the damping of the group (a lone
+        // contact is its own group: the effective mass at its point).
+        let mode = self.params.clump_damping;
+        let group = (mode == ClumpDamping::Group && touches.len() > 1).then(|| {
             let mut g = StiffnessGroup::new(xi);
-            for t in touches.iter() {
-                g.add(&t.point, &t.normal, 2.0 * ctx.c.e_star * (t.r_star * t.overlap).sqrt());
+            for t in touches.iter_mut() {
+                t.stiffness = 2.0 * ctx.c.e_star * (t.r_star * t.overlap).sqrt();
+                g.add(&t.point, &t.normal, t.stiffness);
             }
             g
         });
+        let inverse_mass = |c: &Vec3, n: &Vec3| 1.0 / ctx.m_star + b.rotational_inverse_mass(i, c, n) + b.rotational_inverse_mass(j, c, n);
         let mut sum = PairSum { i: i as u32, j: j as u32, ..PairSum::default() };
         let mut continued = false;
-        let single = touches.len() == 1;
         for t in touches.iter() {
-            let m_star = match &group {
-                None => ctx.m_star,
-                Some(g) => {
-                    let (k, c) = if single { (1.0, t.point) } else { g.along(&t.normal) };
-                    let inv = 1.0 / ctx.m_star + b.rotational_inverse_mass(i, &c, &t.normal) + b.rotational_inverse_mass(j, &c, &t.normal);
-                    let s = if single { 1.0 } else { 2.0 * ctx.c.e_star * (t.r_star * t.overlap).sqrt() };
-                    damping_mass(inv, s, k)
+            let m_star = match (&group, mode) {
+                (_, ClumpDamping::PerSphere) => ctx.m_star,
+                (None, _) => 1.0 / inverse_mass(&t.point, &t.normal),
+                (Some(g), _) => {
+                    let (k, c) = g.along(&t.normal);
+                    damping_mass(inverse_mass(&c, &t.normal), t.stiffness, k)
                 }
             };
             self.sphere_contact(&ctx, t, m_star, cursor, &mut sum, hist, &mut continued);
@@ -727,7 +733,7 @@ impl ContactSystem {
                 }
             }
             for (t, touch) in scratch.iter().enumerate() {
-                pending.push(PendingWall { sphere: a as u32, local, touch: *touch, disp: disp_of[t] });
+                pending.push(PendingWall { sphere: a as u32, local, touch: *touch, disp: disp_of[t], stiffness: 0.0 });
             }
         }
         if pending.is_empty() {
@@ -737,13 +743,13 @@ impl ContactSystem {
         // group of wall contacts (`group_damping`). A body's wall touches can be of several
         // wall materials: each counts with its own E*.
         let coeff = |p: &PendingWall| self.coeff(b.material[i], self.wall_class[p.touch.triangle as usize]);
-        let stiffness = |p: &PendingWall| 2.0 * coeff(p).e_star * (b.sphere_radius[p.sphere as usize] * p.touch.overlap).sqrt();
         // A single sphere at its centre has its arms along the normals: no rotational term.
         let centred = s.len() == 1 && b.sphere_position[s.start] == xi;
         let group = (self.params.clump_damping == ClumpDamping::Group && pending.len() > 1).then(|| {
             let mut g = StiffnessGroup::new(xi);
-            for p in pending.iter() {
-                g.add(&p.touch.point, &p.touch.normal, stiffness(p));
+            for p in pending.iter_mut() {
+                p.stiffness = 2.0 * coeff(p).e_star * (b.sphere_radius[p.sphere as usize] * p.touch.overlap).sqrt();
+                g.add(&p.touch.point, &p.touch.normal, p.stiffness);
             }
             g
         });
@@ -759,7 +765,7 @@ impl ContactSystem {
                 (Some(g), _) => {
                     let (k, centre) = g.along(&touch.normal);
                     let rot = if centred { 0.0 } else { b.rotational_inverse_mass(i, &centre, &touch.normal) };
-                    damping_mass(1.0 / b.mass[i] + rot, stiffness(p), k)
+                    damping_mass(1.0 / b.mass[i] + rot, p.stiffness, k)
                 }
             };
             let arm = touch.point - xi;
@@ -819,7 +825,7 @@ fn sphere_touch(b: &BodyView, a: usize, bb: usize, la: u32, lb: u32, rs: f64, d2
     let overlap = rs - dist;
     // Contact point: middle of the overlap zone along the line of centres.
     let point = pb + normal * (rb - 0.5 * overlap);
-    SphereTouch { a: a as u32, bb: bb as u32, la, lb, normal, overlap, point, r_star: harmonic(ra, rb) }
+    SphereTouch { a: a as u32, bb: bb as u32, la, lb, normal, overlap, point, r_star: harmonic(ra, rb), stiffness: 0.0 }
 }
 
 /// Restarts: the state that carries over between steps (`super::state`).
