@@ -198,6 +198,8 @@ def read_history(case):
 
 
 def run_case(case, args):
+    if not (case / "Allrun").is_file():
+        raise SystemExit(f"validate: no {case / 'Allrun'}: --root must hold the cases of foam-case/validation (a copy of them)")
     env = dict(os.environ)
     # A copy of the cases (--root) still builds demPimpleFoam in this checkout.
     env.setdefault("ERODEM_ROOT", str(ROOT))
@@ -206,27 +208,37 @@ def run_case(case, args):
     subprocess.run(cmd, check=True, env=env)
 
 
-def validate_settling(root, figures):
-    """Entries of summary.json for settling, one Allrun per drag law."""
-    case = root / "settling"
-    entries = []
-    histories = {}
-    for law in SETTLING_LAWS:
-        run_case(case, ["--drag", law])
-        t, v, _ = read_history(case)
-        ref, v_t = settling_ode(law, t)
-        print(f"[validate] settling, {law}: terminal velocity of the ODE {v_t:.6g} m/s", flush=True)
-        histories[law] = (t, v, ref)
-        # Terminal velocity: the last write (6 relaxation times tau = rho_p d^2/(18 mu) = 16.7 ms
-        # after release, e^-6 = 0.25 % from terminal in Stokes flow, less with the Re correction).
-        # Tolerance 1 %: the fluid the particle drags along (two-way coupling in 4 mm cells, about
-        # 0.3 % measured) and the DEM step (dt/2tau = 3e-4).
-        entries.append(dict(case="settling", quantity=f"terminalVelocity@{law}", unit="m/s",
-                            measured=v[-1], reference=ref[-1], tolerance=0.01))
-        # History: the largest difference over the 40 writes, relative to the terminal velocity.
+def settling_runs(root, name, runs, ode, tolerance):
+    """One Allrun of case `name` per entry of `runs` (label -> Allrun arguments), each against
+    `ode(label, times) -> (velocities, terminal velocity)`: the entries terminalVelocity@label
+    (the last write against the ODE there) and velocityHistoryMaxError@label (the largest
+    difference over the writes, relative to the terminal velocity), both within `tolerance`;
+    also the histories (for the figure) and each run's largest angular speed [rad/s]."""
+    case = root / name
+    entries, histories, spins = [], {}, {}
+    for label, args in runs.items():
+        run_case(case, args)
+        t, v, spin = read_history(case)
+        ref, v_t = ode(label, t)
+        print(f"[validate] {name}, {label}: terminal velocity of the ODE {v_t:.6g} m/s", flush=True)
+        histories[label], spins[label] = (t, v, ref), max(spin)
+        entries.append(dict(case=name, quantity=f"terminalVelocity@{label}", unit="m/s",
+                            measured=v[-1], reference=ref[-1], tolerance=tolerance))
         err = max(abs(a - b) for a, b in zip(v, ref)) / v_t
-        entries.append(dict(case="settling", quantity=f"velocityHistoryMaxError@{law}", unit="-",
-                            measured=err, reference=0.0, tolerance=0.01))
+        entries.append(dict(case=name, quantity=f"velocityHistoryMaxError@{label}", unit="-",
+                            measured=err, reference=0.0, tolerance=tolerance))
+    return entries, histories, spins
+
+
+def validate_settling(root, figures):
+    """Entries of summary.json for settling, one Allrun per drag law.
+
+    Terminal velocity: the last write, 6 relaxation times tau = rho_p d^2/(18 mu) = 16.7 ms after
+    release (e^-6 = 0.25 % from terminal in Stokes flow, less with the Re correction). Tolerance
+    1 %: the fluid the particle drags along (two-way coupling in 4 mm cells, about 0.3 %
+    measured) and the DEM step (dt/2tau = 3e-4)."""
+    runs = {law: ["--drag", law] for law in SETTLING_LAWS}
+    entries, histories, _ = settling_runs(root, "settling", runs, settling_ode, 0.01)
     if figures:
         draw_history(histories, "settling: d 100 um, rho_p 3000, rho_f 10 kg/m3, nu 1e-5 m2/s", Path(figures) / "settling.png")
     return judged(entries)
@@ -239,28 +251,18 @@ def judged(entries):
 
 
 def validate_clump_settling(root, figures):
-    """Entries of summary.json for clumpSettling, one Allrun per drag law."""
-    case = root / "clumpSettling"
-    entries, histories = [], {}
-    for law, args in CLUMP_RUNS.items():
-        run_case(case, args)
-        t, v, spin = read_history(case)
-        ref, v_t = clump_ode(law, t)
-        print(f"[validate] clumpSettling, {law}: terminal velocity of the ODE {v_t:.6g} m/s", flush=True)
-        histories[law] = (t, v, ref)
-        # At 0.2 s, about six times v_t/g' (g' = g (1 - rho_f/rho_p)/(1 + C_vm rho_f/rho_p)),
-        # at terminal. Tolerance 2 %: the water the clump drags along in two-way coupling (8 mm
-        # cells, 326 clump volumes; estimated 1 %, measured 0.5 %).
-        entries.append(dict(case="clumpSettling", quantity=f"terminalVelocity@{law}", unit="m/s",
-                            measured=v[-1], reference=ref[-1], tolerance=0.02))
-        err = max(abs(a - b) for a, b in zip(v, ref)) / v_t
-        entries.append(dict(case="clumpSettling", quantity=f"velocityHistoryMaxError@{law}", unit="-",
-                            measured=err, reference=0.0, tolerance=0.02))
-        # The orientation: the model puts no hydrodynamic torque on a body that does not spin
-        # (no orientation-dependent lift or pitching moment), so the clump keeps the broadside
-        # orientation it is released in (the one a real cylinder settles in at Re ~ 300).
-        entries.append(dict(case="clumpSettling", quantity=f"maxAngularSpeed@{law}", unit="rad/s",
-                            measured=max(spin), reference=0.0, tolerance=1e-9))
+    """Entries of summary.json for clumpSettling, one Allrun per drag law.
+
+    At 0.2 s, about six times v_t/g' (g' = g (1 - rho_f/rho_p)/(1 + C_vm rho_f/rho_p)), at
+    terminal. Tolerance 2 %: the water the clump drags along in two-way coupling (8 mm cells, 326
+    clump volumes; estimated 1 %, measured 0.5 %). The orientation: the model puts no
+    hydrodynamic torque on a body that does not spin (no orientation-dependent lift or pitching
+    moment), so the clump keeps the broadside orientation it is released in (the one a real
+    cylinder settles in at Re ~ 300): its angular speed stays 0."""
+    entries, histories, spins = settling_runs(root, "clumpSettling", CLUMP_RUNS, clump_ode, 0.02)
+    for label, spin in spins.items():
+        entries.append(dict(case="clumpSettling", quantity=f"maxAngularSpeed@{label}", unit="rad/s",
+                            measured=spin, reference=0.0, tolerance=1e-9))
     if figures:
         draw_history(histories, "clumpSettling: Ar 2 clump (d 1 mm, L 2 mm, rho_p 3000) in water, axis horizontal", Path(figures) / "clumpSettling.png")
     return judged(entries)
