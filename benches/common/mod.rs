@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// The elbow case meshed at `resolution` (`coarse` or `paper`) in a temporary folder: its
-/// `system/` copied, `makeBlockMeshDict.py` and blockMesh run. `None` (with a SKIPPED line)
+/// `system/` copied with its switch files written, `makeBlockMeshDict.py` and blockMesh run. `None` (with a SKIPPED line)
 /// when OpenFOAM's blockMesh is not installed.
 pub fn elbow_mesh(resolution: &str) -> Option<tempfile::TempDir> {
     if !Path::new("/usr/bin/blockMesh").exists() {
@@ -23,6 +23,15 @@ pub fn elbow_mesh(resolution: &str) -> Option<tempfile::TempDir> {
             std::fs::copy(entry.path(), case.join("system").join(entry.file_name())).unwrap();
         }
     }
+    // The switch files (controlDict, fvSchemes, fvSolution) are not tracked: Allrun writes
+    // them with caseFunctions' write_switch, as here (the steady set-up).
+    let out = Command::new("bash")
+        .arg("-c")
+        .arg(format!(". '{}' && write_switch simple", repo.join("foam-case/elbow/caseFunctions").display()))
+        .current_dir(case)
+        .output()
+        .expect("bash");
+    assert!(out.status.success(), "write_switch simple: {}", String::from_utf8_lossy(&out.stderr));
     let ok = Command::new("python3")
         .arg(repo.join("foam-case/elbow/makeBlockMeshDict.py"))
         .arg(resolution)
