@@ -71,6 +71,12 @@ fn point_restitution(imp: &Impact, p: &Vec3) -> f64 {
     -v_out / v_in
 }
 
+/// No kinetic energy created: neither after the impact nor at any step of it (part of it is
+/// stored in the springs meanwhile).
+fn no_energy_created(imp: &Impact) -> bool {
+    imp.ke_after <= imp.ke_before && imp.ke_max <= imp.ke_before
+}
+
 fn mean(points: &[Vec3]) -> Vec3 {
     points.iter().sum::<Vec3>() / points.len() as f64
 }
@@ -98,7 +104,7 @@ fn wall_landings_rebound_like_a_sphere() {
         let (eg, ep) = (point_restitution(&g, &foot(&g)), point_restitution(&p, &foot(&p)));
         println!("{name}: group e = {eg:.4} ({} sub-sphere contacts), perSphere e = {ep:.4}; sphere {e_ref:.4}", g.max_contacts);
         assert!((eg - e_ref).abs() < 0.1 * e_ref, "{name}: group e {eg} against the sphere's {e_ref}");
-        assert!(g.ke_after <= g.ke_before && p.ke_after <= p.ke_before, "{name}: energy created");
+        assert!(no_energy_created(&g) && no_energy_created(&p), "{name}: energy created");
         // The paper's model loses the restitution with the sphere count (Kodam et al. 2010):
         // more than 30 % below the sphere's here.
         assert!(ep < 0.7 * e_ref, "{name}: perSphere e {ep}");
@@ -140,7 +146,7 @@ fn single_edge_wall_impact_follows_rigid_body_mechanics() {
         assert!((eg - e_ref).abs() < 0.1 * e_ref, "{deg}°: group e {eg} against {e_ref}");
         // The whole post-impact state from the closed form with the sphere's restitution.
         assert!(ev < 0.1 && ew < 0.1, "{deg}°: Δv {ev}, Δω {ew} off the closed form");
-        assert!(g.ke_after <= g.ke_before && p.ke_after <= p.ke_before);
+        assert!(no_energy_created(&g) && no_energy_created(&p), "{deg}°: energy created");
     }
 }
 
@@ -213,7 +219,7 @@ fn clump_clump_impacts_rebound_like_spheres() {
         let (ep, _, _) = pair_errors(&run_p, &p, e_ref);
         println!("{name}: group e = {eg:.4} (Δv off {ev:.3}, Δω off {ew:.3}, {} contacts), perSphere e = {ep:.4}; sphere {e_ref:.4}", g.max_contacts);
         assert!((eg - e_ref).abs() < 0.1 * e_ref, "{name}: group e {eg} against {e_ref}");
-        assert!(g.ke_after <= g.ke_before && p.ke_after <= p.ke_before, "{name}: energy created");
+        assert!(no_energy_created(&g) && no_energy_created(&p), "{name}: energy created");
         if name == "edge" {
             // One sphere pair: the whole post-impact state from the closed form.
             assert_eq!(g.max_contacts, 1);
