@@ -83,11 +83,19 @@ impl SourceAccumulator {
     /// Adds one body in the current sub-step; `cell_velocity` is the fluid's cell velocity
     /// field (m/s) used for u_w.
     pub fn deposit(&mut self, weights: &CellWeights, body: &BodyExchange, cell_velocity: &[Vec3]) {
+        self.deposit_for(weights, body, cell_velocity, 1.0);
+    }
+
+    /// [`Self::deposit`] of a body that stands for `count` sub-steps of the current fluid step
+    /// with one exchange (the multi-rate engine's coarse steps, `coupled::multi_rate`): its
+    /// terms are added `count` times (× 1 is [`Self::deposit`], bit for bit).
+    pub fn deposit_for(&mut self, weights: &CellWeights, body: &BodyExchange, cell_velocity: &[Vec3], count: f64) {
         let u_w: Vec3 = weights.cells.iter().map(|&(c, w)| cell_velocity[c as usize] * w).sum();
         let k = body.drag_coefficient;
         let explicit = body.velocity * k + (u_w - body.fluid_velocity) * k - body.other_force;
         for &(c, w) in &weights.cells {
             let c = c as usize;
+            let w = w * count;
             self.solid[c] += w * body.volume;
             self.k[c] += w * k;
             self.explicit[c] += explicit * w;

@@ -128,7 +128,7 @@ impl ForceUpdate {
 
 /// `coupling { subSteps N; forceUpdate ...; voidFraction ...; }`: how the coupled engine
 /// (`engine dem;`) steps the particles within one fluid step.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CouplingSpec {
     /// DEM sub-steps per fluid step N (dt_p = dt_f / N); `None`: ceil(dt_f / timeStep).
     pub sub_steps: Option<u32>,
@@ -143,7 +143,33 @@ pub struct CouplingSpec {
     /// `voidFractionSmoothing L` (m): the solid volume of alpha_f is spread by a conservative
     /// diffusion with kernel standard deviation L (`coupling::smoothing`); 0 (default): off.
     pub void_fraction_smoothing: f64,
+    /// `multiRate on` (default off): bodies that cannot touch anything within a fluid step
+    /// advance by one step of the fluid step's length (`coupled::multi_rate`, docs/coupling.md
+    /// "Multi-rate sub-stepping"); the others by the DEM step.
+    pub multi_rate: bool,
+    /// `relaxationFraction c` (-, default [`DEFAULT_RELAXATION_FRACTION`]): with `multiRate`,
+    /// a body takes the coarse step only while it is at most c tau_p, tau_p its drag
+    /// relaxation time (m + m_a)/K.
+    pub relaxation_fraction: f64,
 }
+
+impl Default for CouplingSpec {
+    fn default() -> Self {
+        Self {
+            sub_steps: None,
+            force_update: ForceUpdate::default(),
+            weight_update: ForceUpdate::default(),
+            void_fraction: VolumeScheme::default(),
+            void_fraction_smoothing: 0.0,
+            multi_rate: false,
+            relaxation_fraction: DEFAULT_RELAXATION_FRACTION,
+        }
+    }
+}
+
+/// Default of `coupling.relaxationFraction`: a coarse step of at most 0.05 tau_p, whose error
+/// in a slip velocity's relaxation is about c/4 = 1.25 % (docs/coupling.md).
+pub const DEFAULT_RELAXATION_FRACTION: f64 = 0.05;
 
 /// Everything `constant/demProperties` holds.
 #[derive(Debug, Clone, PartialEq)]
@@ -325,7 +351,7 @@ fn fluid_models(d: Option<&Dictionary>, gravity: Vec3) -> Result<ForceModels, De
 }
 
 fn coupling_spec(c: &Dictionary) -> Result<CouplingSpec, DemError> {
-    c.reject_unknown(&["subSteps", "forceUpdate", "weightUpdate", "voidFraction", "voidFractionSmoothing"])?;
+    c.reject_unknown(&["subSteps", "forceUpdate", "weightUpdate", "voidFraction", "voidFractionSmoothing", "multiRate", "relaxationFraction"])?;
     let sub_steps = match c.get("subSteps") {
         Some(e) => {
             let n = e.as_label()?;
@@ -358,7 +384,19 @@ fn coupling_spec(c: &Dictionary) -> Result<CouplingSpec, DemError> {
             l
         }
     };
-    Ok(CouplingSpec { sub_steps, force_update, weight_update, void_fraction, void_fraction_smoothing })
+    let multi_rate = c.opt_bool("multiRate")?.unwrap_or(false);
+    let relaxation_fraction = match c.get("relaxationFraction") {
+        None => DEFAULT_RELAXATION_FRACTION,
+        Some(e) if !multi_rate => return Err(e.error("is read only with `multiRate on;`".to_string()).into()),
+        Some(e) => {
+            let f = e.as_scalar()?;
+            if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+                return Err(e.error(format!("must be a fraction of the relaxation time in (0, 1] (default {DEFAULT_RELAXATION_FRACTION}), got {f}")).into());
+            }
+            f
+        }
+    };
+    Ok(CouplingSpec { sub_steps, force_update, weight_update, void_fraction, void_fraction_smoothing, multi_rate, relaxation_fraction })
 }
 
 trait ErrorHere {

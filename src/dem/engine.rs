@@ -118,7 +118,85 @@ pub struct StepReport {
     pub removed: usize,
 }
 
+/// Bodies taken out of a [`DemWorld`] ([`DemWorld::detach_bodies`]) with what the world keeps
+/// per body besides the rigid-body state: they are outside the step pipeline until
+/// [`DemWorld::attach_bodies`] puts them back.
+#[derive(Debug, Clone, Default)]
+pub struct DetachedBodies {
+    /// Their state, ids ascending (the world's templates).
+    pub bodies: BodySet,
+    /// Cell that last held each centre (`u32::MAX`: not located).
+    pub cell: Vec<u32>,
+    /// [`DemWorld::bend_state`] of each.
+    pub bend_state: Vec<u8>,
+}
+
+impl DetachedBodies {
+    /// Appends body `i` of `from`.
+    pub fn push_from(&mut self, from: &DetachedBodies, i: usize) {
+        self.bodies.push_from(&from.bodies, i);
+        self.cell.push(from.cell[i]);
+        self.bend_state.push(from.bend_state[i]);
+    }
+
+    /// An empty set with the templates of `bodies`.
+    pub fn empty_like(bodies: &BodySet) -> Self {
+        Self { bodies: bodies.empty_like(), cell: Vec::new(), bend_state: Vec::new() }
+    }
+
+    pub fn len(&self) -> usize {
+        self.bodies.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.bodies.is_empty()
+    }
+}
+
 impl DemWorld {
+    /// Takes the bodies at `indices` (ascending) out of the world, with their cells and bend
+    /// states; contact histories are remapped (the caller takes only bodies without contacts).
+    pub fn detach_bodies(&mut self, indices: &[usize]) -> DetachedBodies {
+        let mut out = DetachedBodies::empty_like(&self.bodies);
+        self.bend_state.resize(self.bodies.len(), BEND_UNSEEN);
+        for &i in indices {
+            out.bodies.push_from(&self.bodies, i);
+            out.cell.push(self.cell[i]);
+            out.bend_state.push(self.bend_state[i]);
+        }
+        self.remove_bodies(indices);
+        out
+    }
+
+    /// Puts detached bodies back (merged by id, so ids stay ascending), without wall contact
+    /// in their last step; contact histories are remapped to the new indices.
+    pub fn attach_bodies(&mut self, d: &DetachedBodies) {
+        if d.is_empty() {
+            return;
+        }
+        self.bend_state.resize(self.bodies.len(), BEND_UNSEEN);
+        let new_index = self.bodies.merge(&d.bodies);
+        let n = self.bodies.len();
+        let (mut cell, mut touch, mut bend) = (vec![u32::MAX; n], vec![false; n], vec![BEND_UNSEEN; n]);
+        for (i, &k) in new_index.iter().enumerate() {
+            cell[k as usize] = self.cell[i];
+            touch[k as usize] = self.wall_touch[i];
+            bend[k as usize] = self.bend_state[i];
+        }
+        // The detached bodies fill the slots the old ones did not take, in id order.
+        let mut taken = vec![false; n];
+        new_index.iter().for_each(|&k| taken[k as usize] = true);
+        for (slot, j) in (0..n).filter(|&s| !taken[s]).zip(0..d.len()) {
+            cell[slot] = d.cell[j];
+            bend[slot] = d.bend_state[j];
+        }
+        self.cell = cell;
+        self.wall_touch = touch;
+        self.bend_state = bend;
+        let map: Vec<Option<u32>> = new_index.into_iter().map(Some).collect();
+        self.contacts.remap_bodies(&map);
+    }
+
     /// Adds a body (its cell is located when the world has a mesh) and returns its id.
     pub fn add_body(&mut self, init: BodyInit) -> Result<u64, DemError> {
         let id = self.bodies.add(init)?;
@@ -299,6 +377,20 @@ impl DemPipeline {
         self.locate_due
     }
 
+    /// Forgets the layout after bodies were moved into or out of the world by its caller
+    /// (the multi-rate engine, `coupled::multi_rate`): the next step rebuilds the per-body
+    /// arrays, and the contact system its lists (`DemWorld::remove_bodies` and
+    /// `DemWorld::insert_bodies` remap its histories).
+    pub fn bodies_changed(&mut self) {
+        self.layout_valid = false;
+    }
+
+    /// Makes the next step start by locating every body (the outflow check), as after a list
+    /// rebuild: for bodies moved by the caller that may have left the mesh.
+    pub fn request_locate(&mut self) {
+        self.locate_due = true;
+    }
+
     /// Forgets every cached layout after the world was replaced (a restart), keeping only
     /// `locate_due` from the run that wrote it: the next step then does what that run's did.
     pub fn reset_for_restored(&mut self, locate_due: bool) {
@@ -398,6 +490,8 @@ impl DemPipeline {
         s.time = w.time;
         s.steps += 1;
         s.particles = w.bodies.len();
+        s.fine_body_steps += w.bodies.len() as u64;
+        s.fine_body_time += dt * w.bodies.len() as f64;
         s.particle_contacts_now = contacts.particle_contacts;
         s.wall_contacts_now = contacts.wall_contacts;
         s.particle_particle_collisions += contacts.new_pair_contacts as u64;

@@ -49,6 +49,14 @@ pub struct BodyRecord {
     pub exchange: BodyExchange,
 }
 
+impl BodyRecord {
+    /// A record that holds only a body's id and the cell that last held it (`u32::MAX`:
+    /// unknown), for [`FoamFluid::with_records`]: the hook searches the body's cell from it.
+    pub fn hint(id: u64, cell: u32) -> Self {
+        BodyRecord { cell, ..outside(id, 0.0, Vec3::zeros()) }
+    }
+}
+
 /// The OpenFOAM fluid of the current fluid step, sampled at the bodies.
 pub struct FoamFluid {
     mesh: Arc<Mesh>,
@@ -110,6 +118,45 @@ impl FoamFluid {
     pub fn clear_records(&mut self) {
         self.records.clear();
         self.holding = false;
+    }
+
+    /// Runs `f` with `records` as the hook's per-body records (swapped in, and back out
+    /// afterwards, with what `f` left in them), evaluating every force afresh (nothing held
+    /// with `forceUpdate fluidStep`): a second set of bodies (the multi-rate engine's bodies in
+    /// a coarse step, `coupled::multi_rate`) keeps its own records and cell hints, and the
+    /// records of the main set are untouched.
+    pub fn with_records<R>(&mut self, records: &mut Vec<BodyRecord>, f: impl FnOnce(&mut Self) -> R) -> R {
+        std::mem::swap(&mut self.records, records);
+        let holding = std::mem::replace(&mut self.holding, false);
+        let r = f(self);
+        self.holding = holding;
+        std::mem::swap(&mut self.records, records);
+        r
+    }
+
+    /// Relaxation time tau = (m + m_a) / K (s) of body `i` of `bodies` in the current fields,
+    /// K the implicit drag coefficient the drag law gives there (`FluidForces::drag_coefficient`)
+    /// and m_a the added mass: the time in which the drag brings the slip velocity to 1/e in a
+    /// uniform flow. Located from `hint` (`u32::MAX`: none). `None` outside the mesh or before
+    /// the first fields; infinite without drag.
+    pub fn relaxation_time(&self, bodies: &BodySet, i: usize, hint: u32) -> Result<Option<f64>, DemError> {
+        if !self.updated {
+            return Ok(None);
+        }
+        let x = bodies.position[i];
+        let cell = if hint == u32::MAX { self.mesh.locate(&x) } else { self.mesh.locate_from(&x, hint as usize) };
+        let Some(cell) = cell else { return Ok(None) };
+        let sample = self.fields.sample(cell, &x, self.rho, self.mu).map_err(|e| DemError::Case(format!("fluid sampling: {e}")))?;
+        let ff = body_fluid_forces(self.prepared.forces(), bodies, i, &sample)?;
+        let m = bodies.inertia[bodies.template[i] as usize].mass + ff.added_mass;
+        Ok(Some(if ff.drag_coefficient > 0.0 { m / ff.drag_coefficient } else { f64::INFINITY }))
+    }
+
+    /// Prepares the force models for `shapes` (done by `add_forces` too): before
+    /// [`Self::relaxation_time`] is asked of a body set not yet passed to `add_forces`.
+    pub fn prepare(&mut self, shapes: &[ParticleShape]) -> Result<(), DemError> {
+        self.prepared.update(&self.models, shapes)?;
+        Ok(())
     }
 
     /// The forces on body `i` of `bodies` in cell `cell`.

@@ -208,6 +208,22 @@ impl Injector {
         Quat::from_quaternion(q)
     }
 
+    /// The box (lo, hi) [m] that holds every body this injector can place: the patch's
+    /// bounding box grown by two bounding radii and the gap (a new centre sits one bounding
+    /// radius and the gap inside the patch). A body kept out of it is never overlapped by a new
+    /// one (the multi-rate engine keeps bodies whose path enters it on the fine step).
+    pub fn keep_out_box(&self) -> (Vec3, Vec3) {
+        let grow = Vec3::repeat(2.0 * self.settings.bounding_radius + self.settings.gap);
+        let (mut lo, mut hi) = (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY));
+        for t in &self.tris {
+            for p in [t.a, t.b, t.c] {
+                lo = lo.inf(&p);
+                hi = hi.sup(&p);
+            }
+        }
+        (lo - grow, hi + grow)
+    }
+
     /// Bodies to insert over a step of `dt` (s). `occupied` are the centres of existing bodies
     /// (only those near the inlet matter; passing all is correct, just slower).
     pub fn step(&mut self, dt: f64, occupied: &[Vec3]) -> Vec<NewBody> {

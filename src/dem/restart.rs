@@ -40,7 +40,7 @@ pub const STATE_FILE: &str = "dem.state";
 /// First bytes of a state file.
 pub const MAGIC: &[u8; 8] = b"ERODEMST";
 /// Version of the payload layout; bumped whenever a saved struct changes.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 const HEADER: usize = 24;
 
 /// What can go wrong reading or writing a restart file (each names the file).

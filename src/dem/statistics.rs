@@ -51,6 +51,24 @@ pub struct DemStatistics {
     pub wall_contacts_now: usize,
     /// Neighbour-list builds.
     pub rebuilds: u64,
+    /// Body-steps of the step pipeline at the DEM step (each body, each step), and the
+    /// body-seconds they advanced (s).
+    #[serde(default)]
+    pub fine_body_steps: u64,
+    #[serde(default)]
+    pub fine_body_time: f64,
+    /// Multi-rate coarse steps (`coupling.multiRate`): one per body per fluid step it spent
+    /// free of every possible contact (ended early when woken), and the body-seconds they
+    /// advanced (s). The share of body-time on the coarse step is
+    /// `coarse_body_time / (coarse_body_time + fine_body_time)`.
+    #[serde(default)]
+    pub coarse_body_steps: u64,
+    #[serde(default)]
+    pub coarse_body_time: f64,
+    /// Coarse steps ended before the fluid step's end because another body could reach the
+    /// body within the next DEM step (the body goes on at the DEM step).
+    #[serde(default)]
+    pub woken: u64,
     /// Wall-clock time split (s).
     pub seconds: TimeSplit,
 }
@@ -72,12 +90,17 @@ pub struct TimeSplit {
     pub sphere_positions: f64,
     /// Erosion recording, outflow, injection, removal.
     pub bookkeeping: f64,
+    /// Multi-rate sub-stepping (`coupling.multiRate`): which bodies go free, the wake checks,
+    /// the coarse steps but their fluid forces (counted in `fluid`), moving bodies in and out
+    /// of the step pipeline.
+    #[serde(default)]
+    pub multi_rate: f64,
 }
 
 impl TimeSplit {
     /// Sum of all stages (s).
     pub fn total(&self) -> f64 {
-        self.neighbour + self.particle_contacts + self.wall_contacts + self.integration + self.fluid + self.sphere_positions + self.bookkeeping
+        self.neighbour + self.particle_contacts + self.wall_contacts + self.integration + self.fluid + self.sphere_positions + self.bookkeeping + self.multi_rate
     }
 }
 

@@ -179,6 +179,45 @@ impl BodySet {
         retain(&mut self.torque, &drop);
     }
 
+    /// Appends body `i` of `other` (same templates) with its id and its whole state (forces
+    /// and torques included); ids must stay ascending, which the caller keeps.
+    pub fn push_from(&mut self, other: &BodySet, i: usize) {
+        self.ids.push(other.ids[i]);
+        self.template.push(other.template[i]);
+        self.position.push(other.position[i]);
+        self.orientation.push(other.orientation[i]);
+        self.velocity.push(other.velocity[i]);
+        self.omega_body.push(other.omega_body[i]);
+        self.force.push(other.force[i]);
+        self.torque.push(other.torque[i]);
+    }
+
+    /// An empty set with this set's templates and next id.
+    pub fn empty_like(&self) -> BodySet {
+        BodySet { inertia: self.inertia.clone(), next_id: self.next_id, ..Default::default() }
+    }
+
+    /// Merges `other` (same templates, ascending ids none of which this set holds) into this
+    /// set, keeping ids ascending; returns, for each of this set's bodies before the merge,
+    /// its new index. The next id is kept.
+    pub fn merge(&mut self, other: &BodySet) -> Vec<u32> {
+        let mut merged = self.empty_like();
+        let mut new_index = Vec::with_capacity(self.len());
+        let (mut a, mut b) = (0, 0);
+        while a < self.len() || b < other.len() {
+            if b == other.len() || (a < self.len() && self.ids[a] < other.ids[b]) {
+                new_index.push(merged.len() as u32);
+                merged.push_from(self, a);
+                a += 1;
+            } else {
+                merged.push_from(other, b);
+                b += 1;
+            }
+        }
+        *self = merged;
+        new_index
+    }
+
     /// Indices of bodies whose position, orientation, velocity, angular velocity, force or
     /// torque holds a NaN or infinity, in increasing order. The engine removes them and reports.
     pub fn non_finite(&self) -> Vec<usize> {
