@@ -20,6 +20,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use super::engine::{CoupledEngine, CouplingFields, EngineError, FluidState};
+use super::multi_rate::{Advanced, MultiRate};
 use crate::coupling::sampling::FluidFieldsInput;
 use crate::coupling::source::SourceAccumulator;
 use crate::coupling::smoothing::VoidFractionSmoother;
@@ -81,6 +82,11 @@ pub struct CoupledDem {
     added_mass_force_sum: Vec3,
     /// Wall-clock seconds spent in [`Self::deposit`] since the engine was built (s).
     deposit_seconds: f64,
+    /// `coupling.multiRate`: bodies free of every possible contact take one coarse step per
+    /// fluid step (`multi_rate`).
+    multi_rate: Option<MultiRate>,
+    /// The templates' fluid-force shapes.
+    shapes: Vec<crate::coupling::ParticleShape>,
 }
 
 impl CoupledDem {
@@ -107,6 +113,7 @@ impl CoupledDem {
             )));
         }
         let fluid = FoamFluid::new(run.mesh.clone(), models, config.coupling.force_update).map_err(|e| EngineError::Config(e.to_string()))?;
+        let shapes = run.world.templates.iter().map(|t| t.shape).collect();
         Ok(Self {
             case: case.to_path_buf(),
             sources: SourceAccumulator::new(n_cells),
@@ -130,12 +137,24 @@ impl CoupledDem {
             held: Vec::new(),
             added_mass_force_sum: Vec3::zeros(),
             deposit_seconds: 0.0,
+            multi_rate: config.coupling.multi_rate.then(|| MultiRate::new(config.coupling.relaxation_fraction)),
+            shapes,
         })
     }
 
     /// The DEM run (state, pipeline, configuration).
     pub fn run(&self) -> &DemRun {
         &self.run
+    }
+
+    /// The multi-rate state (`coupling.multiRate on`), `None` on the exact path.
+    pub fn multi_rate(&self) -> Option<&MultiRate> {
+        self.multi_rate.as_ref()
+    }
+
+    /// The multi-rate state, mutable (e.g. [`MultiRate::set_verify`] in tests).
+    pub fn multi_rate_mut(&mut self) -> Option<&mut MultiRate> {
+        self.multi_rate.as_mut()
     }
 
     /// The fluid hook (fields of the last step, per-body records of the last sub-step).
@@ -245,6 +264,64 @@ impl CoupledDem {
         self.sources.end_sub_step();
         self.weight_ids.clone_from(&self.run.world.bodies.ids);
         self.spare_weights = std::mem::replace(&mut self.weights, weights);
+    }
+
+    /// Spreads the exchange of bodies that ended a coarse step (`multi_rate`) over cells, each
+    /// standing for its `sub_steps` sub-steps with the exchange of its end state and the cell
+    /// weights of its end position (`last`: also its volume, for alpha_f), as [`Self::deposit`]
+    /// does for one sub-step; and counts their steps and drag in the statistics.
+    fn deposit_free(&mut self, adv: &Advanced, last: bool) {
+        let t = std::time::Instant::now();
+        let w = &self.run.world;
+        let b = &adv.bodies.bodies;
+        let mesh = &*self.run.mesh;
+        let scheme = self.coupling.void_fraction;
+        let weights: Vec<Option<CellWeights>> = (0..b.len())
+            .into_par_iter()
+            .with_min_len(16)
+            .map(|i| {
+                let cell = adv.records[i].cell;
+                if cell == u32::MAX {
+                    return None;
+                }
+                body_weights(mesh, scheme, &w.templates[b.template[i] as usize].clump, &b.position[i], &b.orientation[i], cell as usize)
+            })
+            .collect();
+        let count = adv.sub_steps as f64;
+        // Deposited in body order: independent of the thread count.
+        for (i, (wt, r)) in weights.iter().zip(&adv.records).enumerate() {
+            let Some(wt) = wt else { continue };
+            let mut ex = r.exchange;
+            let implicit = if r.added_mass > 0.0 { -r.added_mass / b.inertia[b.template[i] as usize].mass * b.force[i] } else { Vec3::zeros() };
+            ex.other_force += implicit;
+            self.sources.deposit_for(wt, &ex, &self.cell_velocity, count);
+            self.coupled_force_sum += (r.coupled_force + implicit) * count;
+            self.added_mass_force_sum += implicit * count;
+            if last {
+                for &(c, f) in &wt.cells {
+                    self.solid[c as usize] += f * ex.volume;
+                }
+            }
+        }
+        let s = &mut self.run.world.stats;
+        if adv.sums.bodies > 0 {
+            s.drag_sum += count * adv.sums.drag_magnitude;
+            s.drag_samples += adv.sub_steps as u64 * adv.sums.bodies as u64;
+        }
+        s.coarse_body_steps += b.len() as u64;
+        s.coarse_body_time += count * self.run.params.dt * b.len() as f64;
+        self.deposit_seconds += t.elapsed().as_secs_f64();
+    }
+
+    /// Puts bodies that ended a coarse step back into the step pipeline.
+    fn attach(&mut self, adv: &Advanced) {
+        let run = &mut self.run;
+        run.world.attach_bodies(&adv.bodies);
+        run.pipeline.bodies_changed();
+        if adv.records.iter().any(|r| r.cell == u32::MAX) {
+            // Left the mesh: the pipeline's outflow check finds the patch at its next step.
+            run.pipeline.request_locate();
+        }
     }
 
     /// Weights of every body at its current position before the first sub-step of a fluid
@@ -392,6 +469,12 @@ impl CoupledEngine for CoupledDem {
         }
         self.last_sub_steps = n;
         self.solid.iter_mut().for_each(|s| *s = 0.0);
+        if let Some(mr) = &mut self.multi_rate {
+            let run = &mut self.run;
+            if mr.begin(&mut run.world, &mut self.fluid, &self.shapes, fluid.dt, run.params.dt).map_err(particle)? > 0 {
+                run.pipeline.bodies_changed();
+            }
+        }
         for k in 0..n {
             let run = &mut self.run;
             run.pipeline.step(&mut run.world, &run.params, &mut self.fluid).map_err(particle)?;
@@ -399,6 +482,31 @@ impl CoupledEngine for CoupledDem {
             self.deposit(k + 1 == n);
             self.deposit_seconds += t.elapsed().as_secs_f64();
             self.drain_messages();
+            if let Some(mr) = &mut self.multi_rate {
+                mr.check(&self.run.world, k as usize);
+            }
+            if k + 1 < n {
+                if let Some(mr) = &mut self.multi_rate {
+                    let woken = mr.wake(&self.run.world, &mut self.fluid, &self.shapes, self.run.params.gravity, k as usize).map_err(particle)?;
+                    for adv in &woken {
+                        self.run.world.stats.woken += adv.bodies.len() as u64;
+                        self.deposit_free(adv, false);
+                        self.attach(adv);
+                    }
+                }
+            }
+        }
+        if let Some(mr) = &mut self.multi_rate {
+            let ended = mr.end(&mut self.fluid, &self.shapes, self.run.params.gravity, n).map_err(particle)?;
+            let seconds = mr.take_seconds();
+            if let Some(adv) = ended {
+                self.deposit_free(&adv, true);
+                self.attach(&adv);
+            }
+            let w = &mut self.run.world;
+            w.track_bend_crossings();
+            w.stats.particles = w.bodies.len();
+            w.stats.seconds.multi_rate += seconds;
         }
         let w = &mut self.run.world;
         w.time = fluid.time + fluid.dt;

@@ -17,6 +17,7 @@
 pub mod case;
 pub mod dem;
 pub mod engine;
+pub mod multi_rate;
 pub mod particle_free;
 
 pub use dem::CoupledDem;

@@ -1,0 +1,222 @@
+//! Multi-rate sub-stepping (`coupling { multiRate on; }`, `coupled::multi_rate`, issue 14 §2)
+//! in a real OpenFOAM flow (the coarse elbow after simpleFoam iterations,
+//! `tests/common/elbow_flow.rs`): the coarse path must never miss a contact, and must follow
+//! the exact path (every body at the DEM step) within the error its rule allows.
+//!
+//! Every run here turns on the engine's brute-force check (`MultiRate::set_verify`): after every
+//! DEM step each free body's bounding sphere, at its path point of that time, is tested against
+//! every body of the step pipeline and every wall triangle near it; the module doc proves that
+//! none overlaps, and each test asserts that the check found none. The tests try to break that
+//! claim with the cases of issue 14 §2: a fast head-on pair, a grazing wall approach, a spinning
+//! elongated clump passing another, bodies injected next to others.
+
+mod common;
+
+use common::elbow_flow::{engine, solved_elbow, write_dem_properties, Flow, SHAPE};
+use erodem::coupled::{CoupledDem, CoupledEngine, CouplingFields};
+use erodem::dem::BodyForces;
+use erodem::math::Vec3;
+
+/// Fluid step and sub-steps of the elbow's Allrun on the coarse mesh.
+const DT_FLUID: f64 = 5e-4;
+const SUB_STEPS: u32 = 500;
+
+fn coupling(multi_rate: bool) -> String {
+    format!("coupling {{ subSteps {SUB_STEPS}; forceUpdate subStep; voidFraction divided; multiRate {}; }}\n", if multi_rate { "on" } else { "off" })
+}
+
+/// Runs `steps` fluid steps; returns the engine.
+fn drive(dir: &std::path::Path, flow: &Flow, steps: usize, verify: bool) -> CoupledDem {
+    let mut e = engine(dir, flow.n);
+    if let Some(m) = e.multi_rate_mut() {
+        m.set_verify(verify);
+    }
+    let mut out = CouplingFields::new(flow.n);
+    for k in 0..steps {
+        e.step(&flow.state(20.0 + k as f64 * DT_FLUID, DT_FLUID), &mut out).unwrap_or_else(|err| panic!("{err}"));
+    }
+    e
+}
+
+fn particles(list: &[(Vec3, Vec3, Vec3, Vec3)]) -> String {
+    let mut s = String::from("initialParticles\n(\n");
+    for (x, v, axis, w) in list {
+        s.push_str(&format!(
+            "    {{ position ({} {} {}); velocity ({} {} {}); axis ({} {} {}); angularVelocity ({} {} {}); }}\n",
+            x.x, x.y, x.z, v.x, v.y, v.z, axis.x, axis.y, axis.z, w.x, w.y, w.z
+        ));
+    }
+    s.push_str(");\n");
+    s
+}
+
+struct Compared {
+    exact: CoupledDem,
+    fast: CoupledDem,
+}
+
+/// The same case run exactly and multi-rate (with the brute-force check).
+fn compare(dir: &std::path::Path, flow: &Flow, body: &str, steps: usize) -> Compared {
+    write_dem_properties(dir, &format!("{}{body}", coupling(false)));
+    let exact = drive(dir, flow, steps, false);
+    write_dem_properties(dir, &format!("{}{body}", coupling(true)));
+    let fast = drive(dir, flow, steps, true);
+    let m = fast.multi_rate().unwrap();
+    assert_eq!(m.violations, 0, "a free body overlapped a pipeline body or a wall");
+    Compared { exact, fast }
+}
+
+fn share(e: &CoupledDem) -> f64 {
+    let s = &e.run().world.stats;
+    s.coarse_body_time / (s.coarse_body_time + s.fine_body_time)
+}
+
+#[test]
+fn free_clumps_take_the_coarse_step_and_follow_the_exact_path() {
+    let Some(foam) = common::openfoam("free_clumps_take_the_coarse_step_and_follow_the_exact_path") else { return };
+    let (case, flow) = solved_elbow(&foam, 20);
+    let dir = case.path();
+    let mut rng = common::XorShift(11);
+    let list: Vec<_> = (0..40)
+        .map(|i| {
+            let x = Vec3::new(-0.45 + 0.008 * i as f64, 0.008 * rng.signed(), 0.008 * rng.signed());
+            (x, Vec3::new(3.5, 0.1 * rng.signed(), 0.1 * rng.signed()), Vec3::new(rng.signed(), rng.signed(), 1.0), Vec3::new(0.0, 30.0, 0.0))
+        })
+        .collect();
+    let c = compare(dir, &flow, &format!("{SHAPE}{}", particles(&list)), 20);
+    let (a, b) = (&c.exact.run().world, &c.fast.run().world);
+    assert_eq!(a.bodies.ids, b.bodies.ids);
+    let mut dx: f64 = 0.0;
+    let mut dv: f64 = 0.0;
+    for i in 0..a.bodies.len() {
+        dx = dx.max((a.bodies.position[i] - b.bodies.position[i]).norm());
+        dv = dv.max((a.bodies.velocity[i] - b.bodies.velocity[i]).norm());
+    }
+    // The slip each clump starts with (the fields are the same at every step).
+    let slip = list.iter().map(|(x, v, _, _)| (c.fast.fluid().velocity_at(x).expect("in the mesh") - v).norm()).fold(0.0, f64::max);
+    eprintln!("free clumps: coarse share {:.3}, woken {}, largest initial slip {slip:.3} m/s, max |dx| {dx:.3e} m, max |dv| {dv:.3e} m/s", share(&c.fast), b.stats.woken);
+    // Every clump is far from the walls and from the others: all of them free at every step.
+    assert!(share(&c.fast) > 0.999, "coarse share {}", share(&c.fast));
+    // Verlet's error in a relaxing slip is about (H/tau)/4 <= c/4 of the slip (module doc of
+    // coupled::multi_rate; c = 0.05): allowed twice that, of the largest initial slip.
+    let allowed = 2.0 * 0.05 / 4.0 * slip;
+    assert!(dv <= allowed, "max |dv| {dv} m/s > {allowed} m/s");
+    // Positions: that velocity error over the 10 ms run.
+    assert!(dx <= allowed * 0.01, "max |dx| {dx} m");
+}
+
+/// Largest velocity difference (m/s) of the same bodies in two runs.
+fn max_dv(a: &CoupledDem, b: &CoupledDem) -> f64 {
+    let (a, b) = (&a.run().world.bodies, &b.run().world.bodies);
+    assert_eq!(a.ids, b.ids);
+    (0..a.len()).map(|i| (a.velocity[i] - b.velocity[i]).norm()).fold(0.0, f64::max)
+}
+
+/// Fast head-on pair: clump A flies against the flow at -6 m/s (slip about 10 m/s, so its
+/// relaxation time is too short for the coarse step and it stays on the DEM step), clump B
+/// moves with the flow at 4 m/s and is free. Their bounding spheres meet inside a fluid step:
+/// the wake check must hand B back to the DEM step before, so that the contact is resolved as
+/// on the exact path. Both bodies lie along the x axis, end-on, so the collision's outcome
+/// does not hinge on where the sub-spheres meet: the velocities after it agree with the exact
+/// path within 2 % of the 10 m/s approach speed (what is left is B's coarse-step error before
+/// the wake, a few mm/s, and the contact time's shift by it).
+#[test]
+fn fast_head_on_pair_is_resolved_at_the_dem_step() {
+    let Some(foam) = common::openfoam("fast_head_on_pair_is_resolved_at_the_dem_step") else { return };
+    let (case, flow) = solved_elbow(&foam, 20);
+    let dir = case.path();
+    let x = Vec3::new(1.0, 0.0, 0.0);
+    let list = [(Vec3::new(-0.290, 0.0, 0.0), Vec3::new(-6.0, 0.0, 0.0), x, Vec3::zeros()), (Vec3::new(-0.300, 0.0, 0.0), Vec3::new(4.0, 0.0, 0.0), x, Vec3::zeros())];
+    let c = compare(dir, &flow, &format!("{SHAPE}{}", particles(&list)), 8);
+    let (a, b) = (&c.exact.run().world.stats, &c.fast.run().world.stats);
+    assert_eq!(a.particle_particle_collisions, 1, "the exact path's collision");
+    assert_eq!(b.particle_particle_collisions, a.particle_particle_collisions);
+    assert!(b.woken >= 1, "B must have been woken by A: {b:?}");
+    let dv = max_dv(&c.exact, &c.fast);
+    eprintln!("head-on: woken {}, coarse share {:.3}, max |dv| after the collision {dv:.3e} m/s", b.woken, share(&c.fast));
+    assert!(dv <= 0.02 * 10.0, "max |dv| {dv} m/s");
+}
+
+/// Grazing wall approach: a clump 2.5 mm above the bottom of the inlet leg's wall (bounding
+/// sphere 1.4 mm from it) moving along the pipe at 4 m/s and towards the wall at 0.5 m/s, and
+/// one 0.9 mm from the wall moving at 0.2 m/s towards it, which the coarse path must keep clear of
+/// the wall until the step at which it could touch. Both make one wall collision on the exact
+/// path; the multi-rate path must make the same ones, with velocities after them within
+/// 0.05 m/s (1 % of the 4 m/s speed: the coarse-step error before the contact shifts its start
+/// by a fraction of a DEM step).
+#[test]
+fn grazing_wall_approach_is_not_missed() {
+    let Some(foam) = common::openfoam("grazing_wall_approach_is_not_missed") else { return };
+    let (case, flow) = solved_elbow(&foam, 20);
+    let dir = case.path();
+    let x = Vec3::new(1.0, 0.0, 0.0);
+    let list = [
+        (Vec3::new(-0.35, 0.0, -0.0134), Vec3::new(4.0, 0.0, -0.5), x, Vec3::zeros()),
+        (Vec3::new(-0.40, 0.0, -0.0150), Vec3::new(4.0, 0.0, -0.2), x, Vec3::zeros()),
+    ];
+    let c = compare(dir, &flow, &format!("{SHAPE}{}", particles(&list)), 20);
+    let (a, b) = (&c.exact.run().world.stats, &c.fast.run().world.stats);
+    assert!(a.particle_wall_collisions >= 2, "the exact path's wall collisions: {a:?}");
+    assert_eq!(b.particle_wall_collisions, a.particle_wall_collisions);
+    let dv = max_dv(&c.exact, &c.fast);
+    eprintln!("grazing: wall collisions {}, coarse share {:.3}, max |dv| {dv:.3e} m/s", b.particle_wall_collisions, share(&c.fast));
+    assert!(dv <= 0.05, "max |dv| {dv} m/s");
+}
+
+/// Spinning elongated clumps: an Ar 2 clump tumbling at 3000 rad/s about the z axis (so its
+/// reach across the y offset changes with its angle) is overtaken by another at 7 m/s
+/// with 1.2 mm between their paths, less than the bounding radii's sum (2.24 mm) and a little
+/// more than the capsules' (1 mm), so whether they touch depends on the orientations at the crossing. A
+/// third clump tumbles towards the pair from the side. The brute-force check and equal
+/// collision counts with the exact path show that the bounding sphere covers the spin.
+#[test]
+fn spinning_elongated_clumps_are_covered_by_their_bounding_spheres() {
+    let Some(foam) = common::openfoam("spinning_elongated_clumps_are_covered_by_their_bounding_spheres") else { return };
+    let (case, flow) = solved_elbow(&foam, 20);
+    let dir = case.path();
+    let list = [
+        (Vec3::new(-0.290, 0.0, 0.0), Vec3::new(4.3, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.2), Vec3::new(0.0, 0.0, 3000.0)),
+        (Vec3::new(-0.296, 0.0012, 0.0), Vec3::new(7.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.0, 0.0, 0.0)),
+        (Vec3::new(-0.286, -0.006, 0.0), Vec3::new(4.5, 1.0, 0.0), Vec3::new(0.0, 1.0, 0.3), Vec3::new(2000.0, 0.0, 0.0)),
+    ];
+    let c = compare(dir, &flow, &format!("{SHAPE}{}", particles(&list)), 30);
+    let (a, b) = (&c.exact.run().world.stats, &c.fast.run().world.stats);
+    eprintln!("spinning: collisions exact {} multi-rate {}, woken {}, coarse share {:.3}", a.particle_particle_collisions, b.particle_particle_collisions, b.woken, share(&c.fast));
+    assert!(a.particle_particle_collisions >= 1, "the exact path's collisions: {a:?}");
+    assert_eq!(b.particle_particle_collisions, a.particle_particle_collisions);
+}
+
+/// Bodies injected next to others: injection at the paper's feed (0.2 kg/s of Ar 2 clumps at
+/// the fluid velocity) into an inlet where slow clumps sit on rings 2, 6 and 10 mm downstream of
+/// the patch, inside the injector's keep-out box (4.2 mm from the patch) and outside it. No free path enters the box,
+/// so the injector sees the same bodies as on the exact path: the same count is injected and
+/// deferred, and the collision counts agree.
+#[test]
+fn bodies_injected_next_to_others_find_them() {
+    let Some(foam) = common::openfoam("bodies_injected_next_to_others_find_them") else { return };
+    let (case, flow) = solved_elbow(&foam, 20);
+    let dir = case.path();
+    let mut rng = common::XorShift(5);
+    // Three rings of 8 (radius 8 mm, 6.1 mm apart) at 2, 6 and 10 mm from the patch, plus
+    // one on the axis of each ring.
+    let list: Vec<_> = (0..27)
+        .map(|i| {
+            let (ring, k) = (i / 9, i % 9);
+            let a = std::f64::consts::TAU * k as f64 / 8.0;
+            let r = if k == 8 { 0.0 } else { 0.008 };
+            let x = Vec3::new(-0.51 + 0.002 + 0.004 * ring as f64, r * a.cos(), r * a.sin());
+            (x, Vec3::new(0.5, 0.0, 0.0), Vec3::new(rng.signed(), rng.signed(), 1.0), Vec3::zeros())
+        })
+        .collect();
+    let body = format!("{SHAPE}injection {{ patch inlet; massFlowRate 0.2; velocity fluid; seed 3; }}\n{}", particles(&list));
+    let c = compare(dir, &flow, &body, 12);
+    let (a, b) = (&c.exact.run().world.stats, &c.fast.run().world.stats);
+    eprintln!(
+        "injection: injected {} / {}, deferred {} / {}, pp collisions {} / {}, woken {}, coarse share {:.3}",
+        a.injected, b.injected, a.injection_deferred, b.injection_deferred, a.particle_particle_collisions, b.particle_particle_collisions, b.woken, share(&c.fast)
+    );
+    assert!(a.injected > 100, "{a:?}");
+    assert_eq!(b.injected, a.injected);
+    assert_eq!(b.injection_deferred, a.injection_deferred);
+    assert_eq!(b.particle_particle_collisions, a.particle_particle_collisions);
+}
