@@ -220,3 +220,97 @@ fn bodies_injected_next_to_others_find_them() {
     assert_eq!(b.injection_deferred, a.injection_deferred);
     assert_eq!(b.particle_particle_collisions, a.particle_particle_collisions);
 }
+
+/// Restart and thread count with multi-rate (issue 14 §6): on one thread, an engine driven 2M
+/// fluid steps equals one driven M, written, and a new engine restarted from that write and
+/// driven M more, bit for bit (positions, velocities, angular velocities, erosion totals, the
+/// returned fields, the step-size counters); and the whole run on two threads equals it bit for
+/// bit. Free clumps, clumps flying at the wall, clumps sliding on the bottom and injection.
+#[test]
+fn restart_and_thread_count_are_bit_exact() {
+    let Some(foam) = common::openfoam("restart_and_thread_count_are_bit_exact") else { return };
+    let (case, flow) = solved_elbow(&foam, 20);
+    let dir = case.path();
+    let mut rng = common::XorShift(77);
+    let mut list = Vec::new();
+    for i in 0..24 {
+        let x = -0.02 - 0.004 * i as f64;
+        let a = std::f64::consts::TAU * rng.unit();
+        let (r, vr) = if i % 2 == 0 { (0.0145, 3.0) } else { (0.008 * rng.unit(), 0.0) };
+        list.push((Vec3::new(x - 0.2, r * a.cos(), r * a.sin()), Vec3::new(4.0, vr * a.cos(), vr * a.sin()), Vec3::new(rng.signed(), rng.signed(), 1.0), Vec3::new(0.0, 50.0, 0.0)));
+    }
+    for i in 0..4 {
+        list.push((Vec3::new(-0.33 - 0.01 * i as f64, 0.0, -0.0163), Vec3::new(1.0, 0.0, -0.5), Vec3::new(1.0, 0.0, 0.0), Vec3::zeros()));
+    }
+    write_dem_properties(
+        dir,
+        &format!("coupling {{ subSteps 50; forceUpdate subStep; weightUpdate fluidStep; voidFraction divided; multiRate on; }}\n{SHAPE}injection {{ patch inlet; massFlowRate 0.05; velocity fluid; seed 5; }}\n{}", particles(&list)),
+    );
+    let (m, dt, t0) = (8usize, DT_FLUID, 20.0);
+    let drive = |e: &mut CoupledDem, from: usize, to: usize| {
+        let mut out = CouplingFields::new(flow.n);
+        for k in from..to {
+            e.step(&flow.state(t0 + k as f64 * dt, dt), &mut out).unwrap_or_else(|err| panic!("{err}"));
+        }
+        out
+    };
+    let pool = |n: usize| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+    let (whole, out_whole) = pool(1).install(|| {
+        let mut e = engine(dir, flow.n);
+        let out = drive(&mut e, 0, 2 * m);
+        (Snapshot::of(&e), out)
+    });
+    let (second, out_second) = pool(1).install(|| {
+        let mut first = engine(dir, flow.n);
+        drive(&mut first, 0, m);
+        first.write("20.004").unwrap();
+        drop(first);
+        let mut e = engine(dir, flow.n);
+        e.restart("20.004").unwrap_or_else(|e| panic!("{e}"));
+        let out = drive(&mut e, m, 2 * m);
+        (Snapshot::of(&e), out)
+    });
+    assert!(whole == second, "restart: the states differ");
+    assert_eq!(out_whole, out_second, "alpha, Ksl, Sexp of the last step after the restart");
+    let (two, out_two) = pool(2).install(|| {
+        let mut e = engine(dir, flow.n);
+        let out = drive(&mut e, 0, 2 * m);
+        (Snapshot::of(&e), out)
+    });
+    assert!(whole == two, "2 threads: the states differ");
+    assert_eq!(out_whole, out_two, "alpha, Ksl, Sexp on 2 threads");
+    let s = &whole.stats;
+    eprintln!(
+        "restart/threads: {} bodies ({} injected), coarse share {:.3}, woken {}, wall collisions {}: bit-identical",
+        whole.ids.len(),
+        s.injected,
+        s.coarse_body_time / (s.coarse_body_time + s.fine_body_time),
+        s.woken,
+        s.particle_wall_collisions
+    );
+    assert!(s.coarse_body_steps > 0 && s.woken + s.particle_wall_collisions > 0, "the run must exercise free bodies and contacts: {s:?}");
+}
+
+/// The state of an engine compared bit for bit: bodies, erosion totals, counters.
+#[derive(PartialEq)]
+struct Snapshot {
+    ids: Vec<u64>,
+    bits: Vec<u64>,
+    erosion: erodem::erosion::WallErosion,
+    counters: [u64; 6],
+    stats: erodem::dem::DemStatistics,
+}
+
+impl Snapshot {
+    fn of(e: &CoupledDem) -> Self {
+        let w = &e.run().world;
+        let b = &w.bodies;
+        let bits = b.position.iter().chain(&b.velocity).chain(&b.omega_body).flat_map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()]).collect();
+        let s = &w.stats;
+        let counters = [s.fine_body_steps, s.coarse_body_steps, s.woken, s.injected, s.particle_wall_collisions, s.particle_particle_collisions];
+        let mut stats = s.clone();
+        // Wall-clock seconds differ from run to run.
+        stats.seconds = Default::default();
+        Self { ids: b.ids.clone(), bits, erosion: w.erosion.clone(), counters, stats }
+    }
+}

@@ -497,6 +497,7 @@ impl CoupledEngine for CoupledDem {
             }
         }
         if let Some(mr) = &mut self.multi_rate {
+            let free = mr.free_bodies();
             let ended = mr.end(&mut self.fluid, &self.shapes, self.run.params.gravity, n).map_err(particle)?;
             let seconds = mr.take_seconds();
             if let Some(adv) = ended {
@@ -507,6 +508,18 @@ impl CoupledEngine for CoupledDem {
             w.track_bend_crossings();
             w.stats.particles = w.bodies.len();
             w.stats.seconds.multi_rate += seconds;
+            // The progress line of the step sizes (issue 14 §6).
+            let s = &w.stats;
+            let total = s.coarse_body_time + s.fine_body_time;
+            eprintln!(
+                "erodem: multi-rate t = {:.6e} s: {free} of {} particles took the coarse step of {:.3e} s ({:.1} %); run: {:.1} % of particle time on the coarse step, {} woken early",
+                fluid.time + fluid.dt,
+                w.bodies.len(),
+                fluid.dt,
+                if w.bodies.is_empty() { 0.0 } else { 100.0 * free as f64 / w.bodies.len() as f64 },
+                if total > 0.0 { 100.0 * s.coarse_body_time / total } else { 0.0 },
+                s.woken
+            );
         }
         let w = &mut self.run.world;
         w.time = fluid.time + fluid.dt;
