@@ -27,9 +27,15 @@ pub struct PairList {
     pub pairs: Vec<(u32, u32)>,
 }
 
-/// Largest number of cells of the pair grid per body (and at least 2^20): a dilute cloud in a
-/// long domain gets coarser cells rather than a huge, mostly empty grid.
+/// Largest number of cells of the pair grid per body (and at least [`MIN_CELLS`]): a dilute
+/// cloud in a long domain gets coarser cells rather than a huge, mostly empty grid.
 const CELLS_PER_BODY: usize = 8;
+
+/// Cells the pair grid may always have. A few dozen bodies spread along a whole elbow (the
+/// bodies left on the DEM step under multi-rate sub-stepping) would otherwise get a grid of
+/// 2^20 cells whose clearing cost about a millisecond per rebuild; the pair list is the same
+/// whatever the cells (sorted).
+const MIN_CELLS: usize = 1 << 12;
 
 /// Builds the candidate body pairs with `|x_i - x_j| < rb_i + rb_j + skin` on a dense cell grid
 /// over the bodies' bounding box, cell size at least `2 max(rb) + skin` (counting sort into
@@ -56,7 +62,7 @@ pub fn build_pair_list(position: &[Vec3], bounding_radius: &[f64], skin: f64) ->
     }
     let ext = hi - lo;
     let mut h = 2.0 * rmax + skin;
-    let max_cells = (CELLS_PER_BODY * n).max(1 << 20) as f64;
+    let max_cells = (CELLS_PER_BODY * n).max(MIN_CELLS) as f64;
     let cells_at = |h: f64| (0..3).map(|k| (ext[k] / h).floor() + 1.0).product::<f64>();
     if cells_at(h) > max_cells {
         // Volume-based first guess, then grow until it fits.

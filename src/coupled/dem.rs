@@ -471,7 +471,7 @@ impl CoupledEngine for CoupledDem {
         self.solid.iter_mut().for_each(|s| *s = 0.0);
         if let Some(mr) = &mut self.multi_rate {
             let run = &mut self.run;
-            if mr.begin(&mut run.world, &mut self.fluid, &self.shapes, fluid.dt, run.params.dt).map_err(particle)? > 0 {
+            if mr.begin(&mut run.world, &mut self.fluid, &self.shapes, run.mesh.cell_centres(), fluid.dt, run.params.dt).map_err(particle)? > 0 {
                 run.pipeline.bodies_changed();
             }
         }

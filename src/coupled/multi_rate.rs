@@ -231,13 +231,44 @@ impl BoxGrid {
 /// The static walls, for rule 2: which paths stay clear of every triangle.
 #[derive(Debug, Clone)]
 struct Walls {
+    /// Triangles near each point, for balls of radius up to its reach.
     grid: WallGrid,
+    /// Per mesh cell, a lower bound of the distance from its centre to every wall triangle (m):
+    /// the exact distance where it is below [`Walls::CAP`], else the cap. A ball (x, r) is clear
+    /// when `distance[c] - |x - x_c| > r` for any cell c (the triangle inequality), so most
+    /// balls away from the walls are decided by one subtraction.
+    distance: Vec<f64>,
+    centres: Vec<Vec3>,
 }
 
 impl Walls {
-    /// Whether no triangle of `mesh` comes within `r` of `c` (`None`: the grid cannot say,
-    /// r is beyond its reach).
-    fn ball_clear(&self, mesh: &WallMesh, c: &Vec3, r: f64) -> Option<bool> {
+    /// Cap of the per-cell distances (m): larger than any ball of a path over one fluid step
+    /// plus a cell's size in the pipes of interest; a ball that does not fit under it is
+    /// decided by the grid.
+    const CAP: f64 = 8e-3;
+
+    fn new(mesh: &WallMesh, reach: f64, cell_centres: &[Vec3]) -> Self {
+        let grid = WallGrid::new(mesh, reach);
+        let coarse = WallGrid::new(mesh, Self::CAP);
+        let distance = cell_centres
+            .par_iter()
+            .with_min_len(256)
+            .map(|c| {
+                coarse.near(c).iter().map(|&t| (closest_point_on_triangle(c, &mesh.triangles[t as usize].vertices).0 - c).norm()).fold(Self::CAP, f64::min)
+            })
+            .collect();
+        Self { grid, distance, centres: cell_centres.to_vec() }
+    }
+
+    /// Whether no triangle of `mesh` comes within `r` of `c` (`None`: it cannot say, r is
+    /// beyond the grid's reach and the cell bound), with `cell` (`u32::MAX`: none) a cell near
+    /// `c` for the distance bound.
+    fn ball_clear(&self, mesh: &WallMesh, c: &Vec3, r: f64, cell: u32) -> Option<bool> {
+        if let Some(&d) = self.distance.get(cell as usize) {
+            if d - (c - self.centres[cell as usize]).norm() > r + MARGIN {
+                return Some(true);
+            }
+        }
         if r > self.grid.reach {
             return None;
         }
@@ -336,7 +367,7 @@ impl MultiRate {
             let p = &self.window.paths[i];
             let x = p.at(h);
             let hits_body = (0..world.bodies.len()).any(|j| (world.bodies.position[j] - x).norm() <= rb_of(world, j) + p.rb);
-            let hits_wall = walls.ball_clear(mesh, &x, p.rb) != Some(true);
+            let hits_wall = walls.ball_clear(mesh, &x, p.rb, u32::MAX) != Some(true);
             if hits_body || hits_wall {
                 self.violations += 1;
             }
@@ -354,7 +385,7 @@ impl MultiRate {
     }
 
     /// Rule 2 for body i's path: the cover balls against the walls and the keep-out box.
-    fn path_clear(&self, mesh: &WallMesh, keep_out: Option<(Vec3, Vec3)>, p: &Path, h: f64, cover: &mut Vec<(Vec3, f64)>) -> bool {
+    fn path_clear(&self, mesh: &WallMesh, keep_out: Option<(Vec3, Vec3)>, p: &Path, h: f64, cell: u32, cover: &mut Vec<(Vec3, f64)>) -> bool {
         let Some(walls) = &self.walls else { return false };
         // One ball over the whole path first (most bodies are far from every wall); near a
         // wall, pieces of at most PIECE.
@@ -364,7 +395,7 @@ impl MultiRate {
             p.cover(h, pieces, cover);
             let clear = cover.iter().all(|(c, r)| {
                 let boxed = keep_out.is_some_and(|(lo, hi)| point_box_distance2(c, &lo, &hi) <= r * r);
-                !boxed && walls.ball_clear(mesh, c, *r) == Some(true)
+                !boxed && walls.ball_clear(mesh, c, *r, cell) == Some(true)
             });
             if clear {
                 return true;
@@ -379,7 +410,7 @@ impl MultiRate {
     /// Starts a fluid step of length `h` with DEM step `dt`: decides which bodies go free
     /// (rules 1-5 of the module doc) and takes them out of `world`. `shapes` are the
     /// templates' fluid shapes.
-    pub fn begin(&mut self, world: &mut DemWorld, fluid: &mut FoamFluid, shapes: &[ParticleShape], h: f64, dt: f64) -> Result<usize, DemError> {
+    pub fn begin(&mut self, world: &mut DemWorld, fluid: &mut FoamFluid, shapes: &[ParticleShape], mesh_centres: &[Vec3], h: f64, dt: f64) -> Result<usize, DemError> {
         let t0 = std::time::Instant::now();
         self.window = Window { h, dt, ..Window::default() };
         let n = world.bodies.len();
@@ -389,9 +420,9 @@ impl MultiRate {
         }
         if self.walls.is_none() {
             let rb_max = world.templates.iter().map(|t| t.clump.bounding_radius).fold(0.0, f64::max);
-            // Reach for one ball over a path of up to 2 mm plus the bounding sphere.
-            let reach = 2.0 * rb_max + 2e-3;
-            self.walls = Some(Walls { grid: WallGrid::new(world.contacts.wall_mesh(), reach) });
+            // Reach of the grid: the balls of the pieces near a wall.
+            let reach = rb_max * (1.0 + 1e-9) + 0.5 * PIECE + 1e-4;
+            self.walls = Some(Walls::new(world.contacts.wall_mesh(), reach, mesh_centres));
         }
         fluid.prepare(shapes)?;
         let keep_out = world.injection.as_ref().map(|i| i.injector.keep_out_box());
@@ -407,7 +438,7 @@ impl MultiRate {
             .into_par_iter()
             .with_min_len(64)
             .map_init(Vec::new, |cover, i| {
-                if touch[i] || !this.path_clear(mesh, keep_out, &paths[i], h, cover) {
+                if touch[i] || !this.path_clear(mesh, keep_out, &paths[i], h, cell[i], cover) {
                     return Ok(false);
                 }
                 Ok(match fluid.relaxation_time(b, i, cell[i])? {
