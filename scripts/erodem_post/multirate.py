@@ -1,0 +1,91 @@
+"""Multi-rate against the exact path, by statistics (issue 14 §3): `scripts/compare-multi-rate`.
+
+Particle runs are chaotic, so a changed path is compared with the seed-to-seed spread of the
+reference path: each quantity of the candidate runs must lie within [min, max] of the reference
+runs (runs of the exact path that differ only in the injection seed). Reads each run's latest
+erosion output through `records.record` (the study's facts of a run).
+"""
+import argparse
+import json
+import os
+import sys
+
+from .common import main_guard
+from .records import record
+
+QUANTITIES = [
+    ("particles_through_elbow", "particles through the elbow", "{:.0f}"),
+    ("particle_particle_collisions", "particle-particle collisions", "{:.0f}"),
+    ("particle_wall_collisions", "particle-wall collisions", "{:.0f}"),
+    ("mean_drag_force_N", "mean drag (N)", "{:.4e}"),
+    ("Et_over_En", "E_t,max / E_n,max", "{:.3f}"),
+    ("bend_max_erosion_rate", "bend maximum erosion rate (kg m-2 s-1)", "{:.4e}"),
+    ("theta_at_max_deg", "bend angle of the maximum (deg)", "{:.1f}"),
+    ("lambda", "lambda", "{:.4f}"),
+]
+
+
+def seconds(run):
+    """Wall seconds of the run (`wall_seconds` that scripts/compare-multi-rate writes), or None."""
+    p = os.path.join(run, "wall_seconds")
+    try:
+        with open(p) as f:
+            return float(f.read().strip())
+    except (OSError, ValueError):
+        return None
+
+
+def compare(reference, candidate):
+    """Rows (label, reference values, candidate values, inside) for each quantity."""
+    refs = [record(r) for r in reference]
+    cands = [record(r) for r in candidate]
+    rows = []
+    for key, label, spec in QUANTITIES:
+        rv = [r[key] for r in refs if r[key] is not None]
+        cv = [c[key] for c in cands if c[key] is not None]
+        inside = None
+        if rv and cv:
+            lo, hi = min(rv), max(rv)
+            inside = all(lo <= v <= hi for v in cv)
+        fmt = lambda vs: ", ".join(spec.format(v) for v in vs) if vs else "-"  # noqa: E731
+        rows.append({"quantity": label, "key": key, "reference": rv, "candidate": cv, "inside": inside,
+                     "reference_text": fmt(rv), "candidate_text": fmt(cv)})
+    return rows, refs, cands
+
+
+def report(reference, candidate):
+    rows, refs, cands = compare(reference, candidate)
+    lines = ["| quantity | exact path (seeds) | spread | multi-rate | inside the spread |", "|---|---|---|---|---|"]
+    for r in rows:
+        spread = "-" if not r["reference"] else f"{min(r['reference']):.4g} .. {max(r['reference']):.4g}"
+        ins = {True: "yes", False: "no", None: "-"}[r["inside"]]
+        lines.append(f"| {r['quantity']} | {r['reference_text']} | {spread} | {r['candidate_text']} | {ins} |")
+    t_ref = [seconds(r) for r in reference]
+    t_cand = [seconds(r) for r in candidate]
+    lines.append("")
+    lines.append("runs: " + "; ".join(f"{os.path.basename(os.path.normpath(r))} {rec['simulated_time_s']:.3g} s simulated"
+                                      + (f", {t:.0f} s wall" if t is not None else "")
+                                      for r, rec, t in zip(reference + candidate, refs + cands, t_ref + t_cand)))
+    return "\n".join(lines), rows
+
+
+def main():
+    p = argparse.ArgumentParser(prog="erodem_post.multirate", description=__doc__.splitlines()[0])
+    p.add_argument("--reference", nargs="+", required=True, help="runs of the exact path (different seeds)")
+    p.add_argument("--candidate", nargs="+", required=True, help="runs of the multi-rate path")
+    p.add_argument("--json", help="also write the rows as JSON here")
+    a = p.parse_args()
+
+    def run():
+        text, rows = report(a.reference, a.candidate)
+        print(text)
+        if a.json:
+            with open(a.json, "w") as f:
+                json.dump(rows, f, indent=1)
+        return 0 if all(r["inside"] is not False for r in rows) else 1
+
+    return main_guard("erodem_post.multirate", run)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
