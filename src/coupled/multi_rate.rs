@@ -611,3 +611,60 @@ impl MultiRate {
         Ok(Advanced { bodies: set, records, sub_steps, sums })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn vec3() -> impl Strategy<Value = Vec3> {
+        (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0).prop_map(|(x, y, z)| Vec3::new(x, y, z))
+    }
+
+    fn path() -> impl Strategy<Value = Path> {
+        // Positions within 5 mm, speeds up to 10 m/s, accelerations up to 2000 m/s², bounding
+        // radii 0.1-1.2 mm: the elbow's clumps and more.
+        (vec3(), vec3(), vec3(), 1e-4f64..1.2e-3).prop_map(|(x, v, a, rb)| Path { x0: x * 5e-3, v0: v * 10.0, a0: a * 2000.0, rb })
+    }
+
+    proptest! {
+        /// Rule 4 is a guarantee: when `paths_apart` says so, the bounding spheres are apart at
+        /// every time of [0, H] (checked at 2001 times).
+        #[test]
+        fn paths_apart_holds_along_the_whole_step(p in path(), q in path(), h in 1e-5f64..1e-3) {
+            if paths_apart(&p, &q, h) {
+                for k in 0..=2000 {
+                    let t = h * k as f64 / 2000.0;
+                    prop_assert!((p.at(t) - q.at(t)).norm() > p.rb + q.rb, "touch at t = {t}");
+                }
+            }
+        }
+
+        /// The cover balls hold the bounding sphere at every time of the path, and the bounds
+        /// box holds every ball.
+        #[test]
+        fn cover_and_bounds_hold_the_path(p in path(), h in 1e-5f64..1e-3, pieces in 1usize..20) {
+            let mut cover = Vec::new();
+            p.cover(h, pieces, &mut cover);
+            let (lo, hi) = p.bounds(h);
+            for k in 0..=1000 {
+                let t = h * k as f64 / 1000.0;
+                let x = p.at(t);
+                prop_assert!(cover.iter().any(|(c, r)| (x - c).norm() + p.rb <= *r), "t = {t} outside every ball");
+                for d in 0..3 {
+                    prop_assert!(x[d] - p.rb >= lo[d] && x[d] + p.rb <= hi[d]);
+                }
+            }
+        }
+    }
+
+    /// The bound is not vacuous: parallel paths 3 mm apart are apart, crossing ones are not.
+    #[test]
+    fn paths_apart_decides_simple_cases() {
+        let a = Path { x0: Vec3::zeros(), v0: Vec3::new(4.0, 0.0, 0.0), a0: Vec3::zeros(), rb: 1.12e-3 };
+        let b = Path { x0: Vec3::new(0.0, 3e-3, 0.0), ..a };
+        assert!(paths_apart(&a, &b, 5e-4));
+        let c = Path { x0: Vec3::new(3e-3, 0.0, 0.0), v0: Vec3::new(-4.0, 0.0, 0.0), ..a };
+        assert!(!paths_apart(&a, &c, 5e-4), "head-on at 8 m/s closes 4 mm in 0.5 ms");
+    }
+}
