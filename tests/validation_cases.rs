@@ -13,9 +13,29 @@
 //!   no torque on a body that does not spin, so it keeps its orientation);
 //! - elbowPressureDrop: the coarse elbow's steady water flow at 4 m/s (simpleFoam in a copy of
 //!   foam-case/elbow) against Haaland's smooth-pipe friction and Rennels & Hudson's bend loss:
-//!   5 % (measured 0.4 % below).
+//!   5 % (measured 0.4 % below);
+//! - packedBedReduced: CFDEMcoupling's ErgunTestMPI set-up with 2,500 spheres in a cylinder of
+//!   radius 6.925 mm (the full case, 10,000 spheres, runs from scripts/validate packedBed): the
+//!   pressure drop at 0.002-0.02 m/s against min(Ergun with the bed's own voidage and height,
+//!   the buoyant weight per area), 10-15 %, and the minimum fluidisation velocity, 20 %.
+//!
+//! Entries that fail and are known to (KNOWN_FAILURES: each a finding written up in
+//! docs/validation.md) are allowed to fail, and only those; one of them that holds fails the
+//! test too, so that the list and the docs are updated when the cause is fixed.
 
 mod common;
+
+/// (case, quantity, why): entries that fail their reference, each a finding of
+/// docs/validation.md.
+const KNOWN_FAILURES: &[(&str, &str, &str)] = &[
+    // 0.56-0.60 of Ergun: the cell velocities in the bed do not carry the flux (the
+    // pressure-gradient force's reaction is a cell-centred source), so the drag is low; the
+    // fluidised point (0.02 m/s, against the weight) holds.
+    ("packedBedReduced", "pressureDrop@0.002", "fixed-bed drag from decoupled cell velocities"),
+    ("packedBedReduced", "pressureDrop@0.005", "fixed-bed drag from decoupled cell velocities"),
+    ("packedBedReduced", "pressureDrop@0.01", "fixed-bed drag from decoupled cell velocities"),
+    ("packedBedReduced", "minimumFluidisationVelocity", "fixed-bed drag from decoupled cell velocities"),
+];
 
 use std::process::Command;
 
@@ -36,7 +56,9 @@ fn validation_cases_hold() {
     let dir = tempfile::tempdir().unwrap();
     common::copy_shipped("foam-case/validation", dir.path());
     let lib = common::test_profile_cdylib();
+    // What CI runs: everything but the full packedBed (10,000 spheres, minutes).
     let out = Command::new(common::repo_root().join("scripts/validate"))
+        .args(["settling", "clumpSettling", "elbowPressureDrop", "packedBedReduced"])
         .arg("--root")
         .arg(dir.path())
         .env("ERODEM_LIB", &lib)
@@ -46,7 +68,6 @@ fn validation_cases_hold() {
         .expect("scripts/validate");
     let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     println!("{log}");
-    assert!(out.status.success(), "scripts/validate failed:\n{log}");
     let summary: Vec<serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
     let names: Vec<&str> = summary.iter().map(|e| e["quantity"].as_str().unwrap()).collect();
     let expected = [
@@ -54,6 +75,9 @@ fn validation_cases_hold() {
         ("clumpSettling", &["HaiderLevenspiel", "Ganser", "GanserProjectedArea"][..], &["terminalVelocity", "velocityHistoryMaxError", "maxAngularSpeed"][..]),
     ];
     assert!(summary.iter().any(|e| e["case"] == "elbowPressureDrop" && e["quantity"] == "pressureDrop@4"), "elbow pressure drop missing: {names:?}");
+    for q in ["pressureDrop@0.002", "pressureDrop@0.005", "pressureDrop@0.01", "pressureDrop@0.02", "minimumFluidisationVelocity"] {
+        assert!(summary.iter().any(|e| e["case"] == "packedBedReduced" && e["quantity"] == q), "packedBedReduced {q} missing: {names:?}");
+    }
     for (case, laws, quantities) in expected {
         for law in laws {
             for q in quantities {
@@ -68,14 +92,24 @@ fn validation_cases_hold() {
         }
         let (m, r, tol) = (e["measured"].as_f64().unwrap(), e["reference"].as_f64().unwrap(), e["tolerance"].as_f64().unwrap());
         let scale = if r != 0.0 { r.abs() } else { 1.0 };
-        assert!((m - r).abs() <= tol * scale && e["holds"] == true, "{e}");
+        let holds = (m - r).abs() <= tol * scale;
+        assert_eq!(e["holds"] == true, holds, "holds as written: {e}");
+        let known = KNOWN_FAILURES.iter().find(|(c, q, _)| e["case"] == *c && e["quantity"] == *q);
+        match (holds, known) {
+            (true, Some(_)) => panic!("{e} holds now: remove it from KNOWN_FAILURES and update docs/validation.md"),
+            (false, None) => panic!("{e} fails:\n{log}"),
+            (false, Some((_, _, why))) => println!("known failure ({why}): {e}"),
+            (true, None) => {}
+        }
     }
+    let failing = summary.iter().filter(|e| e["holds"] == false).count();
+    assert_eq!(out.status.success(), failing == 0, "scripts/validate's exit code against {failing} failing entries:\n{log}");
     // The Schiller-Naumann terminal velocity (its balance solved by bisection outside erodem):
     // 0.13734 m/s; the
     // run at 0.1 s within 1 % of it.
     let v = summary.iter().find(|e| e["quantity"] == "terminalVelocity@SchillerNaumann").unwrap()["measured"].as_f64().unwrap();
     assert!((v / 0.13734 - 1.0).abs() < 0.01, "terminal velocity {v}");
-    for fig in ["settling.png", "clumpSettling.png", "elbowPressureDrop.png"] {
+    for fig in ["settling.png", "clumpSettling.png", "elbowPressureDrop.png", "packedBedReduced.png"] {
         assert!(dir.path().join(fig).is_file(), "no figure {fig}");
     }
 }

@@ -17,7 +17,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 VALIDATION = ROOT / "foam-case" / "validation"
-CASES = ["settling", "clumpSettling", "elbowPressureDrop"]
+CASES = ["settling", "clumpSettling", "elbowPressureDrop", "packedBedReduced", "packedBed"]
 
 # ---- the particle's own balance, shared by the settling cases ----
 def balance_ode(weight, m_eff, drag, times):
@@ -175,6 +175,183 @@ def validate_elbow_pressure_drop(root, figures):
                         measured=dp, reference=ref, tolerance=0.05)])
 
 
+# ---- packedBed: CFDEMcoupling's ErgunTestMPI set-up, the bed's pressure drop against Ergun ----
+PACKED = {"d": 1e-3, "rho_p": 2000.0, "rho_f": 10.0, "nu": 1.5e-4, "g": 9.81}
+PACKED_HOLDS = [0.002, 0.005, 0.01, 0.02]
+
+
+def ergun(u, eps, height):
+    """Ergun (1952): the pressure drop [Pa] of a fixed bed of height `height` [m], voidage eps,
+    spheres of d, at superficial velocity u [m/s]."""
+    p = PACKED
+    mu, rho, d = p["nu"] * p["rho_f"], p["rho_f"], p["d"]
+    return height * (150.0 * mu * (1 - eps) ** 2 * u / (eps ** 3 * d * d) + 1.75 * rho * (1 - eps) * u * u / (eps ** 3 * d))
+
+
+def ergun_minimum_fluidisation(eps, height, weight):
+    """The u at which ergun(u) = A u + B u² equals the bed's buoyant weight per area."""
+    quad = 2.0 * (ergun(1.0, eps, height) - 2.0 * ergun(0.5, eps, height))
+    lin = ergun(1.0, eps, height) - quad
+    return (-lin + math.sqrt(lin * lin + 4.0 * quad * weight)) / (2.0 * quad)
+
+
+def di_felice_bed(u, eps, height):
+    """The pressure drop [Pa] that the case's own drag law gives for a uniform bed: Di Felice's
+    F_d = 1/2 C_D rho (pi d²/4) eps^(2-chi) w², w = u/eps, Re = rho d u/mu, with the pressure
+    gradient force on the particles (-V grad p; its reaction in the fluid): -eps grad p = n F_d,
+    n = (1 - eps)/V_p (docs/void-fraction.md). A diagnostic beside Ergun, not a reference."""
+    p = PACKED
+    mu, rho, d = p["nu"] * p["rho_f"], p["rho_f"], p["d"]
+    re = rho * d * u / mu
+    cd = (0.63 + 4.8 / math.sqrt(re)) ** 2
+    chi = 3.7 - 0.65 * math.exp(-((1.5 - math.log10(re)) ** 2) / 2.0)
+    w = u / eps
+    force = 0.5 * cd * rho * math.pi * d * d / 4.0 * eps ** (2.0 - chi) * w * w
+    return height * (1 - eps) / (math.pi * d ** 3 / 6.0) * force / eps
+
+
+def slab_volume(zc, a, z1, z2):
+    """Volume [m³] of the spheres of radius a at heights zc (array) between z1 and z2."""
+    import numpy as np
+    lo = np.clip(z1 - zc, -a, a)
+    hi = np.clip(z2 - zc, -a, a)
+    return math.pi * (a * a * (hi - lo) - (hi ** 3 - lo ** 3) / 3.0)
+
+
+def bed_structure(z, area):
+    """The settled bed from its sphere centres z [m]: the bulk solid fraction (the spheres' volume
+    between 1.5 d above the floor and 1.5 d below the 95th percentile of the centres, over the
+    cross-section `area`), the voidage 1 - that, and the height H = V_s/(A (1 - eps)) that holds
+    the spheres' whole volume V_s at the bulk fraction (so H (1 - eps) is exact; what the floor's
+    and the surface's looser layers add goes into H at the bulk voidage)."""
+    import numpy as np
+    d = PACKED["d"]
+    a = d / 2.0
+    top = float(np.percentile(z, 95))
+    z1, z2 = 1.5 * d, top - 1.5 * d
+    solid = float(slab_volume(z, a, z1, z2).sum()) / (area * (z2 - z1))
+    v_s = len(z) * math.pi * d ** 3 / 6.0
+    return 1.0 - solid, v_s / (area * solid), (z1, z2)
+
+
+def surface_dat(run, name):
+    """Rows (time, value) of postProcessing/<name>/0/surfaceFieldValue.dat and its area [m²]."""
+    area, rows = None, []
+    for line in open(run / "postProcessing" / name / "0" / "surfaceFieldValue.dat"):
+        if line.startswith("# Area"):
+            area = float(line.split(":")[1])
+        elif line.strip() and not line.startswith("#"):
+            cols = line.split()
+            rows.append((float(cols[0]), float(cols[-1])))
+    return rows, area
+
+
+def validate_packed_bed(root, figures, reduced=False):
+    """Entries of summary.json for packedBed (or packedBedReduced): one Allrun.
+
+    The bed: measured from particles.csv at the end of settling (no flow yet). The pressure drop
+    rho (p_inlet - p_outlet) from the area averages of the kinematic p, averaged over the second
+    half of each hold of the inlet velocity; reference the ideal curve min(Ergun(U), W), W =
+    N m g (1 - rho_f/rho_p)/A the bed's buoyant weight per area. The minimum fluidisation
+    velocity: measured where the fit dP = a U + b U² of the fixed bed (the ramp's rows below
+    0.7 W) meets the plateau (the 0.02 m/s hold), against Ergun(U) = W with the bed's own eps
+    and H.
+
+    Tolerances (also in the case's README): 15 % on the fixed-bed pressure drop (0.002 and
+    0.005 m/s): Ergun's own scatter against the packed-bed data it was fitted to is about
+    +-15-20 % (its constant 150 against Carman-Kozeny's 180), and the case's drag law is Di
+    Felice's, which with the pressure-gradient force gives 0.9-1.0 times Ergun at eps 0.38-0.44
+    (printed: di_felice_bed); 10 % on the fluidised bed (0.02 m/s): the weight is exact, what
+    remains is the bed's friction on the wall (Janssen) and the bed not yet expanded; the
+    points near U_mf (0.01 m/s) are held to 15 %, the rounding of the curve at the transition;
+    20 % on U_mf, which inherits the fixed-bed slope's 15 % and the plateau's."""
+    import numpy as np
+    name = "packedBedReduced" if reduced else "packedBed"
+    run = root / "packedBed"
+    run_case(run, ["--reduced"] if reduced else [])
+    info = json.loads((run / "erodem-validation.json").read_text())
+    p = PACKED
+    rows = list(csv.DictReader(open(run / "postProcessing" / "dem" / "particles.csv")))
+    times = sorted({float(r["time"]) for r in rows})
+    t_bed = max(t for t in times if t <= info["settle"] + 1e-9)
+    bed = [r for r in rows if abs(float(r["time"]) - t_bed) < 1e-9]
+    z = np.array([float(r["z"]) for r in bed])
+    speed = np.array([math.sqrt(sum(float(r[k]) ** 2 for k in ("vx", "vy", "vz"))) for r in bed])
+    p_in, area = surface_dat(run, "pressureInlet")
+    p_out, _ = surface_dat(run, "pressureOutlet")
+    flow, _ = surface_dat(run, "flowOutlet")
+    t = np.array([r[0] for r in p_in])
+    dp = p["rho_f"] * (np.array([r[1] for r in p_in]) - np.array([r[1] for r in p_out]))
+    u_out = np.array([r[1] for r in flow]) / area
+    table = np.array(info["inletVelocity"])
+    u_in = np.interp(t, table[:, 0], table[:, 1])
+
+    eps, height, bulk = bed_structure(z, area)
+    m_p = p["rho_p"] * math.pi * p["d"] ** 3 / 6.0
+    weight = len(z) * m_p * p["g"] * (1.0 - p["rho_f"] / p["rho_p"]) / area
+    u_mf_ref = ergun_minimum_fluidisation(eps, height, weight)
+    print(f"[validate] {name}: {len(z)} spheres at t = {t_bed:g} s (speed rms {math.sqrt((speed ** 2).mean()):.2e}, max {speed.max():.2e} m/s); "
+          f"A {area:.6e} m2; bulk voidage {eps:.4f} (z {bulk[0] * 1e3:.2f}-{bulk[1] * 1e3:.2f} mm), bed height {height * 1e3:.3f} mm; "
+          f"W {weight:.2f} Pa; Ergun U_mf {u_mf_ref:.5f} m/s", flush=True)
+
+    entries, holds = [], []
+    for u in PACKED_HOLDS:
+        spans = [(a[0], b[0]) for a, b in zip(table[:-1], table[1:]) if a[1] == b[1] == u]
+        if not spans:
+            raise SystemExit(f"validate: {run}/erodem-validation.json has no hold at {u} m/s")
+        t0, t1 = spans[0]
+        sel = (t >= 0.5 * (t0 + t1)) & (t <= t1 + 1e-9)
+        measured = float(dp[sel].mean())
+        fixed = ergun(u, eps, height)
+        ref = min(fixed, weight)
+        holds.append((u, measured, float(dp[sel].std())))
+        print(f"[validate] {name} at {u:g} m/s: dP {measured:.3f} Pa (sd {dp[sel].std():.3f}), outflow U_s {u_out[sel].mean():.5f} m/s; "
+              f"Ergun {fixed:.3f} Pa, W {weight:.3f} Pa, Di Felice's own uniform bed {di_felice_bed(u, eps, height):.3f} Pa", flush=True)
+        tol = 0.15 if fixed < 0.8 * weight else (0.10 if fixed > 1.5 * weight else 0.15)
+        entries.append(dict(case=name, quantity=f"pressureDrop@{u:g}", unit="Pa", measured=measured, reference=ref, tolerance=tol))
+
+    # The fixed bed's measured curve: dP = a U + b U² through the ramp's rows below 0.7 W.
+    ramp = (t > info["settle"]) & (u_in > 0.0015) & (dp < 0.7 * weight)
+    coef, *_ = np.linalg.lstsq(np.column_stack([u_in[ramp], u_in[ramp] ** 2]), dp[ramp], rcond=None)
+    plateau = holds[-1][1]
+    a, b = coef
+    u_mf = (-a + math.sqrt(a * a + 4.0 * b * plateau)) / (2.0 * b) if b > 0 else plateau / a
+    print(f"[validate] {name}: fixed-bed fit dP = {a:.4g} U + {b:.4g} U^2 ({ramp.sum()} rows), plateau {plateau:.3f} Pa: U_mf {u_mf:.5f} m/s", flush=True)
+    entries.append(dict(case=name, quantity="minimumFluidisationVelocity", unit="m/s", measured=u_mf, reference=u_mf_ref, tolerance=0.20))
+    if figures:
+        draw_packed_bed(name, (t, u_in, dp, info["settle"]), holds, (eps, height, weight, u_mf, u_mf_ref, coef), Path(figures) / f"{name}.png")
+    return judged(entries)
+
+
+def draw_packed_bed(name, series, holds, bed, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    t, u_in, dp, settle = series
+    eps, height, weight, u_mf, u_mf_ref, coef = bed
+    fig, ax = plt.subplots(figsize=(6, 4))
+    sel = t > settle
+    ax.plot(u_in[sel] * 1e3, dp[sel], "-", lw=0.6, color="C0", alpha=0.6, label="demPimpleFoam, every fluid step")
+    ax.errorbar([h[0] * 1e3 for h in holds], [h[1] for h in holds], yerr=[h[2] for h in holds], fmt="o", color="C0", label="hold means (summary.json)")
+    u = np.linspace(0.0, 0.021, 200)
+    ax.plot(u * 1e3, [ergun(x, eps, height) for x in u], "--", color="C1", label=f"Ergun, eps {eps:.3f}, H {height * 1e3:.2f} mm")
+    ax.plot(u[1:] * 1e3, [di_felice_bed(x, eps, height) for x in u[1:]], ":", color="C2", label="Di Felice's own uniform bed")
+    ax.axhline(weight, color="C3", lw=1, label="buoyant weight per area")
+    ax.axvline(u_mf_ref * 1e3, color="C1", lw=0.8, ls="-.", label=f"U_mf Ergun {u_mf_ref * 1e3:.2f} mm/s")
+    ax.axvline(u_mf * 1e3, color="C0", lw=0.8, ls="-.", label=f"U_mf measured {u_mf * 1e3:.2f} mm/s")
+    ax.set_xlim(0, 21)
+    ax.set_ylim(0, 1.5 * weight)
+    ax.set_xlabel("superficial velocity [mm/s]")
+    ax.set_ylabel("pressure drop [Pa]")
+    ax.set_title(f"{name}: spheres 1 mm, rho_p 2000; fluid rho 10, nu 1.5e-4", fontsize=9)
+    ax.legend(fontsize=6, loc="upper left")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    print(f"[validate] figure {path}")
+
+
 def draw_bars(dp, ref, path):
     import matplotlib
     matplotlib.use("Agg")
@@ -301,7 +478,9 @@ def main(argv=None):
     entries = []
     for c in a.cases:
         entries += {"settling": validate_settling, "clumpSettling": validate_clump_settling,
-                    "elbowPressureDrop": validate_elbow_pressure_drop}[c](root, figures)
+                    "elbowPressureDrop": validate_elbow_pressure_drop,
+                    "packedBed": validate_packed_bed,
+                    "packedBedReduced": lambda r, f: validate_packed_bed(r, f, reduced=True)}[c](root, figures)
     for e in entries:
         print(f"{e['case']:17s} {e['quantity']:46s} measured {e['measured']:.6g} {e['unit']}, reference "
               f"{e['reference']:.6g}, tolerance {e['tolerance']:.3g} -> {'holds' if e['holds'] else 'FAILS'}")
