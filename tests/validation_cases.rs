@@ -14,6 +14,8 @@
 //! - elbowPressureDrop: the coarse elbow's steady water flow at 4 m/s (simpleFoam in a copy of
 //!   foam-case/elbow) against Haaland's smooth-pipe friction and Rennels & Hudson's bend loss:
 //!   5 % (measured 0.4 % below);
+//! - pipe: the elbow's straight pipe, periodic, fully developed at 4 m/s, against Haaland's
+//!   smooth-pipe friction: 5 % (the correlations' 3 % spread and the wall functions' few %);
 //! - packedBedReduced: CFDEMcoupling's ErgunTestMPI set-up with 2,500 spheres in a cylinder of
 //!   radius 6.925 mm (the full case, 10,000 spheres, runs from scripts/validate packedBed): the
 //!   pressure drop at 0.002-0.02 m/s against min(Ergun with the bed's own voidage and height,
@@ -35,6 +37,9 @@ const KNOWN_FAILURES: &[(&str, &str, &str)] = &[
     ("packedBedReduced", "pressureDrop@0.005", "fixed-bed drag from decoupled cell velocities"),
     ("packedBedReduced", "pressureDrop@0.01", "fixed-bed drag from decoupled cell velocities"),
     ("packedBedReduced", "minimumFluidisationVelocity", "fixed-bed drag from decoupled cell velocities"),
+    // 5.8 % below Haaland: realizable k-epsilon with standard wall functions (y+ 48); standard
+    // k-epsilon gives 1.4 % below on the same mesh.
+    ("pipe", "pressureGradient@4", "realizable k-epsilon's wall friction"),
 ];
 
 use std::process::Command;
@@ -58,7 +63,7 @@ fn validation_cases_hold() {
     let lib = common::test_profile_cdylib();
     // What CI runs: everything but the full packedBed (10,000 spheres, minutes).
     let out = Command::new(common::repo_root().join("scripts/validate"))
-        .args(["settling", "clumpSettling", "elbowPressureDrop", "packedBedReduced"])
+        .args(["settling", "clumpSettling", "elbowPressureDrop", "pipe", "packedBedReduced"])
         .arg("--root")
         .arg(dir.path())
         .env("ERODEM_LIB", &lib)
@@ -75,6 +80,7 @@ fn validation_cases_hold() {
         ("clumpSettling", &["HaiderLevenspiel", "Ganser", "GanserProjectedArea"][..], &["terminalVelocity", "velocityHistoryMaxError", "maxAngularSpeed"][..]),
     ];
     assert!(summary.iter().any(|e| e["case"] == "elbowPressureDrop" && e["quantity"] == "pressureDrop@4"), "elbow pressure drop missing: {names:?}");
+    assert!(summary.iter().any(|e| e["case"] == "pipe" && e["quantity"] == "pressureGradient@4"), "pipe pressure gradient missing: {names:?}");
     for q in ["pressureDrop@0.002", "pressureDrop@0.005", "pressureDrop@0.01", "pressureDrop@0.02", "minimumFluidisationVelocity"] {
         assert!(summary.iter().any(|e| e["case"] == "packedBedReduced" && e["quantity"] == q), "packedBedReduced {q} missing: {names:?}");
     }
@@ -109,7 +115,7 @@ fn validation_cases_hold() {
     // run at 0.1 s within 1 % of it.
     let v = summary.iter().find(|e| e["quantity"] == "terminalVelocity@SchillerNaumann").unwrap()["measured"].as_f64().unwrap();
     assert!((v / 0.13734 - 1.0).abs() < 0.01, "terminal velocity {v}");
-    for fig in ["settling.png", "clumpSettling.png", "elbowPressureDrop.png", "packedBedReduced.png"] {
+    for fig in ["settling.png", "clumpSettling.png", "elbowPressureDrop.png", "pipe.png", "packedBedReduced.png"] {
         assert!(dir.path().join(fig).is_file(), "no figure {fig}");
     }
 }

@@ -17,7 +17,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 VALIDATION = ROOT / "foam-case" / "validation"
-CASES = ["settling", "clumpSettling", "elbowPressureDrop", "packedBedReduced", "packedBed"]
+CASES = ["settling", "clumpSettling", "elbowPressureDrop", "pipe", "packedBedReduced", "packedBed"]
 
 # ---- the particle's own balance, shared by the settling cases ----
 def balance_ode(weight, m_eff, drag, times):
@@ -119,13 +119,19 @@ def clump_ode(law, times):
 ELBOW = {"D": 0.034, "R_over_D": 4.0, "straight_D": 30.0, "U": 4.0, "rho": 998.2, "mu": 1.003e-3}
 
 
+def haaland_smooth(re):
+    """Darcy friction factor of a smooth pipe by Haaland (1983), 1/sqrt(f) = -1.8 log10(6.9/Re)."""
+    return (-1.8 * math.log10(6.9 / re)) ** -2
+
+
 def elbow_reference():
     """Darcy-Weisbach over the 30 D of straight pipe with the smooth-pipe friction factor of
-    Haaland (1983), 1/sqrt(f) = -1.8 log10(6.9/Re), plus the loss coefficient of the 90-degree
-    bend of R/D = 4 by Rennels & Hudson (2012, Pipe Flow; the bend's own friction included): the pressure drop [Pa], with f and K."""
+    Haaland (1983), plus the loss coefficient of the 90-degree bend of R/D = 4 by Rennels &
+    Hudson (2012, Pipe Flow; the bend's own friction included): the pressure drop [Pa], with f
+    and K."""
     e = ELBOW
     re = e["rho"] * e["U"] * e["D"] / e["mu"]
-    f = (-1.8 * math.log10(6.9 / re)) ** -2
+    f = haaland_smooth(re)
     theta, rd = math.pi / 2.0, e["R_over_D"]
     s = math.sin(theta / 2.0)
     k = f * theta * rd + (0.10 + 2.4 * f) * s + 6.6 * f * (math.sqrt(s) + s) / rd ** (4.0 * theta / math.pi)
@@ -170,7 +176,8 @@ def validate_elbow_pressure_drop(root, figures):
     # profile adds a few % of developing-flow loss, and wall functions at y+ ~ 50 carry a few %
     # in the wall shear (docs/elbow-case.md).
     if figures:
-        draw_bars(dp, ref, Path(figures) / "elbowPressureDrop.png")
+        draw_bars([("simpleFoam (coarse elbow)", dp), ("Haaland + Rennels-Hudson", ref)], "pressure drop inlet -> outlet [Pa]",
+                  "elbowPressureDrop: water at 4 m/s, D 34 mm, R = 4D", Path(figures) / "elbowPressureDrop.png")
     return judged([dict(case="elbowPressureDrop", quantity=f"pressureDrop@{ELBOW['U']:g}", unit="Pa",
                         measured=dp, reference=ref, tolerance=0.05)])
 
@@ -352,15 +359,51 @@ def draw_packed_bed(name, series, holds, bed, path):
     print(f"[validate] figure {path}")
 
 
-def draw_bars(dp, ref, path):
+def validate_pipe(root, figures):
+    """The fully developed pressure gradient of the elbow's straight pipe (the coarse mesh's
+    cross-section, periodic over one diameter, simpleFoam with the elbow's realizable k-epsilon
+    and standard wall functions, bulk velocity 4 m/s held by a mean-velocity force) against
+    Haaland's smooth-pipe friction, dp/dx = f rho U²/(2 D). Printed beside it, as the range of
+    the smooth-pipe correlations: Blasius (1913), f = 0.316 Re^-0.25 (Re < 1e5 nominally, 1.6 %
+    below Haaland here), and Colebrook's smooth limit (0.9 % above).
+
+    Tolerance 5 %, as for the elbow: the correlations' spread (about 3 % from Blasius to
+    Colebrook) and the wall functions' few % in wall shear at y+ ~ 50."""
+    run = root / "pipe"
+    run_case(run, [])
+    e = ELBOW
+    grads = [float(l.rsplit("=", 1)[1]) for l in open(run / "log.simpleFoam") if "pressure gradient =" in l]
+    if not grads:
+        raise SystemExit(f"validate: no 'pressure gradient =' line in {run / 'log.simpleFoam'}")
+    measured = grads[-1] * e["rho"]
+    re = e["rho"] * e["U"] * e["D"] / e["mu"]
+    dynamic = 0.5 * e["rho"] * e["U"] ** 2 / e["D"]
+    f = haaland_smooth(re)
+    blasius = 0.316 * re ** -0.25
+    colebrook = 0.02
+    for _ in range(50):
+        colebrook = (-2.0 * math.log10(2.51 / (re * math.sqrt(colebrook)))) ** -2
+    yplus = [l for l in open(run / "log.simpleFoam") if " y+ : " in l]
+    print(f"[validate] pipe: Re {re:.0f}; dp/dx {measured:.1f} Pa/m (f {measured / dynamic:.5f}); Haaland f {f:.5f}: {f * dynamic:.1f} Pa/m; "
+          f"Blasius {blasius:.5f}: {blasius * dynamic:.1f}; Colebrook {colebrook:.5f}: {colebrook * dynamic:.1f}; {yplus[-1].strip() if yplus else 'no y+'}", flush=True)
+    if figures:
+        draw_bars([("simpleFoam, periodic pipe", measured), ("Haaland", f * dynamic), ("Blasius", blasius * dynamic), ("Colebrook", colebrook * dynamic)],
+                  "pressure gradient [Pa/m]", "pipe: water at 4 m/s, D 34 mm, fully developed", Path(figures) / "pipe.png")
+    return judged([dict(case="pipe", quantity=f"pressureGradient@{e['U']:g}", unit="Pa/m", measured=measured, reference=f * dynamic, tolerance=0.05)])
+
+
+def draw_bars(bars, ylabel, title, path):
+    """A bar per (label, value); the first is the run, the second the reference (its ± 5 % band)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(5, 3.5))
-    ax.bar(["simpleFoam (coarse elbow)", "Haaland + Rennels-Hudson"], [dp, ref], color=["C0", "C1"])
+    ax.bar([b[0] for b in bars], [b[1] for b in bars], color=[f"C{i}" for i in range(len(bars))])
+    ref = bars[1][1]
     ax.axhspan(0.95 * ref, 1.05 * ref, color="C1", alpha=0.15, label="reference ± 5 %")
-    ax.set_ylabel("pressure drop inlet -> outlet [Pa]")
-    ax.set_title("elbowPressureDrop: water at 4 m/s, D 34 mm, R = 4D", fontsize=9)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=9)
+    ax.tick_params(axis="x", labelsize=7)
     ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -479,6 +522,7 @@ def main(argv=None):
     for c in a.cases:
         entries += {"settling": validate_settling, "clumpSettling": validate_clump_settling,
                     "elbowPressureDrop": validate_elbow_pressure_drop,
+                    "pipe": validate_pipe,
                     "packedBed": validate_packed_bed,
                     "packedBedReduced": lambda r, f: validate_packed_bed(r, f, reduced=True)}[c](root, figures)
     for e in entries:
