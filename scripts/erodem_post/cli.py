@@ -1,4 +1,5 @@
-"""scripts/post: the figures of one or more erodem runs (docs/postprocessing.md)."""
+"""scripts/post: the figures of one or more erodem runs, and of the validation cases
+(docs/postprocessing.md)."""
 import argparse
 import os
 
@@ -51,12 +52,22 @@ def build_parser():
     sp = sub.add_parser("sweep", help="across runs: Fig. 9 (velocity), Fig. 14 (Ar), Fig. 12 (lambda vs St)")
     common(sp, "1200x800")
 
+    sp = sub.add_parser("validation", help="one figure per finished validation case (foam-case/validation, docs/validation.md)")
+    sp.add_argument("root", nargs="?", default=None, metavar="ROOT",
+                    help="folder of the cases (default foam-case/validation; scripts/validate --root)")
+    sp.add_argument("--case", action="append", dest="cases", metavar="CASE",
+                    help="a case to draw (repeatable; default every case with a finished run)")
+    sp.add_argument("--out", help="output folder (default ROOT)")
+
     sp = sub.add_parser("all", help="every single-run figure of one run (erosion3d, profiles, table3, poincare)")
     common(sp, "", many=False)
     return p
 
 
 def dispatch(args):
+    if args.command == "validation":
+        from . import validate
+        return validate.post(args.root, args.cases, args.out)
     args.out = _out_default(args)
     if args.command == "all":
         return _all(args)

@@ -18,6 +18,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 VALIDATION = ROOT / "foam-case" / "validation"
 CASES = ["settling", "clumpSettling", "elbowPressureDrop", "pipe", "packedBedReduced", "packedBed"]
+# False: read the runs already in the cases' folders instead of running them (scripts/post
+# validation, through evaluate).
+RERUN = True
 
 # ---- the particle's own balance, shared by the settling cases ----
 def balance_ode(weight, m_eff, drag, times):
@@ -155,14 +158,15 @@ def validate_elbow_pressure_drop(root, figures):
     """The coarse elbow's steady pressure drop (simpleFoam, realizable k-epsilon, standard wall
     functions) against the smooth-pipe and bend-loss correlations."""
     run = root / "elbowPressureDrop"
-    shipped_copy(ROOT / "foam-case" / "elbow", run)
-    env = dict(os.environ, ERODEM_ROOT=str(ROOT))
-    cmd = [str(run / "Allrun"), "--no-particles", "--velocity", str(ELBOW["U"])]
-    print(f"[validate] {' '.join(cmd)} (a copy of foam-case/elbow)", flush=True)
-    done = subprocess.run(cmd, env=env, capture_output=True, text=True)
-    print(done.stdout + done.stderr, end="", flush=True)
-    if done.returncode != 0:
-        raise SystemExit(f"validate: the elbow's Allrun failed (exit {done.returncode}); its logs are in {run}")
+    if RERUN:
+        shipped_copy(ROOT / "foam-case" / "elbow", run)
+        env = dict(os.environ, ERODEM_ROOT=str(ROOT))
+        cmd = [str(run / "Allrun"), "--no-particles", "--velocity", str(ELBOW["U"])]
+        print(f"[validate] {' '.join(cmd)} (a copy of foam-case/elbow)", flush=True)
+        done = subprocess.run(cmd, env=env, capture_output=True, text=True)
+        print(done.stdout + done.stderr, end="", flush=True)
+        if done.returncode != 0:
+            raise SystemExit(f"validate: the elbow's Allrun failed (exit {done.returncode}); its logs are in {run}")
 
     def last(name):
         rows = [l.split() for l in open(run / "postProcessing" / name / "0" / "surfaceFieldValue.dat") if not l.startswith("#") and l.strip()]
@@ -420,6 +424,10 @@ def read_history(case):
 def run_case(case, args):
     if not (case / "Allrun").is_file():
         raise SystemExit(f"validate: no {case / 'Allrun'}: --root must hold the cases of foam-case/validation (a copy of them)")
+    if not RERUN:
+        if not (case / "erodem-validation.json").is_file():
+            raise SystemExit(f"validate: {case} holds no finished run (no erodem-validation.json): run scripts/validate {case.name} first")
+        return
     env = dict(os.environ)
     # A copy of the cases (--root) still builds demPimpleFoam in this checkout.
     env.setdefault("ERODEM_ROOT", str(ROOT))
@@ -436,6 +444,14 @@ def settling_runs(root, name, runs, ode, tolerance):
     also the histories (for the figure) and each run's largest angular speed [rad/s]."""
     case = root / name
     entries, histories, spins = [], {}, {}
+    if not RERUN:
+        # Only the last Allrun's output is in the folder: its law, from its settings.
+        run_case(case, [])
+        # settings: the Allrun's sed, "s/DRAG/LAW/" or "s/DRAG;K1/LAW; ganserK1 FORM;/"
+        written = json.loads((case / "erodem-validation.json").read_text())["settings"].split("/")[2]
+        law, _, rest = written.partition(";")
+        form = rest.split("ganserK1")[1].strip(" ;") if "ganserK1" in rest else None
+        runs = {label: args for label, args in runs.items() if args[1] == law.strip() and (args[3] if len(args) > 3 else None) == form}
     for label, args in runs.items():
         run_case(case, args)
         t, v, spin = read_history(case)
@@ -506,6 +522,70 @@ def draw_history(histories, title, path):
     print(f"[validate] figure {path}")
 
 
+VALIDATORS = {
+    "settling": validate_settling,
+    "clumpSettling": validate_clump_settling,
+    "elbowPressureDrop": validate_elbow_pressure_drop,
+    "pipe": validate_pipe,
+    "packedBed": validate_packed_bed,
+    "packedBedReduced": lambda root, figures: validate_packed_bed(root, figures, reduced=True),
+}
+
+
+def evaluate(cases, root, figures, rerun=True):
+    """The entries of `cases` (names of CASES) under `root`, figures into `figures` (None: none).
+    rerun False reads the runs already there (each case's last Allrun) instead of running them."""
+    global RERUN
+    RERUN = rerun
+    if figures:
+        Path(figures).mkdir(parents=True, exist_ok=True)
+    try:
+        return [e for c in cases for e in VALIDATORS[c](root, figures)]
+    finally:
+        RERUN = True
+
+
+def finished(root, case):
+    """Whether `root` holds a finished run of `case` (its folder's erodem-validation.json; the
+    elbow's copy its pressure history; packedBed and packedBedReduced share one folder, whose
+    erodem-validation.json says which ran last)."""
+    if case == "elbowPressureDrop":
+        return (root / case / "postProcessing" / "pressureInlet").is_dir()
+    folder = "packedBed" if case.startswith("packedBed") else case
+    info = root / folder / "erodem-validation.json"
+    if not info.is_file():
+        return False
+    if folder == "packedBed":
+        return (json.loads(info.read_text()).get("variant") == "reduced") == (case == "packedBedReduced")
+    return True
+
+
+def post(root=None, cases=None, out=None):
+    """scripts/post validation: the figure of each finished case under `root` (default
+    foam-case/validation) into `out` (default root), from the runs there, with the quantities
+    printed as scripts/validate prints them; summary.json is left alone. A settling case's
+    folder holds its last Allrun only, so its figure has that run's law."""
+    root = Path(root) if root else VALIDATION
+    unknown = [c for c in cases or [] if c not in CASES]
+    if unknown:
+        raise SystemExit(f"post validation: unknown case(s) {', '.join(unknown)}; valid: {', '.join(CASES)}")
+    todo = [c for c in (cases or CASES) if finished(root, c)]
+    missing = [c for c in cases or [] if c not in todo]
+    if missing:
+        raise SystemExit(f"post validation: no finished run of {', '.join(missing)} under {root}: run scripts/validate {' '.join(missing)} first")
+    if not todo:
+        raise SystemExit(f"post validation: no finished validation run under {root}: run scripts/validate first")
+    out = Path(out) if out else root
+    print_entries(evaluate(todo, root, out, rerun=False))
+    return 0
+
+
+def print_entries(entries):
+    for e in entries:
+        print(f"{e['case']:17s} {e['quantity']:46s} measured {e['measured']:.6g} {e['unit']}, reference "
+              f"{e['reference']:.6g}, tolerance {e['tolerance']:.3g} -> {'holds' if e['holds'] else 'FAILS'}")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="scripts/validate", description=__doc__.split("\n\n")[0])
     ap.add_argument("cases", nargs="*", default=CASES, help=f"cases to run (default all: {', '.join(CASES)})")
@@ -518,16 +598,8 @@ def main(argv=None):
         ap.error(f"unknown case(s) {', '.join(unknown)}; valid: {', '.join(CASES)}")
     root = Path(a.root)
     figures = None if a.no_figures else Path(a.figures or root)
-    entries = []
-    for c in a.cases:
-        entries += {"settling": validate_settling, "clumpSettling": validate_clump_settling,
-                    "elbowPressureDrop": validate_elbow_pressure_drop,
-                    "pipe": validate_pipe,
-                    "packedBed": validate_packed_bed,
-                    "packedBedReduced": lambda r, f: validate_packed_bed(r, f, reduced=True)}[c](root, figures)
-    for e in entries:
-        print(f"{e['case']:17s} {e['quantity']:46s} measured {e['measured']:.6g} {e['unit']}, reference "
-              f"{e['reference']:.6g}, tolerance {e['tolerance']:.3g} -> {'holds' if e['holds'] else 'FAILS'}")
+    entries = evaluate(a.cases, root, figures)
+    print_entries(entries)
     # The entries of cases not run this time stay as they were.
     summary = root / "summary.json"
     kept = []
