@@ -482,7 +482,8 @@ def validate_settling(root, figures):
 
 def judged(entries):
     for e in entries:
-        e["holds"] = abs(e["measured"] - e["reference"]) <= e["tolerance"] * (abs(e["reference"]) if e["reference"] else 1.0)
+        e["measured"], e["reference"] = float(e["measured"]), float(e["reference"])
+        e["holds"] = bool(abs(e["measured"] - e["reference"]) <= e["tolerance"] * (abs(e["reference"]) if e["reference"] else 1.0))
     return entries
 
 
