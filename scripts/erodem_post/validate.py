@@ -318,7 +318,7 @@ def validate_packed_bed(root, figures, reduced=False):
         holds.append((u, measured, float(dp[sel].std())))
         print(f"[validate] {name} at {u:g} m/s: dP {measured:.3f} Pa (sd {dp[sel].std():.3f}), outflow U_s {u_out[sel].mean():.5f} m/s; "
               f"Ergun {fixed:.3f} Pa, W {weight:.3f} Pa, Di Felice's own uniform bed {di_felice_bed(u, eps, height):.3f} Pa", flush=True)
-        tol = 0.15 if fixed < 0.8 * weight else (0.10 if fixed > 1.5 * weight else 0.15)
+        tol = 0.10 if fixed > 1.5 * weight else 0.15    # fluidised (against W) or fixed / near U_mf
         entries.append(dict(case=name, quantity=f"pressureDrop@{u:g}", unit="Pa", measured=measured, reference=ref, tolerance=tol))
 
     # The fixed bed's measured curve: dP = a U + b U² through the ramp's rows below 0.7 W.
