@@ -201,6 +201,20 @@ fn coupled_keys_defaults_and_refusals() {
     assert_eq!((c.coupling.sub_steps, c.coupling.force_update, c.time_step), (None, ForceUpdate::FluidStep, 5e-6));
     assert_eq!(c.coupling.weight_update, ForceUpdate::FluidStep);
 
+    // Multi-rate sub-stepping: off by default, c = 0.05 by default, c only with it on.
+    assert!(!c.coupling.multi_rate);
+    let c = read("engine dem;\ncoupling { subSteps 20; multiRate on; }").unwrap();
+    assert!(c.coupling.multi_rate);
+    assert_eq!(c.coupling.relaxation_fraction, 0.05);
+    let c = read("engine dem;\ncoupling { subSteps 20; multiRate yes; relaxationFraction 0.1; }").unwrap();
+    assert_eq!((c.coupling.multi_rate, c.coupling.relaxation_fraction), (true, 0.1));
+    let e = read("engine dem;\ncoupling { subSteps 20; relaxationFraction 0.1; }").unwrap_err();
+    assert!(e.contains("relaxationFraction") && e.contains("multiRate on"), "{e}");
+    let e = read("engine dem;\ncoupling { subSteps 20; multiRate on; relaxationFraction 2; }").unwrap_err();
+    assert!(e.contains("relaxationFraction") && e.contains("(0, 1]"), "{e}");
+    let e = read("engine dem;\ncoupling { subSteps 20; multiRate sometimes; }").unwrap_err();
+    assert!(e.contains("multiRate"), "{e}");
+
     let e = read("timeStep 1e-5; endTime 1;\ncoupling { subSteps 20; }").unwrap_err();
     assert!(e.contains("`coupling` is read only with `engine dem;`"), "{e}");
     let e = read("engine dem;\ncoupling { forceUpdate sometimes; }").unwrap_err();
