@@ -498,6 +498,7 @@ impl CoupledEngine for CoupledDem {
         }
         if let Some(mr) = &mut self.multi_rate {
             let free = mr.free_bodies();
+            let why = mr.reasons;
             let ended = mr.end(&mut self.fluid, &self.shapes, self.run.params.gravity, n).map_err(particle)?;
             let seconds = mr.take_seconds();
             if let Some(adv) = ended {
@@ -512,11 +513,15 @@ impl CoupledEngine for CoupledDem {
             let s = &w.stats;
             let total = s.coarse_body_time + s.fine_body_time;
             eprintln!(
-                "erodem: multi-rate t = {:.6e} s: {free} of {} particles took the coarse step of {:.3e} s ({:.1} %); run: {:.1} % of particle time on the coarse step, {} woken early",
+                "erodem: multi-rate t = {:.6e} s: {free} of {} particles took the coarse step of {:.3e} s ({:.1} %; on the DEM step for wall contact {}, walls near {}, relaxation time {}, neighbours {}); run: {:.1} % of particle time on the coarse step, {} woken early",
                 fluid.time + fluid.dt,
                 w.bodies.len(),
                 fluid.dt,
                 if w.bodies.is_empty() { 0.0 } else { 100.0 * free as f64 / w.bodies.len() as f64 },
+                why.wall_contact,
+                why.walls,
+                why.relaxation,
+                why.neighbours,
                 if total > 0.0 { 100.0 * s.coarse_body_time / total } else { 0.0 },
                 s.woken
             );

@@ -316,6 +316,24 @@ pub struct MultiRate {
     verify: bool,
     /// Free bodies found overlapping something by that test (the module doc proves none).
     pub violations: u64,
+    /// Why the bodies of the last fluid step stayed on the DEM step (see [`FineReasons`]).
+    pub reasons: FineReasons,
+}
+
+/// Bodies kept on the DEM step at the start of the last fluid step, by the first rule of the
+/// module doc that kept them there (each body counted once).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FineReasons {
+    /// Wall contact in the last step (rule 3).
+    pub wall_contact: usize,
+    /// The path comes within the bounding radius of a wall, or enters the injector's keep-out
+    /// box (rule 2).
+    pub walls: usize,
+    /// dt_f > c tau_p, or no drag could be evaluated (outside the mesh) (rule 1).
+    pub relaxation: usize,
+    /// Another body could be reached within the fluid step (rules 3-5: overlapping bounding
+    /// spheres, paths that may meet, a fine body's next position).
+    pub neighbours: usize,
 }
 
 /// Bounding radius of template `k` (m), a hair larger than the template's, as the pipeline's.
@@ -342,7 +360,7 @@ fn next_position(b: &BodySet, i: usize, dt: f64) -> Vec3 {
 impl MultiRate {
     /// With relaxation fraction `fraction` (`coupling.relaxationFraction`).
     pub fn new(fraction: f64) -> Self {
-        Self { fraction, walls: None, window: Window::default(), added_mass: Vec::new(), seconds: 0.0, verify: false, violations: 0 }
+        Self { fraction, walls: None, window: Window::default(), added_mass: Vec::new(), seconds: 0.0, verify: false, violations: 0, reasons: FineReasons::default() }
     }
 
     /// Turns on the brute-force test of the module doc's claim after every DEM step (for
@@ -413,6 +431,7 @@ impl MultiRate {
     pub fn begin(&mut self, world: &mut DemWorld, fluid: &mut FoamFluid, shapes: &[ParticleShape], mesh_centres: &[Vec3], h: f64, dt: f64) -> Result<usize, DemError> {
         let t0 = std::time::Instant::now();
         self.window = Window { h, dt, ..Window::default() };
+        self.reasons = FineReasons::default();
         let n = world.bodies.len();
         if n == 0 || h <= dt * (1.0 + 1e-12) {
             self.seconds += t0.elapsed().as_secs_f64();
@@ -434,19 +453,24 @@ impl MultiRate {
         let this = &*self;
         let fraction = self.fraction;
         let (touch, cell) = (&world.wall_touch, &world.cell);
-        let mut free: Vec<bool> = (0..n)
+        // 0: may go free; 1 wall contact, 2 walls, 3 relaxation (FineReasons).
+        let rule: Vec<u8> = (0..n)
             .into_par_iter()
             .with_min_len(64)
             .map_init(Vec::new, |cover, i| {
-                if touch[i] || !this.path_clear(mesh, keep_out, &paths[i], h, cell[i], cover) {
-                    return Ok(false);
+                if touch[i] {
+                    return Ok(1);
+                }
+                if !this.path_clear(mesh, keep_out, &paths[i], h, cell[i], cover) {
+                    return Ok(2);
                 }
                 Ok(match fluid.relaxation_time(b, i, cell[i])? {
-                    Some(tau) => h <= fraction * tau,
-                    None => false,
+                    Some(tau) if h <= fraction * tau => 0,
+                    _ => 3,
                 })
             })
             .collect::<Result<_, DemError>>()?;
+        let mut free: Vec<bool> = rule.iter().map(|&r| r == 0).collect();
         // Rules 3-5 over the pairs whose boxes share a grid cell.
         let fine_box = |i: usize| {
             let (x0, x1) = (b.position[i], next_position(b, i, dt));
@@ -481,7 +505,9 @@ impl MultiRate {
                 break;
             }
         }
+        let count = |r: u8| rule.iter().filter(|&&x| x == r).count();
         let indices: Vec<usize> = (0..n).filter(|&i| free[i]).collect();
+        self.reasons = FineReasons { wall_contact: count(1), walls: count(2), relaxation: count(3), neighbours: count(0) - indices.len() };
         let k = indices.len();
         if k > 0 {
             let paths: Vec<Path> = indices.iter().map(|&i| paths[i]).collect();
