@@ -103,6 +103,16 @@ fn free_clumps_take_the_coarse_step_and_follow_the_exact_path() {
     assert!(dv <= allowed, "max |dv| {dv} m/s > {allowed} m/s");
     // Positions: that velocity error over the 10 ms run.
     assert!(dx <= allowed * 0.01, "max |dx| {dx} m");
+
+    // The other lever of issue 14 §2, `forceUpdate fluidStep` (every clump at the DEM step, its
+    // fluid force of the fluid step's first sub-step held): the held force lags a relaxing slip
+    // like explicit Euler over dt_f, about (dt_f/tau)/2 of the slip, and every clump here has
+    // dt_f <= 0.05 tau (they all went free): allowed twice 0.025 of the largest slip.
+    write_dem_properties(dir, &format!("coupling {{ subSteps {SUB_STEPS}; forceUpdate fluidStep; voidFraction divided; }}\n{SHAPE}{}", particles(&list)));
+    let held = drive(dir, &flow, 20, false);
+    let dv_held = max_dv(&c.exact, &held);
+    eprintln!("forceUpdate fluidStep against subStep: max |dv| {dv_held:.3e} m/s (multi-rate {dv:.3e})");
+    assert!(dv_held <= 2.0 * 0.025 * slip, "forceUpdate fluidStep: max |dv| {dv_held} m/s");
 }
 
 /// Largest velocity difference (m/s) of the same bodies in two runs.
