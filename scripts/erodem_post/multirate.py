@@ -35,6 +35,18 @@ def seconds(run):
         return None
 
 
+def means(ref, cand):
+    """`mean ± sd, mean (d)` of the two groups: the difference of the means in units of the
+    reference runs' sample standard deviation (needs two reference values)."""
+    if len(ref) < 2 or not cand:
+        return "-"
+    m = sum(ref) / len(ref)
+    sd = (sum((v - m) ** 2 for v in ref) / (len(ref) - 1)) ** 0.5
+    c = sum(cand) / len(cand)
+    d = f"{(c - m) / sd:+.1f} sd" if sd > 0 else "-"
+    return f"{m:.4g} ± {sd:.2g}, {c:.4g} ({d})"
+
+
 def compare(reference, candidate):
     """Rows (label, reference values, candidate values, inside) for each quantity."""
     refs = [record(r) for r in reference]
@@ -55,11 +67,12 @@ def compare(reference, candidate):
 
 def report(reference, candidate):
     rows, refs, cands = compare(reference, candidate)
-    lines = ["| quantity | exact path (seeds) | spread | multi-rate | inside the spread |", "|---|---|---|---|---|"]
+    lines = ["| quantity | exact path (seeds) | spread | multi-rate | inside the spread | means: exact ± sd, multi-rate (difference / exact sd) |",
+             "|---|---|---|---|---|---|"]
     for r in rows:
         spread = "-" if not r["reference"] else f"{min(r['reference']):.4g} .. {max(r['reference']):.4g}"
         ins = {True: "yes", False: "no", None: "-"}[r["inside"]]
-        lines.append(f"| {r['quantity']} | {r['reference_text']} | {spread} | {r['candidate_text']} | {ins} |")
+        lines.append(f"| {r['quantity']} | {r['reference_text']} | {spread} | {r['candidate_text']} | {ins} | {means(r['reference'], r['candidate'])} |")
     t_ref = [seconds(r) for r in reference]
     t_cand = [seconds(r) for r in candidate]
     lines.append("")
