@@ -305,7 +305,10 @@ impl CoupledDem {
         }
         let s = &mut self.run.world.stats;
         if adv.sums.bodies > 0 {
-            s.drag_sum += count * adv.sums.drag_magnitude;
+            // The trapezoid of each body's drag over its coarse step, once per sub-step it
+            // stands for (the exact path samples it at every sub-step), in body order.
+            let trapezoid: f64 = adv.records.iter().zip(&adv.start_drag).map(|(r, &d0)| 0.5 * (d0 + r.drag)).sum();
+            s.drag_sum += count * trapezoid;
             s.drag_samples += adv.sub_steps as u64 * adv.sums.bodies as u64;
         }
         s.coarse_body_steps += b.len() as u64;

@@ -60,8 +60,9 @@
 //! - A free body's exchange with the fluid (K_sl, S_exp) is that of its end state, deposited
 //!   with the weight of the N sub-steps it stands for (`SourceAccumulator::deposit_for`), with
 //!   the cell weights of its end position (`weightUpdate` applies to fine bodies only).
-//! - Statistics: the mean drag counts a free body's end-of-step drag N times; collisions and
-//!   erosion are unchanged (a free body has none).
+//! - Statistics: the mean drag counts a free body's drag as the trapezoid of its start and end
+//!   values, for each of the N sub-steps; collisions and erosion are unchanged (a free body has
+//!   none).
 
 use std::collections::HashMap;
 
@@ -285,6 +286,8 @@ struct Window {
     /// Free bodies at the window's start (their coarse state is taken from this).
     free: Option<DetachedBodies>,
     paths: Vec<Path>,
+    /// |F_drag| of each free body at the start (N).
+    drag0: Vec<f64>,
     woken: Vec<bool>,
     grid: BoxGrid,
     /// Window length H and DEM step dt (s).
@@ -298,8 +301,12 @@ pub struct Advanced {
     pub bodies: DetachedBodies,
     pub records: Vec<BodyRecord>,
     pub sub_steps: u32,
-    /// The hook's sums for the statistics (one evaluation per body).
+    /// The hook's sums for the statistics (one evaluation per body, at the end state).
     pub sums: FluidStepSums,
+    /// |F_drag| of each body at the start of its coarse step (N): with its end value
+    /// (`records[i].drag`) the trapezoid of its drag over the step, which the mean drag counts
+    /// for each of its sub-steps (the exact path samples it at every sub-step).
+    pub start_drag: Vec<f64>,
 }
 
 /// Multi-rate state of the coupled engine (see the module doc).
@@ -453,23 +460,26 @@ impl MultiRate {
         let this = &*self;
         let fraction = self.fraction;
         let (touch, cell) = (&world.wall_touch, &world.cell);
-        // 0: may go free; 1 wall contact, 2 walls, 3 relaxation (FineReasons).
-        let rule: Vec<u8> = (0..n)
+        // 0: may go free; 1 wall contact, 2 walls, 3 relaxation (FineReasons); with the drag
+        // magnitude at the start (N), for the mean drag's trapezoid (`Advanced::start_drag`).
+        let (rule, drag0): (Vec<u8>, Vec<f64>) = (0..n)
             .into_par_iter()
             .with_min_len(64)
             .map_init(Vec::new, |cover, i| {
                 if touch[i] {
-                    return Ok(1);
+                    return Ok((1, 0.0));
                 }
                 if !this.path_clear(mesh, keep_out, &paths[i], h, cell[i], cover) {
-                    return Ok(2);
+                    return Ok((2, 0.0));
                 }
                 Ok(match fluid.relaxation_time(b, i, cell[i])? {
-                    Some(tau) if h <= fraction * tau => 0,
-                    _ => 3,
+                    Some((tau, drag)) if h <= fraction * tau => (0, drag),
+                    _ => (3, 0.0),
                 })
             })
-            .collect::<Result<_, DemError>>()?;
+            .collect::<Result<Vec<_>, DemError>>()?
+            .into_iter()
+            .unzip();
         let mut free: Vec<bool> = rule.iter().map(|&r| r == 0).collect();
         // Rules 3-5 over the pairs whose boxes share a grid cell.
         let fine_box = |i: usize| {
@@ -511,6 +521,7 @@ impl MultiRate {
         let k = indices.len();
         if k > 0 {
             let paths: Vec<Path> = indices.iter().map(|&i| paths[i]).collect();
+            self.window.drag0 = indices.iter().map(|&i| drag0[i]).collect();
             let detached = world.detach_bodies(&indices);
             self.window.grid = BoxGrid::new(4.0 * rb_max, paths.iter().enumerate().map(|(i, p)| (i as u32, p.bounds(h))));
             self.window.woken = vec![false; k];
@@ -566,7 +577,8 @@ impl MultiRate {
                 set.push_from(free, i);
                 self.window.woken[i] = true;
             }
-            let advanced = self.advance(set, fluid, shapes, gravity, dt * (k + 1) as f64, (k + 1) as u32)?;
+            let start_drag = hit.iter().map(|&i| self.window.drag0[i]).collect();
+            let advanced = self.advance(set, start_drag, fluid, shapes, gravity, dt * (k + 1) as f64, (k + 1) as u32)?;
             // The woken bodies' own next positions, from their new state: whom they reach.
             let a = &advanced.bodies.bodies;
             probes = (0..a.len()).map(|j| (next_position(a, j, dt), rb_template(world, a.template[j]))).collect();
@@ -578,27 +590,30 @@ impl MultiRate {
     pub fn end(&mut self, fluid: &mut FoamFluid, shapes: &[ParticleShape], gravity: Vec3, sub_steps: u32) -> Result<Option<Advanced>, DemError> {
         let Some(free) = self.window.free.take() else { return Ok(None) };
         let woken = std::mem::take(&mut self.window.woken);
-        let set = if woken.iter().any(|&w| w) {
+        let drag0 = std::mem::take(&mut self.window.drag0);
+        let (set, start_drag) = if woken.iter().any(|&w| w) {
             let mut set = DetachedBodies::empty_like(&free.bodies);
+            let mut start = Vec::new();
             for i in (0..free.len()).filter(|&i| !woken[i]) {
                 set.push_from(&free, i);
+                start.push(drag0[i]);
             }
-            set
+            (set, start)
         } else {
-            free
+            (free, drag0)
         };
         if set.is_empty() {
             return Ok(None);
         }
         let h = self.window.h;
-        Ok(Some(self.advance(set, fluid, shapes, gravity, h, sub_steps)?))
+        Ok(Some(self.advance(set, start_drag, fluid, shapes, gravity, h, sub_steps)?))
     }
 
     /// One velocity-Verlet step of length `h` of the free bodies `set` from their start state:
     /// kick(h/2) and drift(h), forces of the new state (gravity, the fluid through the hook
     /// with the free bodies' own records, no contacts: the bodies touch nothing), the added
     /// mass folded in as the step pipeline does, kick(h/2).
-    fn advance(&mut self, mut set: DetachedBodies, fluid: &mut FoamFluid, shapes: &[ParticleShape], gravity: Vec3, h: f64, sub_steps: u32) -> Result<Advanced, DemError> {
+    fn advance(&mut self, mut set: DetachedBodies, start_drag: Vec<f64>, fluid: &mut FoamFluid, shapes: &[ParticleShape], gravity: Vec3, h: f64, sub_steps: u32) -> Result<Advanced, DemError> {
         let t0 = std::time::Instant::now();
         let b = &mut set.bodies;
         integrator::kick_drift(b, 0.5 * h, h);
@@ -634,7 +649,7 @@ impl MultiRate {
             }
         }
         self.seconds += t0.elapsed().as_secs_f64() - fluid_seconds;
-        Ok(Advanced { bodies: set, records, sub_steps, sums })
+        Ok(Advanced { bodies: set, records, sub_steps, sums, start_drag })
     }
 }
 

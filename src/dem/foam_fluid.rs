@@ -137,9 +137,9 @@ impl FoamFluid {
     /// Relaxation time tau = (m + m_a) / K (s) of body `i` of `bodies` in the current fields,
     /// K the implicit drag coefficient the drag law gives there (`FluidForces::drag_coefficient`)
     /// and m_a the added mass: the time in which the drag brings the slip velocity to 1/e in a
-    /// uniform flow. Located from `hint` (`u32::MAX`: none). `None` outside the mesh or before
-    /// the first fields; infinite without drag.
-    pub fn relaxation_time(&self, bodies: &BodySet, i: usize, hint: u32) -> Result<Option<f64>, DemError> {
+    /// uniform flow; and |F_drag| (N) there. Located from `hint` (`u32::MAX`: none). `None`
+    /// outside the mesh or before the first fields; tau infinite without drag.
+    pub fn relaxation_time(&self, bodies: &BodySet, i: usize, hint: u32) -> Result<Option<(f64, f64)>, DemError> {
         if !self.updated {
             return Ok(None);
         }
@@ -149,7 +149,8 @@ impl FoamFluid {
         let sample = self.fields.sample(cell, &x, self.rho, self.mu).map_err(|e| DemError::Case(format!("fluid sampling: {e}")))?;
         let ff = body_fluid_forces(self.prepared.forces(), bodies, i, &sample)?;
         let m = bodies.inertia[bodies.template[i] as usize].mass + ff.added_mass;
-        Ok(Some(if ff.drag_coefficient > 0.0 { m / ff.drag_coefficient } else { f64::INFINITY }))
+        let tau = if ff.drag_coefficient > 0.0 { m / ff.drag_coefficient } else { f64::INFINITY };
+        Ok(Some((tau, ff.drag.norm())))
     }
 
     /// Prepares the force models for `shapes` (done by `add_forces` too): before
