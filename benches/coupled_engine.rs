@@ -23,18 +23,12 @@
 
 mod common;
 
-use std::time::Instant;
-
-use erodem::coupled::{CoupledDem, CoupledEngine, CouplingFields, FluidState};
+use erodem::coupled::{CoupledDem, CouplingFields, FluidState};
 use erodem::mesh::Mesh;
 
 const U_MEAN: f64 = 4.0;
 const R_PIPE: f64 = 0.017;
 const NU: f64 = 1.003e-3 / 998.2;
-
-fn env(name: &str, default: usize) -> usize {
-    std::env::var(name).ok().and_then(|s| s.parse().ok()).unwrap_or(default)
-}
 
 /// demProperties of the Allrun defaults (no injection: the clump count stays N) with `n`
 /// clumps on a lattice along the inlet leg.
@@ -103,32 +97,9 @@ fn flow(mesh: &Mesh) -> Flow {
     f
 }
 
-/// FNV-1a over the bits of `values`.
-fn checksum<'a>(values: impl Iterator<Item = &'a f64>, mut h: u64) -> u64 {
-    for v in values {
-        for b in v.to_bits().to_le_bytes() {
-            h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    h
-}
-
-/// CPU time of this process (s), all threads.
-fn cpu_seconds() -> f64 {
-    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: clock_gettime writes one timespec through a valid pointer.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) };
-    assert_eq!(rc, 0, "clock_gettime(CLOCK_PROCESS_CPUTIME_ID)");
-    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
-}
-
-fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
-}
-
 fn main() {
-    let sub_steps = env("ERODEM_BENCH_SUBSTEPS", 100);
-    let steps = env("ERODEM_BENCH_STEPS", 2);
+    let sub_steps = common::env("ERODEM_BENCH_SUBSTEPS", 100);
+    let steps = common::env("ERODEM_BENCH_STEPS", 2);
     println!("erodem coupled engine benchmark: {sub_steps} sub-steps of 1e-6 s per fluid step, {steps} timed fluid steps after one untimed; figures per core = wall-clock rate / threads");
     let Some(dir) = common::elbow_mesh("coarse") else { return };
     let case = dir.path();
@@ -152,43 +123,21 @@ fn main() {
     for n in [1000, 4000] {
         std::fs::write(case.join("constant/demProperties"), dem_properties(n, sub_steps)).unwrap();
         for threads in [1, 2] {
-            pool(threads).install(|| {
+            common::pool(threads).install(|| {
                 let mut e = CoupledDem::new(case, n_cells).unwrap_or_else(|e| panic!("{e}"));
                 let mut out = CouplingFields::new(n_cells);
-                e.step(&state(0.0), &mut out).unwrap();
-                let before = e.run().world.stats.seconds;
-                let deposit0 = e.deposit_seconds();
-                let (t0, cpu0) = (Instant::now(), cpu_seconds());
-                for k in 1..=steps {
-                    e.step(&state(k as f64 * dt), &mut out).unwrap();
-                }
-                let wall = t0.elapsed().as_secs_f64();
-                let cpu = cpu_seconds() - cpu0;
-                let b = &e.run().world.bodies;
-                let mut h = checksum(out.alpha.iter().chain(&out.ksl).chain(&out.sexp), 0xcbf2_9ce4_8422_2325);
-                h = checksum(b.position.iter().chain(&b.velocity).flat_map(|v| v.iter()), h);
-                let s = e.run().world.stats.seconds;
-                let bodies = e.run().world.bodies.len();
-                let split = |a: f64, b: f64| (a - b) / wall * 100.0;
-                let pipeline = s.total() - before.total();
-                let deposit = e.deposit_seconds() - deposit0;
-                let clump_steps = (bodies * sub_steps * steps) as f64;
+                let t = common::time_coupled(&mut e, steps, |k| state(k as f64 * dt), &mut out);
+                let sub = (sub_steps * steps) as f64;
                 println!(
-                    "{n} clumps ({bodies} at the end), {threads} thread(s): {:.3e} clump-sub-steps/s ({:.3e} per core), {:.3} s per sub-step x 500 = {:.3} s per fluid step of 5e-4 s (CPU {:.3} s); time split %: neighbour {:.0}, particle contacts {:.0}, walls {:.0}, integration {:.0}, sphere positions {:.0}, fluid forces {:.0}, pipeline other {:.0}, deposit {:.0}, engine other {:.0}; checksum {h:016x}",
-                    clump_steps / wall,
-                    clump_steps / wall / threads as f64,
-                    wall / (sub_steps * steps) as f64,
-                    wall / (sub_steps * steps) as f64 * 500.0,
-                    cpu / (sub_steps * steps) as f64 * 500.0,
-                    split(s.neighbour, before.neighbour),
-                    split(s.particle_contacts, before.particle_contacts),
-                    split(s.wall_contacts, before.wall_contacts),
-                    split(s.integration, before.integration),
-                    split(s.sphere_positions, before.sphere_positions),
-                    split(s.fluid, before.fluid),
-                    split(s.bookkeeping, before.bookkeeping),
-                    deposit / wall * 100.0,
-                    (wall - pipeline - deposit) / wall * 100.0,
+                    "{n} clumps ({} at the end), {threads} thread(s): {:.3e} clump-sub-steps/s ({:.3e} per core), {:.3} s per sub-step x 500 = {:.3} s per fluid step of 5e-4 s (CPU {:.3} s); time split %: {}; checksum {:016x}",
+                    t.bodies.1,
+                    t.effective_clump_steps / t.wall,
+                    t.effective_clump_steps / t.wall / threads as f64,
+                    t.wall / sub,
+                    t.wall / sub * 500.0,
+                    t.cpu / sub * 500.0,
+                    t.split_text(),
+                    t.checksum,
                 );
             });
         }

@@ -1,8 +1,14 @@
-//! Shared by the benchmarks: the shipped elbow's mesh, generated at bench time.
+//! Shared by the benchmarks: the shipped elbow's mesh, generated at bench time; environment
+//! knobs, checksums, CPU time and thread pools; the timing of `CoupledDem::step`
+//! (`benches/coupled_engine.rs`).
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::time::Instant;
+
+use erodem::coupled::{CoupledDem, CoupledEngine, CouplingFields, FluidState};
+use erodem::dem::statistics::TimeSplit;
 
 /// The elbow case meshed at `resolution` (`coarse` or `paper`) in a temporary folder: its
 /// `system/` copied with its switch files written, `makeBlockMeshDict.py` and blockMesh run. `None` (with a SKIPPED line)
@@ -99,4 +105,130 @@ pub fn inlet_leg_lattice(n: usize, spacing: f64, r_max: f64) -> Vec<(f64, f64, f
         x += spacing;
     }
     out
+}
+
+/// The environment variable `name` as a count, `default` when unset or not a number.
+pub fn env(name: &str, default: usize) -> usize {
+    std::env::var(name).ok().and_then(|s| s.parse().ok()).unwrap_or(default)
+}
+
+/// The environment variable `name` as a comma-separated list, `default` when unset.
+pub fn env_list(name: &str, default: &str) -> Vec<String> {
+    std::env::var(name).unwrap_or_else(|_| default.to_string()).split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect()
+}
+
+/// FNV-1a over the bits of `values`, continuing from `h` (start with [`FNV_START`]).
+pub fn checksum<'a>(values: impl Iterator<Item = &'a f64>, mut h: u64) -> u64 {
+    for v in values {
+        for b in v.to_bits().to_le_bytes() {
+            h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    h
+}
+
+/// The FNV-1a offset basis.
+pub const FNV_START: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// CPU time of this process (s), all threads.
+pub fn cpu_seconds() -> f64 {
+    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes one timespec through a valid pointer.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_PROCESS_CPUTIME_ID)");
+    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+}
+
+/// A rayon pool of `threads` threads.
+pub fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
+}
+
+/// The 1-, 5- and 15-minute load averages of the machine (`/proc/loadavg`), as text.
+pub fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg").map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" ")).unwrap_or_else(|_| "n/a".into())
+}
+
+/// What [`time_coupled`] measured over its timed fluid steps.
+pub struct CoupledTiming {
+    /// Wall-clock and process CPU seconds of the timed steps.
+    pub wall: f64,
+    pub cpu: f64,
+    /// The pipeline's stages over the timed steps (s).
+    pub split: TimeSplit,
+    /// The engine's deposit over the timed steps (s, `CoupledDem::deposit_seconds`).
+    pub deposit: f64,
+    /// Sum over the timed fluid steps of clumps x fluid step / 1e-6 s: the clump-steps the
+    /// exact path takes for the same simulated time.
+    pub effective_clump_steps: f64,
+    /// Sub-steps taken (all clumps advanced together) over the timed steps.
+    pub sub_steps: u64,
+    /// Clumps after the untimed step and after the last timed one.
+    pub bodies: (usize, usize),
+    /// FNV-1a of the bits of the returned alpha_f, K_sl and S_exp and of the bodies' positions
+    /// and velocities after the last step: equal checksums, bit-identical results.
+    pub checksum: u64,
+}
+
+/// One untimed fluid step `state(0)` (priming: forces, first weights), then `steps` timed
+/// ones `state(1)`, ..., `state(steps)`.
+pub fn time_coupled<'a>(e: &mut CoupledDem, steps: usize, state: impl Fn(usize) -> FluidState<'a>, out: &mut CouplingFields) -> CoupledTiming {
+    e.step(&state(0), out).unwrap_or_else(|err| panic!("{err}"));
+    let (split0, deposit0, steps0) = (e.run().world.stats.seconds, e.deposit_seconds(), e.run().world.stats.steps);
+    let bodies0 = e.n_particles();
+    let mut effective = 0.0;
+    let (t0, cpu0) = (Instant::now(), cpu_seconds());
+    for k in 1..=steps {
+        let s = state(k);
+        e.step(&s, out).unwrap_or_else(|err| panic!("{err}"));
+        effective += e.n_particles() as f64 * s.dt / 1e-6;
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let cpu = cpu_seconds() - cpu0;
+    let b = &e.run().world.bodies;
+    let h = checksum(out.alpha.iter().chain(&out.ksl).chain(&out.sexp), FNV_START);
+    let h = checksum(b.position.iter().chain(&b.velocity).flat_map(|v| v.iter()), h);
+    let s = e.run().world.stats.seconds;
+    let split = TimeSplit {
+        neighbour: s.neighbour - split0.neighbour,
+        particle_contacts: s.particle_contacts - split0.particle_contacts,
+        wall_contacts: s.wall_contacts - split0.wall_contacts,
+        integration: s.integration - split0.integration,
+        fluid: s.fluid - split0.fluid,
+        sphere_positions: s.sphere_positions - split0.sphere_positions,
+        bookkeeping: s.bookkeeping - split0.bookkeeping,
+        multi_rate: s.multi_rate - split0.multi_rate,
+    };
+    CoupledTiming {
+        wall,
+        cpu,
+        split,
+        deposit: e.deposit_seconds() - deposit0,
+        effective_clump_steps: effective,
+        sub_steps: e.run().world.stats.steps - steps0,
+        bodies: (bodies0, e.n_particles()),
+        checksum: h,
+    }
+}
+
+impl CoupledTiming {
+    /// The split of the wall time in %: the pipeline's stages (fluid forces = sampling + force
+    /// models), the engine's deposit (cell weights + sources + matching) and the rest of the
+    /// engine (fields update, finish, balances).
+    pub fn split_text(&self) -> String {
+        let s = &self.split;
+        let pc = |x: f64| x / self.wall * 100.0;
+        format!(
+            "neighbour {:.0}, particle contacts {:.0}, walls {:.0}, integration {:.0}, sphere positions {:.0}, fluid forces {:.0}, pipeline other {:.0}, deposit {:.0}, engine other {:.0}",
+            pc(s.neighbour),
+            pc(s.particle_contacts),
+            pc(s.wall_contacts),
+            pc(s.integration),
+            pc(s.sphere_positions),
+            pc(s.fluid),
+            pc(s.bookkeeping),
+            pc(self.deposit),
+            pc(self.wall - s.total() - self.deposit),
+        )
+    }
 }
