@@ -1,7 +1,10 @@
 //! Shared by the benchmarks: the shipped elbow's mesh, generated at bench time; environment
 //! knobs, checksums, CPU time and thread pools; the timing of `CoupledDem::step`
-//! (`benches/coupled_engine.rs`).
+//! (`benches/coupled_engine.rs`, `benches/elbow_workload.rs`); the real-workload deck
+//! ([`elbow_deck`]).
 #![allow(dead_code)]
+
+pub mod elbow_deck;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
