@@ -87,20 +87,22 @@ fn print_deck(deck: &Deck, spec: &DeckSpec) {
     );
 }
 
-/// Runs one path (`case`) at each thread count; `None` when the engine refuses a key of it
-/// that names `multiRate` (a build without multi-rate sub-stepping).
-fn run_path(path: &'static str, case: &std::path::Path, deck: &Deck, flow: &elbow_deck::ElbowFlow, steps: usize, threads: &[usize]) -> Option<Vec<Measured>> {
+/// Runs one path (`case`) at each thread count; `Err` with the engine's message when it
+/// refuses the case with an error that names `multiRate` (a build without multi-rate
+/// sub-stepping).
+fn run_path(path: &'static str, case: &std::path::Path, deck: &Deck, flow: &elbow_deck::ElbowFlow, steps: usize, threads: &[usize]) -> Result<Vec<Measured>, String> {
     let mut measured = Vec::new();
     for &n in threads {
         let done = common::pool(n).install(|| {
             let mut e = match CoupledDem::new(case, flow.n_cells) {
                 Ok(e) => e,
-                Err(err) if err.to_string().contains("multiRate") => return None,
+                Err(err) if err.to_string().contains("multiRate") => return Err(err.to_string()),
                 Err(err) => panic!("{err}"),
             };
             e.restart(&deck.time_name).unwrap_or_else(|err| panic!("{err}"));
             let inj0 = e.run().world.stats.injected;
             let bend0 = e.run().world.stats.particles_through_elbow;
+            let rebuilds0 = e.run().world.stats.rebuilds;
             let mut out = CouplingFields::new(flow.n_cells);
             let load = common::load_average();
             let t = common::time_coupled(&mut e, steps, |k| flow.state(deck.time + k as f64 * FLUID_DT, FLUID_DT, &deck.alpha), &mut out);
@@ -119,7 +121,7 @@ fn run_path(path: &'static str, case: &std::path::Path, deck: &Deck, flow: &elbo
                 st.particle_contacts_now,
                 st.wall_contacts_now,
             );
-            println!("    time split %: {}", t.split_text());
+            println!("    time split %: {}; neighbour-list rebuilds {} (untimed step included)", t.split_text(), st.rebuilds - rebuilds0);
             if path == "exact" {
                 println!("    step sizes: every clump at {:e} s ({} sub-steps)", FLUID_DT / (t.sub_steps as f64 / steps as f64), t.sub_steps);
             } else {
@@ -129,11 +131,11 @@ fn run_path(path: &'static str, case: &std::path::Path, deck: &Deck, flow: &elbo
                 println!("    step sizes: {} pipeline sub-steps (fractions per step size: not exposed by this build)", t.sub_steps);
             }
             println!("    checksum {:016x}", t.checksum);
-            Some(rate)
+            Ok(rate)
         });
         measured.push(Measured { path, threads: n, rate: done? });
     }
-    Some(measured)
+    Ok(measured)
 }
 
 fn main() {
@@ -153,11 +155,11 @@ fn main() {
         let deck = elbow_deck::deck(&spec);
         print_deck(&deck, &spec);
         let flow = elbow_deck::ElbowFlow::read(&deck.case);
-        let mut all = run_path("exact", &deck.case, &deck, &flow, steps, &threads).expect("the exact path has no multiRate key");
+        let mut all = run_path("exact", &deck.case, &deck, &flow, steps, &threads).unwrap_or_else(|err| panic!("{err}"));
         let multi = deck.variant("multirate", "multiRate       on;");
         match run_path("multi-rate", &multi, &deck, &flow, steps, &threads) {
-            Some(m) => all.extend(m),
-            None => println!("  multi-rate path: not in this build"),
+            Ok(m) => all.extend(m),
+            Err(err) => println!("  multi-rate path: not in this build (the engine: {err})"),
         }
         for m in all.iter().filter(|m| m.path == "multi-rate") {
             if let Some(x) = all.iter().find(|x| x.path == "exact" && x.threads == m.threads) {

@@ -16,7 +16,9 @@
 //!    is frozen, so the fluid step only sets how often alpha_f is fed back and the cell
 //!    weights of the sources are recomputed, which do not move the clumps; 500 sub-steps per
 //!    fluid step, as the real run, keep the engine's per-fluid-step work in the same
-//!    proportion): these two are the fill's only approximations;
+//!    proportion): these two are the fill's only approximations; its Verlet skin
+//!    `fill_skin` (`neighbourSkin`, which changes only how often the lists are rebuilt, never
+//!    the trajectories) grows with the step, so the lists are not rebuilt every few steps;
 //! 4. the settle: the state written, the engine rebuilt with the real DEM step 1e-6 s (`timeStep
 //!    1e-6`, 500 sub-steps of the 5e-4 s fluid step, as the elbow's Allrun) and restarted from
 //!    it (`CoupledEngine::restart`: positions, velocities, orientations, angular velocities,
@@ -64,6 +66,8 @@ pub struct DeckSpec {
     pub fill_dt: f64,
     /// Fluid step of the fill (s), a divisor of 0.02 s (the progress interval).
     pub fill_fluid_dt: f64,
+    /// `neighbourSkin` of the fill (m).
+    pub fill_skin: f64,
     /// Simulated time of the fill (s), a multiple of `fill_fluid_dt`.
     pub fill_time: f64,
     /// Simulated time at the real step after the fill (s), a multiple of [`FLUID_DT`].
@@ -86,6 +90,10 @@ impl DeckSpec {
             steady_iterations: 250,
             fill_dt: var("ERODEM_BENCH_FILL_DT", 5e-6),
             fill_fluid_dt: var("ERODEM_BENCH_FILL_FLUID_DT", 2.5e-3),
+            // 5 times the default 0.1 d, as the step: a clump at 4 m/s crosses half the
+            // default skin in 2.5 steps of 5e-6 s, half of this one in 12 (at 1e-6 s, 12 with
+            // the default).
+            fill_skin: var("ERODEM_BENCH_FILL_SKIN", 5e-4),
             fill_time: var("ERODEM_BENCH_FILL_TIME", 0.5),
             settle_time: var("ERODEM_BENCH_SETTLE_TIME", 5e-3),
         }
@@ -94,7 +102,7 @@ impl DeckSpec {
     /// The cache folder's name: every parameter.
     pub fn key(&self) -> String {
         format!(
-            "elbow-coarse-U{}-it{}-ar{}-m{}-fill{:e}in{:e}x{}-settle{:e}in{:e}x{}-g{GENERATOR_VERSION}",
+            "elbow-coarse-U{}-it{}-ar{}-m{}-fill{:e}in{:e}x{}skin{:e}-settle{:e}in{:e}x{}-g{GENERATOR_VERSION}",
             self.velocity,
             self.steady_iterations,
             self.aspect_ratio,
@@ -102,6 +110,7 @@ impl DeckSpec {
             self.fill_dt,
             self.fill_fluid_dt,
             self.fill_time,
+            self.fill_skin,
             DEM_DT,
             FLUID_DT,
             self.settle_time
@@ -279,8 +288,9 @@ fn advance(e: &mut CoupledDem, flow: &ElbowFlow, (t0, dt): (f64, f64), steps: us
         let r = record(e, stage, clock.elapsed().as_secs_f64());
         if (k + 1) % every == 0 || k + 1 == steps {
             eprintln!(
-                "elbow deck, {stage}: t = {:.4} s: {} clumps, injected {}, through the bend {}, left {}, lost {}, contacts pp {} pw {}; {:.0} s (load {})",
-                r["t"].as_f64().unwrap(), r["clumps"], r["injected"], r["through_bend"], r["left"], r["lost"], r["pp_contacts"], r["pw_contacts"], r["wall_s"].as_f64().unwrap(), super::load_average()
+                "elbow deck, {stage}: t = {:.4} s: {} clumps, injected {}, through the bend {}, left {}, lost {}, contacts pp {} pw {}; {:.0} s (load {}); pipeline so far: neighbour {:.0} s of {:.0} s, {} rebuilds",
+                r["t"].as_f64().unwrap(), r["clumps"], r["injected"], r["through_bend"], r["left"], r["lost"], r["pp_contacts"], r["pw_contacts"], r["wall_s"].as_f64().unwrap(), super::load_average(),
+                e.run().world.stats.seconds.neighbour, e.run().world.stats.seconds.total(), e.run().world.stats.rebuilds
             );
         }
         history.push(r);
@@ -348,16 +358,16 @@ fn generate(spec: &DeckSpec, root: &Path, dir: &Path) {
     );
     let fill_sub = steps_of(spec.fill_fluid_dt, spec.fill_dt, "the fill's fluid step");
     let end = spec.fill_time + spec.settle_time;
-    let props = |dt: f64, sub: usize| {
+    let props = |dt: f64, sub: usize, extra: &str| {
         sh(
             &case,
             &format!(
-                ". ./caseFunctions && write_switch pimple {end} {FLUID_DT} {end} && write_dem_properties {} HaiderLevenspiel {} {dt:e} {sub} {end} group > constant/demProperties",
+                ". ./caseFunctions && write_switch pimple {end} {FLUID_DT} {end} && write_dem_properties {} HaiderLevenspiel {} {dt:e} {sub} {end} group > constant/demProperties{extra}",
                 spec.aspect_ratio, spec.mass_flow
             ),
         )
     };
-    props(spec.fill_dt, fill_sub);
+    props(spec.fill_dt, fill_sub, &format!(" && echo 'neighbourSkin {:e};' >> constant/demProperties", spec.fill_skin));
     let flow = ElbowFlow::read(&case);
     let mut alpha = vec![1.0; flow.n_cells];
     let mut history = Vec::new();
@@ -371,7 +381,7 @@ fn generate(spec: &DeckSpec, root: &Path, dir: &Path) {
     drop(e);
     let fill_seconds = clock.elapsed().as_secs_f64() - fill_start;
 
-    props(DEM_DT, steps_of(FLUID_DT, DEM_DT, "the fluid step"));
+    props(DEM_DT, steps_of(FLUID_DT, DEM_DT, "the fluid step"), "");
     let mut e = CoupledDem::new(&case, flow.n_cells).unwrap_or_else(|err| panic!("{err}"));
     e.restart(&fill_name).unwrap_or_else(|err| panic!("{err}"));
     eprintln!("elbow deck: settle, {} s at the real DEM step {DEM_DT:e} s", spec.settle_time);
@@ -388,7 +398,7 @@ fn generate(spec: &DeckSpec, root: &Path, dir: &Path) {
     let summary = serde_json::json!({
         "key": spec.key(),
         "aspect_ratio": spec.aspect_ratio, "mass_flow": spec.mass_flow, "velocity": spec.velocity,
-        "steady_iterations": spec.steady_iterations, "fill_dt": spec.fill_dt, "fill_fluid_dt": spec.fill_fluid_dt, "fill_time": spec.fill_time,
+        "steady_iterations": spec.steady_iterations, "fill_dt": spec.fill_dt, "fill_fluid_dt": spec.fill_fluid_dt, "fill_skin": spec.fill_skin, "fill_time": spec.fill_time,
         "settle_dt": DEM_DT, "settle_time": spec.settle_time, "fluid_dt": FLUID_DT,
         "time": end, "time_name": time_name,
         "passage": check,
