@@ -122,14 +122,17 @@ fn run_path(path: &'static str, case: &std::path::Path, deck: &Deck, flow: &elbo
                 st.wall_contacts_now,
             );
             println!("    time split %: {}; neighbour-list rebuilds {} (untimed step included)", t.split_text(), st.rebuilds - rebuilds0);
-            if path == "exact" {
-                println!("    step sizes: every clump at {:e} s ({} sub-steps)", FLUID_DT / (t.sub_steps as f64 / steps as f64), t.sub_steps);
-            } else {
-                // MULTI-RATE STEP-SIZE FRACTIONS: print here the fraction of clumps advanced at
-                // each step size (issue 14 §1) once the engine exposes it (src/coupled/, the
-                // multi-rate work). Until then only the sub-step count is known:
-                println!("    step sizes: {} pipeline sub-steps (fractions per step size: not exposed by this build)", t.sub_steps);
-            }
+            // The fraction of clump-time advanced at each step size (issue 14 §1): the DEM
+            // step's and the multi-rate coarse step's (one step of the fluid step).
+            let body_time = (t.fine_body_time + t.coarse_body_time).max(f64::MIN_POSITIVE);
+            println!(
+                "    step sizes: {:.1} % of clump-time at the DEM step {:e} s ({} sub-steps), {:.1} % on the coarse step {FLUID_DT:e} s; {} coarse steps ended early (woken)",
+                t.fine_body_time / body_time * 100.0,
+                FLUID_DT * steps as f64 / t.sub_steps as f64,
+                t.sub_steps,
+                t.coarse_body_time / body_time * 100.0,
+                t.woken
+            );
             println!("    checksum {:016x}", t.checksum);
             Ok(rate)
         });

@@ -28,8 +28,9 @@
 //!    (`alpha.f64`, little-endian f64 per cell) and `deck.json` (the specification, the
 //!    history of every fluid step, the steady-passage check, the generation times).
 //!
-//! The folder's name holds every parameter of [`DeckSpec`] and [`GENERATOR_VERSION`]: a second
-//! run with the same parameters reuses it, another set makes another folder.
+//! The folder's name holds every parameter of [`DeckSpec`], [`GENERATOR_VERSION`] and the
+//! restart format (`dem::restart::FORMAT_VERSION`): a second run with the same parameters and
+//! format reuses it, another set makes another folder.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -66,8 +67,10 @@ pub struct DeckSpec {
     pub fill_dt: f64,
     /// Fluid step of the fill (s), a divisor of 0.02 s (the progress interval).
     pub fill_fluid_dt: f64,
-    /// `neighbourSkin` of the fill (m).
+    /// `neighbourSkin` of the fill (m); 0: the default.
     pub fill_skin: f64,
+    /// `coupling { multiRate on; }` in the fill.
+    pub fill_multi_rate: bool,
     /// Simulated time of the fill (s), a multiple of `fill_fluid_dt`.
     pub fill_time: f64,
     /// Simulated time at the real step after the fill (s), a multiple of [`FLUID_DT`].
@@ -94,6 +97,7 @@ impl DeckSpec {
             // default skin in 2.5 steps of 5e-6 s, half of this one in 12 (at 1e-6 s, 12 with
             // the default).
             fill_skin: var("ERODEM_BENCH_FILL_SKIN", 5e-4),
+            fill_multi_rate: var("ERODEM_BENCH_FILL_MULTIRATE", 0.0) != 0.0,
             fill_time: var("ERODEM_BENCH_FILL_TIME", 0.5),
             settle_time: var("ERODEM_BENCH_SETTLE_TIME", 5e-3),
         }
@@ -102,7 +106,7 @@ impl DeckSpec {
     /// The cache folder's name: every parameter.
     pub fn key(&self) -> String {
         format!(
-            "elbow-coarse-U{}-it{}-ar{}-m{}-fill{:e}in{:e}x{}skin{:e}-settle{:e}in{:e}x{}-g{GENERATOR_VERSION}",
+            "elbow-coarse-U{}-it{}-ar{}-m{}-fill{:e}in{:e}x{}skin{:e}mr{}-settle{:e}in{:e}x{}-g{GENERATOR_VERSION}-f{}",
             self.velocity,
             self.steady_iterations,
             self.aspect_ratio,
@@ -111,9 +115,11 @@ impl DeckSpec {
             self.fill_fluid_dt,
             self.fill_time,
             self.fill_skin,
+            u8::from(self.fill_multi_rate),
             DEM_DT,
             FLUID_DT,
-            self.settle_time
+            self.settle_time,
+            erodem::dem::restart::FORMAT_VERSION
         )
     }
 
@@ -202,10 +208,15 @@ impl Deck {
         std::os::unix::fs::symlink(self.case.join("constant/polyMesh"), v.join("constant/polyMesh")).unwrap();
         std::os::unix::fs::symlink(self.case.join(&self.time_name), v.join(&self.time_name)).unwrap();
         let props = std::fs::read_to_string(self.case.join("constant/demProperties")).unwrap();
-        let at = props.find("coupling\n{\n").expect("demProperties has a `coupling` block") + "coupling\n{\n".len();
-        std::fs::write(v.join("constant/demProperties"), format!("{}    {line}\n{}", &props[..at], &props[at..])).unwrap();
+        std::fs::write(v.join("constant/demProperties"), with_coupling_line(&props, line)).unwrap();
         v
     }
+}
+
+/// demProperties text `props` with `line` added at the top of its `coupling` block.
+fn with_coupling_line(props: &str, line: &str) -> String {
+    let at = props.find("coupling\n{\n").expect("demProperties has a `coupling` block") + "coupling\n{\n".len();
+    format!("{}    {line}\n{}", &props[..at], &props[at..])
 }
 
 /// `$CARGO_TARGET_DIR/erodem-bench`, or `erodem-bench` in the target folder that holds this
@@ -358,16 +369,25 @@ fn generate(spec: &DeckSpec, root: &Path, dir: &Path) {
     );
     let fill_sub = steps_of(spec.fill_fluid_dt, spec.fill_dt, "the fill's fluid step");
     let end = spec.fill_time + spec.settle_time;
-    let props = |dt: f64, sub: usize, extra: &str| {
+    let props = |dt: f64, sub: usize| {
         sh(
             &case,
             &format!(
-                ". ./caseFunctions && write_switch pimple {end} {FLUID_DT} {end} && write_dem_properties {} HaiderLevenspiel {} {dt:e} {sub} {end} group > constant/demProperties{extra}",
+                ". ./caseFunctions && write_switch pimple {end} {FLUID_DT} {end} && write_dem_properties {} HaiderLevenspiel {} {dt:e} {sub} {end} group > constant/demProperties",
                 spec.aspect_ratio, spec.mass_flow
             ),
         )
     };
-    props(spec.fill_dt, fill_sub, &format!(" && echo 'neighbourSkin {:e};' >> constant/demProperties", spec.fill_skin));
+    props(spec.fill_dt, fill_sub);
+    let path = case.join("constant/demProperties");
+    let mut text = std::fs::read_to_string(&path).unwrap();
+    if spec.fill_skin > 0.0 {
+        text.push_str(&format!("neighbourSkin {:e};\n", spec.fill_skin));
+    }
+    if spec.fill_multi_rate {
+        text = with_coupling_line(&text, "multiRate       on;");
+    }
+    std::fs::write(&path, text).unwrap();
     let flow = ElbowFlow::read(&case);
     let mut alpha = vec![1.0; flow.n_cells];
     let mut history = Vec::new();
@@ -381,7 +401,7 @@ fn generate(spec: &DeckSpec, root: &Path, dir: &Path) {
     drop(e);
     let fill_seconds = clock.elapsed().as_secs_f64() - fill_start;
 
-    props(DEM_DT, steps_of(FLUID_DT, DEM_DT, "the fluid step"), "");
+    props(DEM_DT, steps_of(FLUID_DT, DEM_DT, "the fluid step"));
     let mut e = CoupledDem::new(&case, flow.n_cells).unwrap_or_else(|err| panic!("{err}"));
     e.restart(&fill_name).unwrap_or_else(|err| panic!("{err}"));
     eprintln!("elbow deck: settle, {} s at the real DEM step {DEM_DT:e} s", spec.settle_time);
@@ -398,7 +418,7 @@ fn generate(spec: &DeckSpec, root: &Path, dir: &Path) {
     let summary = serde_json::json!({
         "key": spec.key(),
         "aspect_ratio": spec.aspect_ratio, "mass_flow": spec.mass_flow, "velocity": spec.velocity,
-        "steady_iterations": spec.steady_iterations, "fill_dt": spec.fill_dt, "fill_fluid_dt": spec.fill_fluid_dt, "fill_skin": spec.fill_skin, "fill_time": spec.fill_time,
+        "steady_iterations": spec.steady_iterations, "fill_dt": spec.fill_dt, "fill_fluid_dt": spec.fill_fluid_dt, "fill_skin": spec.fill_skin, "fill_multi_rate": spec.fill_multi_rate, "fill_time": spec.fill_time,
         "settle_dt": DEM_DT, "settle_time": spec.settle_time, "fluid_dt": FLUID_DT,
         "time": end, "time_name": time_name,
         "passage": check,

@@ -166,6 +166,11 @@ pub struct CoupledTiming {
     pub effective_clump_steps: f64,
     /// Sub-steps taken (all clumps advanced together) over the timed steps.
     pub sub_steps: u64,
+    /// Body-seconds advanced at the DEM step and on the multi-rate coarse step over the timed
+    /// steps (s), and the coarse steps ended early (woken).
+    pub fine_body_time: f64,
+    pub coarse_body_time: f64,
+    pub woken: u64,
     /// Clumps after the untimed step and after the last timed one.
     pub bodies: (usize, usize),
     /// FNV-1a of the bits of the returned alpha_f, K_sl and S_exp and of the bodies' positions
@@ -177,7 +182,8 @@ pub struct CoupledTiming {
 /// ones `state(1)`, ..., `state(steps)`.
 pub fn time_coupled<'a>(e: &mut CoupledDem, steps: usize, state: impl Fn(usize) -> FluidState<'a>, out: &mut CouplingFields) -> CoupledTiming {
     e.step(&state(0), out).unwrap_or_else(|err| panic!("{err}"));
-    let (split0, deposit0, steps0) = (e.run().world.stats.seconds, e.deposit_seconds(), e.run().world.stats.steps);
+    let st0 = e.run().world.stats.clone();
+    let (split0, deposit0, steps0) = (st0.seconds, e.deposit_seconds(), st0.steps);
     let bodies0 = e.n_particles();
     let mut effective = 0.0;
     let (t0, cpu0) = (Instant::now(), cpu_seconds());
@@ -209,6 +215,9 @@ pub fn time_coupled<'a>(e: &mut CoupledDem, steps: usize, state: impl Fn(usize) 
         deposit: e.deposit_seconds() - deposit0,
         effective_clump_steps: effective,
         sub_steps: e.run().world.stats.steps - steps0,
+        fine_body_time: e.run().world.stats.fine_body_time - st0.fine_body_time,
+        coarse_body_time: e.run().world.stats.coarse_body_time - st0.coarse_body_time,
+        woken: e.run().world.stats.woken - st0.woken,
         bodies: (bodies0, e.n_particles()),
         checksum: h,
     }
@@ -222,7 +231,7 @@ impl CoupledTiming {
         let s = &self.split;
         let pc = |x: f64| x / self.wall * 100.0;
         format!(
-            "neighbour {:.0}, particle contacts {:.0}, walls {:.0}, integration {:.0}, sphere positions {:.0}, fluid forces {:.0}, pipeline other {:.0}, deposit {:.0}, engine other {:.0}",
+            "neighbour {:.0}, particle contacts {:.0}, walls {:.0}, integration {:.0}, sphere positions {:.0}, fluid forces {:.0}, pipeline other {:.0}, multi-rate {:.0}, deposit {:.0}, engine other {:.0}",
             pc(s.neighbour),
             pc(s.particle_contacts),
             pc(s.wall_contacts),
@@ -230,6 +239,7 @@ impl CoupledTiming {
             pc(s.sphere_positions),
             pc(s.fluid),
             pc(s.bookkeeping),
+            pc(s.multi_rate),
             pc(self.deposit),
             pc(self.wall - s.total() - self.deposit),
         )
