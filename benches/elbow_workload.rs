@@ -10,7 +10,7 @@
 //! and DU/Dt = (U·∇)U of the steady field, alpha_f of the deck's last step; fluid step 5e-4 s
 //! and 500 DEM sub-steps of 1e-6 s, as the coarse elbow's Allrun. One untimed fluid step, then
 //! `ERODEM_BENCH_STEPS` (default 2) timed ones, per thread count of `ERODEM_BENCH_THREADS`
-//! (default 1,2) and per deck of `ERODEM_BENCH_AR` (default 2,1).
+//! (default 1,2) and per deck of `ERODEM_BENCH_AR` (default 2; `2,1` adds the Ar 1 deck, whose generation takes over an hour on 2 cores).
 //!
 //! Two paths side by side in one run: the exact one (the deck's demProperties), and the
 //! multi-rate one (the same with `multiRate on;` in `coupling`) when the engine accepts that
@@ -144,7 +144,7 @@ fn run_path(path: &'static str, case: &std::path::Path, deck: &Deck, flow: &elbo
 fn main() {
     let steps = common::env("ERODEM_BENCH_STEPS", 2);
     let threads: Vec<usize> = common::env_list("ERODEM_BENCH_THREADS", "1,2").iter().filter_map(|s| s.parse().ok()).collect();
-    let ars: Vec<u32> = common::env_list("ERODEM_BENCH_AR", "2,1").iter().filter_map(|s| s.parse().ok()).collect();
+    let ars: Vec<u32> = common::env_list("ERODEM_BENCH_AR", "2").iter().filter_map(|s| s.parse().ok()).collect();
     println!(
         "erodem elbow workload benchmark: coarse elbow, 0.2 kg/s at 4 m/s, fluid step 5e-4 s of 500 DEM sub-steps of 1e-6 s (the exact path), {steps} timed fluid steps after one untimed, threads {threads:?}, Ar {ars:?}; load {}",
         common::load_average()
