@@ -15,8 +15,9 @@ use crate::math::Vec3;
 
 type Cell = [i64; 3];
 
+/// The grid cell of edge `h` [m] holding `p`.
 #[inline]
-fn cell_of(p: &Vec3, h: f64) -> Cell {
+pub(crate) fn cell_of(p: &Vec3, h: f64) -> Cell {
     [(p.x / h).floor() as i64, (p.y / h).floor() as i64, (p.z / h).floor() as i64]
 }
 

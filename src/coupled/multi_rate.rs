@@ -68,7 +68,7 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 
-use crate::contact::neighbour::WallGrid;
+use crate::contact::neighbour::{cell_of, WallGrid};
 use crate::contact::triangle::{closest_point_on_triangle, point_box_distance2};
 use crate::contact::WallMesh;
 use crate::coupling::ParticleShape;
@@ -163,10 +163,6 @@ struct BoxGrid {
     cell: f64,
     entries: Vec<([i64; 3], u32)>,
     ranges: HashMap<[i64; 3], (u32, u32)>,
-}
-
-fn cell_of(p: &Vec3, h: f64) -> [i64; 3] {
-    [(p.x / h).floor() as i64, (p.y / h).floor() as i64, (p.z / h).floor() as i64]
 }
 
 impl BoxGrid {

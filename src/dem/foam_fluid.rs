@@ -23,7 +23,7 @@ use super::fluid::{body_fluid_forces, BodyForces, FluidStepSums, PreparedShapes}
 use super::DemError;
 use crate::coupling::sampling::{FluidFields, FluidFieldsInput};
 use crate::coupling::source::BodyExchange;
-use crate::coupling::{ForceModels, ParticleShape};
+use crate::coupling::{FluidForces, FluidSample, ForceModels, ParticleShape};
 use crate::math::Vec3;
 use crate::mesh::Mesh;
 use crate::particles::BodySet;
@@ -146,8 +146,7 @@ impl FoamFluid {
         let x = bodies.position[i];
         let cell = if hint == u32::MAX { self.mesh.locate(&x) } else { self.mesh.locate_from(&x, hint as usize) };
         let Some(cell) = cell else { return Ok(None) };
-        let sample = self.fields.sample(cell, &x, self.rho, self.mu).map_err(|e| DemError::Case(format!("fluid sampling: {e}")))?;
-        let ff = body_fluid_forces(self.prepared.forces(), bodies, i, &sample)?;
+        let (_, ff) = self.forces_in(bodies, i, cell)?;
         let m = bodies.inertia[bodies.template[i] as usize].mass + ff.added_mass;
         let tau = if ff.drag_coefficient > 0.0 { m / ff.drag_coefficient } else { f64::INFINITY };
         Ok(Some((tau, ff.drag.norm())))
@@ -160,14 +159,21 @@ impl FoamFluid {
         Ok(())
     }
 
+    /// The fluid sampled at body `i` of `bodies`, whose centre is in `cell`, and the forces it
+    /// exerts there.
+    fn forces_in(&self, bodies: &BodySet, i: usize, cell: usize) -> Result<(FluidSample, FluidForces), DemError> {
+        let sample = self.fields.sample(cell, &bodies.position[i], self.rho, self.mu).map_err(|e| DemError::Case(format!("fluid sampling: {e}")))?;
+        let ff = body_fluid_forces(self.prepared.forces(), bodies, i, &sample)?;
+        Ok((sample, ff))
+    }
+
     /// The forces on body `i` of `bodies` in cell `cell`.
     fn body_record(&self, bodies: &BodySet, shapes: &[ParticleShape], i: usize, cell: Option<usize>) -> Result<BodyRecord, DemError> {
         let k = bodies.template[i] as usize;
         let shape = &shapes[k];
-        let (id, x, v) = (bodies.ids[i], bodies.position[i], bodies.velocity[i]);
+        let (id, v) = (bodies.ids[i], bodies.velocity[i]);
         let Some(cell) = cell else { return Ok(outside(id, shape.volume, v)) };
-        let sample = self.fields.sample(cell, &x, self.rho, self.mu).map_err(|e| DemError::Case(format!("fluid sampling: {e}")))?;
-        let ff = body_fluid_forces(self.prepared.forces(), bodies, i, &sample)?;
+        let (sample, ff) = self.forces_in(bodies, i, cell)?;
         let exchange = BodyExchange {
             volume: shape.volume,
             drag_coefficient: ff.drag_coefficient,
