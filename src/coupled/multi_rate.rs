@@ -321,6 +321,9 @@ pub struct MultiRate {
     pub violations: u64,
     /// Why the bodies of the last fluid step stayed on the DEM step (see [`FineReasons`]).
     pub reasons: FineReasons,
+    /// Scratch of the wake check: positions (and bounding radii) to check, free bodies hit.
+    probes: Vec<(Vec3, f64)>,
+    hit: Vec<usize>,
 }
 
 /// Bodies kept on the DEM step at the start of the last fluid step, by the first rule of the
@@ -363,7 +366,7 @@ fn next_position(b: &BodySet, i: usize, dt: f64) -> Vec3 {
 impl MultiRate {
     /// With relaxation fraction `fraction` (`coupling.relaxationFraction`).
     pub fn new(fraction: f64) -> Self {
-        Self { fraction, walls: None, window: Window::default(), added_mass: Vec::new(), seconds: 0.0, verify: false, violations: 0, reasons: FineReasons::default() }
+        Self { fraction, walls: None, window: Window::default(), added_mass: Vec::new(), seconds: 0.0, verify: false, violations: 0, reasons: FineReasons::default(), probes: Vec::new(), hit: Vec::new() }
     }
 
     /// Turns on the brute-force test of the module doc's claim after every DEM step (for
@@ -478,8 +481,9 @@ impl MultiRate {
             .unzip();
         let mut free: Vec<bool> = rule.iter().map(|&r| r == 0).collect();
         // Rules 3-5 over the pairs whose boxes share a grid cell.
+        let next: Vec<Vec3> = (0..n).map(|i| next_position(b, i, dt)).collect();
         let fine_box = |i: usize| {
-            let (x0, x1) = (b.position[i], next_position(b, i, dt));
+            let (x0, x1) = (b.position[i], next[i]);
             let grow = Vec3::repeat(rb[i] + MARGIN);
             (x0.inf(&x1) - grow, x0.sup(&x1) + grow)
         };
@@ -498,8 +502,8 @@ impl MultiRate {
                 let conflict = overlap_now
                     || match (free[i], free[j]) {
                         (true, true) => !paths_apart(&paths[i], &paths[j], h),
-                        (true, false) => (next_position(b, j, dt) - paths[i].at(dt)).norm() <= sum,
-                        _ => (next_position(b, i, dt) - paths[j].at(dt)).norm() <= sum,
+                        (true, false) => (next[j] - paths[i].at(dt)).norm() <= sum,
+                        _ => (next[i] - paths[j].at(dt)).norm() <= sum,
                     };
                 if conflict {
                     free[i] = false;
@@ -545,12 +549,15 @@ impl MultiRate {
         }
         let b = &world.bodies;
         // Where each fine body is after the next DEM step (exact: the integrator's kick-drift).
-        let mut probes: Vec<(Vec3, f64)> = (0..b.len()).map(|j| (next_position(b, j, dt), rb_of(world, j))).collect();
+        // The buffers are reused: this runs after every DEM step.
+        let (mut probes, mut hit) = (std::mem::take(&mut self.probes), std::mem::take(&mut self.hit));
+        probes.clear();
+        probes.extend((0..b.len()).map(|j| (next_position(b, j, dt), rb_of(world, j))));
         self.seconds += t0.elapsed().as_secs_f64();
         loop {
             let t1 = std::time::Instant::now();
             let win = &self.window;
-            let mut hit: Vec<usize> = Vec::new();
+            hit.clear();
             for (p, r) in &probes {
                 let grow = Vec3::repeat(r + MARGIN);
                 win.grid.query(&(p - grow), &(p + grow), |i| {
@@ -565,6 +572,8 @@ impl MultiRate {
             hit.dedup();
             self.seconds += t1.elapsed().as_secs_f64();
             if hit.is_empty() {
+                self.probes = probes;
+                self.hit = hit;
                 return Ok(out);
             }
             let free = self.window.free.as_ref().expect("checked above");
@@ -577,7 +586,8 @@ impl MultiRate {
             let advanced = self.advance(set, start_drag, fluid, shapes, gravity, dt * (k + 1) as f64, (k + 1) as u32)?;
             // The woken bodies' own next positions, from their new state: whom they reach.
             let a = &advanced.bodies.bodies;
-            probes = (0..a.len()).map(|j| (next_position(a, j, dt), rb_template(world, a.template[j]))).collect();
+            probes.clear();
+            probes.extend((0..a.len()).map(|j| (next_position(a, j, dt), rb_template(world, a.template[j]))));
             out.push(advanced);
         }
     }
