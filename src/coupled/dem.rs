@@ -243,23 +243,10 @@ impl CoupledDem {
             }
         });
         // Deposited in body order: independent of the thread count.
+        let mut to = ExchangeSums { sources: &mut self.sources, solid: &mut self.solid, coupled: &mut self.coupled_force_sum, added_mass: &mut self.added_mass_force_sum, cell_velocity: &self.cell_velocity };
         for (i, wt) in weights.iter().enumerate() {
             let (Some(wt), Some(r)) = (wt, record(i)) else { continue };
-            let mut ex = r.exchange;
-            // The implicit virtual-mass force -m_a dv/dt (issue 4): the pipeline integrates
-            // (m + m_a) dv/dt = F, so dv/dt = F m/(m + m_a) / m, the force it left on the body
-            // divided by m. Its reaction goes to the fluid with the explicit part's, so the
-            // fluid gets minus the whole m_a (Du_f/Dt - dv/dt) (docs/coupling.md).
-            let implicit = if r.added_mass > 0.0 { -r.added_mass / b.inertia[b.template[i] as usize].mass * b.force[i] } else { Vec3::zeros() };
-            ex.other_force += implicit;
-            self.sources.deposit(wt, &ex, &self.cell_velocity);
-            self.coupled_force_sum += r.coupled_force + implicit;
-            self.added_mass_force_sum += implicit;
-            if last {
-                for &(c, f) in &wt.cells {
-                    self.solid[c as usize] += f * ex.volume;
-                }
-            }
+            to.add(wt, r, b.inertia[b.template[i] as usize].mass, b.force[i], 1.0, last);
         }
         self.sources.end_sub_step();
         self.weight_ids.clone_from(&self.run.world.bodies.ids);
@@ -289,19 +276,10 @@ impl CoupledDem {
             .collect();
         let count = adv.sub_steps as f64;
         // Deposited in body order: independent of the thread count.
+        let mut to = ExchangeSums { sources: &mut self.sources, solid: &mut self.solid, coupled: &mut self.coupled_force_sum, added_mass: &mut self.added_mass_force_sum, cell_velocity: &self.cell_velocity };
         for (i, (wt, r)) in weights.iter().zip(&adv.records).enumerate() {
             let Some(wt) = wt else { continue };
-            let mut ex = r.exchange;
-            let implicit = if r.added_mass > 0.0 { -r.added_mass / b.inertia[b.template[i] as usize].mass * b.force[i] } else { Vec3::zeros() };
-            ex.other_force += implicit;
-            self.sources.deposit_for(wt, &ex, &self.cell_velocity, count);
-            self.coupled_force_sum += (r.coupled_force + implicit) * count;
-            self.added_mass_force_sum += implicit * count;
-            if last {
-                for &(c, f) in &wt.cells {
-                    self.solid[c as usize] += f * ex.volume;
-                }
-            }
+            to.add(wt, r, b.inertia[b.template[i] as usize].mass, b.force[i], count, last);
         }
         let s = &mut self.run.world.stats;
         if adv.sums.bodies > 0 {
@@ -398,6 +376,40 @@ impl CoupledDem {
     fn drain_messages(&mut self) {
         for m in self.run.world.messages.drain(..) {
             eprintln!("erodem: {m}");
+        }
+    }
+}
+
+/// Where a fluid step's exchanges go: the sources, the solid volume of alpha_f, and the sums of
+/// the coupled and implicit virtual-mass forces of the balance line.
+struct ExchangeSums<'a> {
+    sources: &'a mut SourceAccumulator,
+    solid: &'a mut [f64],
+    coupled: &'a mut Vec3,
+    added_mass: &'a mut Vec3,
+    cell_velocity: &'a [Vec3],
+}
+
+impl ExchangeSums<'_> {
+    /// Adds the exchange `r` of one body (mass `mass` kg, the force `force` N the pipeline left
+    /// on it) spread by `wt`, standing for `count` sub-steps (1 on the DEM step, N for a coarse
+    /// step); `last`: also its volume, for alpha_f at its final position.
+    fn add(&mut self, wt: &CellWeights, r: &crate::dem::BodyRecord, mass: f64, force: Vec3, count: f64, last: bool) {
+        let mut ex = r.exchange;
+        // The implicit virtual-mass force -m_a dv/dt (issue 4): the pipeline integrates
+        // (m + m_a) dv/dt = F, so dv/dt = F m/(m + m_a) / m, the force it left on the body
+        // divided by m. Its reaction goes to the fluid with the explicit part's, so the
+        // fluid gets minus the whole m_a (Du_f/Dt - dv/dt) (docs/coupling.md).
+        let implicit = if r.added_mass > 0.0 { -r.added_mass / mass * force } else { Vec3::zeros() };
+        ex.other_force += implicit;
+        // × 1.0 is exact: on the DEM step this is the plain deposit, bit for bit.
+        self.sources.deposit_for(wt, &ex, self.cell_velocity, count);
+        *self.coupled += (r.coupled_force + implicit) * count;
+        *self.added_mass += implicit * count;
+        if last {
+            for &(c, f) in &wt.cells {
+                self.solid[c as usize] += f * ex.volume;
+            }
         }
     }
 }
