@@ -72,7 +72,7 @@ use crate::contact::neighbour::{cell_of, WallGrid};
 use crate::contact::triangle::{closest_point_on_triangle, point_box_distance2};
 use crate::contact::WallMesh;
 use crate::coupling::ParticleShape;
-use crate::dem::engine::DetachedBodies;
+use crate::dem::engine::{fold_added_mass, DetachedBodies};
 use crate::dem::{BodyRecord, DemError, DemWorld, FluidStepSums, FoamFluid};
 use crate::dem::fluid::BodyForces;
 use crate::math::Vec3;
@@ -638,13 +638,7 @@ impl MultiRate {
         let mut records: Vec<BodyRecord> = b.ids.iter().zip(&set.cell).map(|(&id, &cell)| BodyRecord::hint(id, cell)).collect();
         let sums = fluid.with_records(&mut records, |f| f.add_forces(b, shapes, &mut force, &mut torque, added_mass))?;
         let fluid_seconds = t1.elapsed().as_secs_f64();
-        for i in 0..n {
-            let m = b.inertia[b.template[i] as usize].mass;
-            let ma = self.added_mass[i];
-            if ma > 0.0 {
-                force[i] *= m / (m + ma);
-            }
-        }
+        fold_added_mass(&mut force, |i| b.inertia[b.template[i] as usize].mass, &self.added_mass);
         b.force = force;
         b.torque = torque;
         // Non-finite states are found by the pipeline's own check once attached.

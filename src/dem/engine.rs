@@ -307,6 +307,18 @@ fn capsule_axes(axis: &mut [Vec3], half: &[f64], orientation: &[Quat], only: Opt
     });
 }
 
+/// Virtual mass: (m + m_a) dv/dt = F, so the integrator (which divides by m) gets
+/// F m/(m + m_a): `force[i]` scaled so, with `mass(i)` [kg] and `added_mass[i]` [kg] (0: none).
+pub fn fold_added_mass(force: &mut [Vec3], mass: impl Fn(usize) -> f64 + Sync, added_mass: &[f64]) {
+    force.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, f)| {
+        let ma = added_mass[i];
+        if ma > 0.0 {
+            let m = mass(i);
+            *f *= m / (m + ma);
+        }
+    });
+}
+
 /// Scratch memory of the step pipeline.
 #[derive(Debug, Default)]
 pub struct DemPipeline {
@@ -801,14 +813,9 @@ impl DemPipeline {
             }
         }
         std::mem::swap(&mut w.wall_touch, &mut self.touch_now);
-        // Virtual mass: (m + m_a) dv/dt = F, so the integrator (which divides by m) gets F m/(m + m_a).
         if sums.bodies > 0 {
-            let (mass, ma) = (&self.mass, &self.added_mass);
-            w.bodies.force.par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, f)| {
-                if ma[i] > 0.0 {
-                    *f *= mass[i] / (mass[i] + ma[i]);
-                }
-            });
+            let mass = &self.mass;
+            fold_added_mass(&mut w.bodies.force, |i| mass[i], &self.added_mass);
         }
         let s = &mut w.stats.seconds;
         s.fluid += (t1 - t0).as_secs_f64();
