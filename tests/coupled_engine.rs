@@ -37,6 +37,9 @@ fn dem_pimple_foam_runs_clumps_into_the_bend() {
     assert_eq!(lines.len(), 10, "one engine line per fluid step:\n{log}");
     assert!(lines[9].contains("particles 7,"), "{}", lines[9]);
     assert!(log.contains("starting fresh with 7 particle(s)"), "{log}");
+    // The elbow case's forces have the pressure-gradient force on: the solver takes the
+    // pressure term -alpha grad p from the engine (docs/coupling.md "Pressure").
+    assert!(log.contains("erodem: pressure term -alpha grad(p)"), "{log}");
 
     for t in ["0.0005", "0.001"] {
         let time = dir.join(t);

@@ -31,6 +31,7 @@ int main(void) {
     O(erodem_coupling_out, Sexp_len)
     O(erodem_info, n_cells) O(erodem_info, n_particles) O(erodem_info, n_steps)
     O(erodem_info, time) O(erodem_info, dem_seconds) O(erodem_info, exchange_seconds)
+    O(erodem_info, alpha_pressure)
 #ifdef LINKED
     printf("library_version %u\n", erodem_abi_version());
     printf("name_7 %s\n", erodem_result_name(ERODEM_ERR_PANIC));
@@ -109,6 +110,7 @@ fn gcc_sees_the_layouts_and_version_rust_implements() {
         ("offset erodem_info.time", offset_of!(erodem_info, time)),
         ("offset erodem_info.dem_seconds", offset_of!(erodem_info, dem_seconds)),
         ("offset erodem_info.exchange_seconds", offset_of!(erodem_info, exchange_seconds)),
+        ("offset erodem_info.alpha_pressure", offset_of!(erodem_info, alpha_pressure)),
     ];
     for (key, rust) in offsets {
         assert_eq!(value(&c, key), rust, "{key}: gcc and Rust disagree");

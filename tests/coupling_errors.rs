@@ -177,6 +177,7 @@ fn particle_free_step_returns_no_particles_and_counts_the_mesh() {
     assert_eq!(unsafe { erodem_engine_info(engine, &mut info) }, erodem_result::ERODEM_OK);
     assert_eq!(info.n_cells, cells, "cell count from the owner header equals checkMesh's");
     assert_eq!((info.n_particles, info.n_steps), (0, 0));
+    assert_eq!(info.alpha_pressure, 0, "no particles: the pressure term is -grad p");
 
     let mut b = Buffers::new(cells);
     let fluid = b.fluid_in();
@@ -311,6 +312,9 @@ impl CoupledEngine for PanickingEngine {
     }
     fn time(&self) -> f64 {
         0.0
+    }
+    fn alpha_pressure(&self) -> bool {
+        false
     }
     fn step(&mut self, _fluid: &FluidState<'_>, out: &mut CouplingFields) -> Result<(), EngineError> {
         self.steps += 1;

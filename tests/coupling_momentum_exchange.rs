@@ -127,3 +127,55 @@ fn particles_and_fluid_exchange_opposite_momentum() {
     let solid: f64 = (0..n).map(|c| (1.0 - out.alpha[c]) * mesh.cell_volume(c)).sum();
     assert!((solid / (POSITIONS.len() as f64 * volume) - 1.0).abs() < 1e-10, "solid volume {solid:e}");
 }
+
+#[test]
+fn pressure_gradient_reaction_is_the_fluids_alpha_grad_p() {
+    // The same spheres and stream with a uniform kinematic pressure gradient G [m/s²] across it
+    // (docs/coupling.md "Pressure"): each sphere feels -rho V G, and its reaction reaches the
+    // fluid through the pressure term -alpha grad p, whose particle part, minus the single-phase
+    // -grad p, is rho G sum_c V_c (1 - alpha_c) = rho G V_solid; S_exp must not hold it again.
+    // So sum_c V_c (S_exp - K_sl u_c) + rho G V_solid = -(the particles' momentum change), to the
+    // same Verlet end-point bound as without G (G adds a constant force, which has no end-point
+    // term; the drag's change over a step grows with the slip's, bounded by the same
+    // (1 + 0.687) dt_f/tau of the drag).
+    let dir = case();
+    let mesh = Mesh::read(dir.path()).unwrap();
+    let n = mesh.n_cells();
+    let mut e = CoupledDem::new(dir.path(), n).unwrap_or_else(|err| panic!("{err}"));
+    assert!(e.alpha_pressure(), "pressureGradient yes: the fluid's pressure term is -alpha grad p");
+    let u0 = vec3(0.3, 0.1, 0.0);
+    let g = vec3(0.0, 0.0, 20.0);
+    let u: Vec<f64> = (0..n).flat_map(|_| [u0.x, u0.y, u0.z]).collect();
+    let gp: Vec<f64> = (0..n).flat_map(|_| [g.x, g.y, g.z]).collect();
+    let zeros3 = vec![0.0; 3 * n];
+    let (p, alpha) = (vec![0.0; n], vec![1.0; n]);
+    let mu = RHO * NU;
+    let volume = PI * D * D * D / 6.0;
+    let (m, m_a) = (RHO_P * volume, 0.5 * RHO * volume);
+    let k0 = 3.0 * PI * mu * D * (1.0 + 0.15 * (RHO * D * u0.norm() / mu).powf(0.687));
+    let tau = (m + m_a) / k0;
+    let verlet = (1.0 + 0.687) * DT / tau / (2.0 * SUB_STEPS as f64);
+    let mut out = CouplingFields::new(n);
+    for step in 0..3 {
+        let state = FluidState { time: step as f64 * DT, dt: DT, n_cells: n, u: &u, p: &p, grad_p: &gp, curl_u: &zeros3, dudt: &zeros3, alpha: &alpha, rho: RHO, nu: NU };
+        let before = momentum(&e);
+        e.step(&state, &mut out).unwrap();
+        let on_particles = (momentum(&e) - before) / DT;
+        let sources: Vec3 = (0..n).map(|c| mesh.cell_volume(c) * (vec3(out.sexp[3 * c], out.sexp[3 * c + 1], out.sexp[3 * c + 2]) - out.ksl[c] * u0)).sum();
+        let solid: f64 = (0..n).map(|c| (1.0 - out.alpha[c]) * mesh.cell_volume(c)).sum();
+        let pressure_part = RHO * g * solid;
+        let drag_scale = POSITIONS.len() as f64 * k0 * u0.norm();
+        let mismatch = (sources + pressure_part + on_particles).norm() / drag_scale;
+        let show = |v: &Vec3| format!("({:.6e} {:.6e} {:.6e})", v.x, v.y, v.z);
+        eprintln!(
+            "fluid step {step}: on particles {} N, sources {} N, rho G V_solid {} N; |sum|/|F_drag| {mismatch:.3e} (bound {verlet:.3e})",
+            show(&on_particles),
+            show(&sources),
+            show(&pressure_part)
+        );
+        assert!(mismatch <= verlet, "step {step}: the fluid's share {} vs the particles' {}: {mismatch:e}", show(&(sources + pressure_part)), show(&on_particles));
+        // Without the -alpha grad p term (the reaction lost), the z balance would miss rho G
+        // V_solid: make sure that is far outside the bound, so the check above can fail.
+        assert!(pressure_part.norm() / drag_scale > 10.0 * verlet);
+    }
+}

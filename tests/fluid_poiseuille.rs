@@ -185,13 +185,23 @@ fn bessel_i0_i1(x: f64) -> (f64, f64) {
 
 #[test]
 fn volume_averaged_brinkman_pipe() {
-    // The volume-averaged equations with uniform α = 0.5, drag K_sl = 80 kg m⁻³ s⁻¹ towards
-    // particles at rest (S_exp's drag part zero) and an explicit body force S_exp = 100 N/m³
-    // along the pipe, ρ = 1000 kg/m³ (PIMPLE form, with the dev2 stress). Developed, the
-    // momentum balance is  αν ∇²u − (K/ρ) u = dp/dz − S/ρ  (α multiplies ν but not ∇p, as
-    // demPimpleFoam), whose solution with no slip at r = R is Brinkman's
-    //   u(r) = G/k (1 − I0(βr)/I0(βR)),  k = K/ρ,  β² = k/(αν),  G = S/ρ − dp/dz,
-    // and the mean velocity U fixes G = k U / (1 − 2 I1(βR)/(βR I0(βR))). Here βR = 2.
+    brinkman_pipe(false);
+}
+
+#[test]
+fn volume_averaged_brinkman_pipe_with_alpha_pressure() {
+    brinkman_pipe(true);
+}
+
+/// The volume-averaged equations with uniform α = 0.5, drag K_sl = 80 kg m⁻³ s⁻¹ towards
+/// particles at rest (S_exp's drag part zero) and an explicit body force S_exp = 100 N/m³
+/// along the pipe, ρ = 1000 kg/m³ (PIMPLE form, with the dev2 stress). Developed, the
+/// momentum balance is  αν ∇²u − (K/ρ) u = a dp/dz − S/ρ  with a = 1 (the pressure term
+/// -∇p, demPimpleFoam with the pressure-gradient force off) or a = α (`alpha_pressure`: -α∇p,
+/// the force on), whose solution with no slip at r = R is Brinkman's
+///   u(r) = G/k (1 − I0(βr)/I0(βR)),  k = K/ρ,  β² = k/(αν),  G = S/ρ − a dp/dz,
+/// and the mean velocity U fixes G = k U / (1 − 2 I1(βR)/(βR I0(βR))). Here βR = 2.
+fn brinkman_pipe(alpha_pressure: bool) {
     let Some(of) = common::openfoam("fluid_poiseuille") else {
         return;
     };
@@ -201,6 +211,7 @@ fn volume_averaged_brinkman_pipe() {
     of.run(dir.path(), "blockMesh", &[]);
     let mut case = FluidCase::read(dir.path()).expect("read pipe case");
     let n = case.solver.mesh.n_cells();
+    case.solver.set_alpha_pressure(alpha_pressure);
     // Twice, so that the old level is 0.5 too (no ∂α/∂t in the first step).
     case.solver.set_void_fraction(&vec![alpha; n]).unwrap();
     case.solver.set_void_fraction(&vec![alpha; n]).unwrap();
@@ -216,9 +227,11 @@ fn volume_averaged_brinkman_pipe() {
     let exact_u = |r: f64| g / k * (1.0 - bessel_i0_i1(beta * r).0 / i0r);
     let worst = profile_error(&case, exact_u, exact_u(0.0));
     let dpdz = pressure_gradient(&case);
-    let exact_dpdz = sexp / rho - g;
+    let a = if alpha_pressure { alpha } else { 1.0 };
+    let exact_dpdz = (sexp / rho - g) / a;
     eprintln!(
-        "Brinkman: max |u - exact| / u_max = {worst:.4}; dp/dz = {dpdz:.5} vs {exact_dpdz:.5} ({:+.2}%)",
+        "Brinkman (pressure term -{}grad p): max |u - exact| / u_max = {worst:.4}; dp/dz = {dpdz:.5} vs {exact_dpdz:.5} ({:+.2}%)",
+        if alpha_pressure { "alpha " } else { "" },
         100.0 * (dpdz / exact_dpdz - 1.0)
     );
     // Same 2% as the plain pipe: the same mesh and the same discretisation error.

@@ -25,7 +25,7 @@ extern "C" {
 #endif
 
 /* Raised on every incompatible change of this header; the C++ side checks it at start-up. */
-#define ERODEM_ABI_VERSION 2
+#define ERODEM_ABI_VERSION 3
 
 /* Result of every fallible call. The numbers are part of the ABI: never renumber. */
 typedef enum erodem_result {
@@ -70,7 +70,7 @@ typedef struct erodem_coupling_out {
                                -fvm::Sp(Ksl/rho, U) */
     size_t Ksl_len;
     double *Sexp;           /* explicit momentum source [N/m^3], 3*n_cells: K_sl <v_p> plus the
-                               non-drag reaction forces; the solver adds Sexp/rho */
+                               reactions of lift and virtual mass; the solver adds Sexp/rho */
     size_t Sexp_len;
 } erodem_coupling_out;
 
@@ -82,6 +82,9 @@ typedef struct erodem_info {
     double time;                    /* simulated time of the particles [s] */
     double dem_seconds;             /* wall time of the particle step in the last call [s] */
     double exchange_seconds;        /* wall time of checking and copying fields in the last call [s] */
+    uint32_t alpha_pressure;        /* 1: the particles feel -V_p grad p and the fluid's pressure
+                                       term is -alpha grad p (docs/coupling.md "Pressure"), not
+                                       fed back in Sexp; 0: the fluid's term is -grad p */
 } erodem_info;
 
 /* ERODEM_ABI_VERSION of the library actually loaded. */

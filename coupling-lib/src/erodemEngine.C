@@ -222,3 +222,9 @@ erodem_info Foam::erodemEngine::info() const
     check(erodem_engine_info(engine_, &figures), "erodem_engine_info");
     return figures;
 }
+
+
+bool Foam::erodemEngine::alphaPressure() const
+{
+    return info().alpha_pressure != 0;
+}

@@ -102,6 +102,10 @@ public:
 
         //- Figures of the last step
         erodem_info info() const;
+
+        //- Whether the fluid's pressure term is -alpha grad p (the particles feel -V_p grad p,
+        //  whose reaction is then not in Sexp) rather than -grad p; fixed for the run
+        bool alphaPressure() const;
 };
 
 } // End namespace Foam

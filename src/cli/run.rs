@@ -91,6 +91,8 @@ fn run_case(args: &Args) -> Result<(), CliError> {
     let mut engine: Option<Box<dyn CoupledEngine>> = if coupled {
         let mut e = select_engine(&args.case).map_err(eerr)?;
         e.restart(&case.time_name()).map_err(eerr)?;
+        // The pressure term demPimpleFoam would use with this engine (docs/coupling.md "Pressure").
+        case.solver.set_alpha_pressure(e.alpha_pressure());
         Some(e)
     } else {
         None

@@ -172,8 +172,9 @@ impl CoupledDem {
     }
 
     /// Mean over the sub-steps of the last fluid step of the summed fluid forces on the bodies
-    /// whose reaction went to the fluid (drag, lift, the whole virtual mass
-    /// m_a (Du_f/Dt - dv/dt), dynamic pressure gradient; N). The force on the fluid,
+    /// whose reaction went to the fluid through K_sl and S_exp (drag, lift, the whole virtual
+    /// mass m_a (Du_f/Dt - dv/dt); N; not the pressure-gradient force, whose reaction is the
+    /// fluid's -alpha grad p). The force on the fluid,
     /// sum_c V_c (S_exp - K_sl u_c), is minus this.
     pub fn mean_coupled_force(&self) -> Vec3 {
         self.coupled_force_sum / self.last_sub_steps.max(1) as f64
@@ -449,6 +450,10 @@ impl CoupledEngine for CoupledDem {
 
     fn n_particles(&self) -> usize {
         self.run.world.bodies.len()
+    }
+
+    fn alpha_pressure(&self) -> bool {
+        self.fluid.alpha_pressure()
     }
 
     fn time(&self) -> f64 {

@@ -89,6 +89,9 @@ pub trait CoupledEngine: Send {
     fn n_particles(&self) -> usize;
     /// Simulated time of the particles [s].
     fn time(&self) -> f64;
+    /// Whether the fluid's pressure term is -alpha grad p (the particles feel -V_p grad p and
+    /// its reaction is not in S_exp) rather than -grad p (docs/coupling.md "Pressure").
+    fn alpha_pressure(&self) -> bool;
     /// Advances the particles from `fluid.time` to `fluid.time + fluid.dt` and fills `out`
     /// (sized for [`n_cells`](Self::n_cells)) with alpha_f, K_sl and the explicit source.
     fn step(&mut self, fluid: &FluidState<'_>, out: &mut CouplingFields) -> Result<(), EngineError>;

@@ -29,6 +29,11 @@ impl CoupledEngine for ParticleFree {
         0
     }
 
+    /// Without particles alpha is 1: either term is -grad p.
+    fn alpha_pressure(&self) -> bool {
+        false
+    }
+
     fn time(&self) -> f64 {
         self.time
     }

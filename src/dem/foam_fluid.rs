@@ -152,6 +152,13 @@ impl FoamFluid {
         Ok(Some((tau, ff.drag.norm())))
     }
 
+    /// Whether the fluid's pressure term must be -alpha grad p (the particles feel -V_p grad p,
+    /// whose reaction is then that term's (1 - alpha) grad p part, not a source) rather than
+    /// -grad p (the pressure-gradient force off).
+    pub fn alpha_pressure(&self) -> bool {
+        self.models.pressure_gradient
+    }
+
     /// Prepares the force models for `shapes` (done by `add_forces` too): before
     /// [`Self::relaxation_time`] is asked of a body set not yet passed to `add_forces`.
     pub fn prepare(&mut self, shapes: &[ParticleShape]) -> Result<(), DemError> {
@@ -179,9 +186,12 @@ impl FoamFluid {
             drag_coefficient: ff.drag_coefficient,
             velocity: v,
             fluid_velocity: sample.u,
-            // Lift, the explicit virtual-mass part and the dynamic pressure-gradient force: the
-            // fluid's reaction to them goes into S_exp (docs/void-fraction.md). Buoyancy does not.
-            other_force: ff.lift + ff.virtual_mass + ff.pressure,
+            // Lift and the explicit virtual-mass part: the fluid's reaction to them goes into
+            // S_exp (docs/void-fraction.md). Buoyancy does not, and neither does the
+            // pressure-gradient force -V_p grad p: the fluid's pressure term is -alpha grad p
+            // when the particles feel it, face by face in the pressure equation
+            // ([`FoamFluid::alpha_pressure`], docs/coupling.md "Pressure").
+            other_force: ff.lift + ff.virtual_mass,
         };
         let coupled_force = ff.drag + exchange.other_force;
         Ok(BodyRecord { id, cell: cell as u32, force: ff.fluid_part(), added_mass: ff.added_mass, drag: ff.drag.norm(), coupled_force, exchange })

@@ -336,6 +336,7 @@ pub unsafe extern "C" fn erodem_engine_info(engine: *const erodem_engine, info: 
             time: handle.engine.time(),
             dem_seconds: handle.dem_seconds,
             exchange_seconds: handle.exchange_seconds,
+            alpha_pressure: handle.engine.alpha_pressure().into(),
         };
         // SAFETY: non-NULL and writable by the contract.
         unsafe { info.write(figures) };

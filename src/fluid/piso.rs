@@ -60,6 +60,8 @@ pub struct FluidSolver {
     pub ksl: Vec<f64>,
     /// Explicit particle source S_exp per cell (N/m³).
     pub sexp: Vec<Vec3>,
+    /// The pressure term is -α_f ∇p instead of -∇p ([`FluidSolver::set_alpha_pressure`]).
+    alpha_pressure: bool,
     /// The turbulence model (None: laminar).
     pub turbulence: Option<RealizableKE>,
     /// Current time (s).
@@ -129,6 +131,7 @@ impl FluidSolver {
             alpha_old: vec![1.0; n],
             ksl: vec![0.0; n],
             sexp: vec![Vec3::zeros(); n],
+            alpha_pressure: false,
             turbulence: None,
             time,
             steps: 0,
@@ -159,6 +162,16 @@ impl FluidSolver {
             dt: self.settings.dt,
         });
         self.turbulence = Some(model);
+    }
+
+    /// Makes the momentum equation's pressure term -α_f ∇p (`true`, the particles feel the
+    /// pressure-gradient force -V_p ∇p and its reaction is this term's (1 - α_f) ∇p part, as
+    /// demPimpleFoam with such an engine: docs/coupling.md "Pressure") or -∇p (`false`, the
+    /// default). The factor enters the predictor, the pressure equation's face coefficient
+    /// (α_f r_AU interpolated) and the cell velocity's correction alike, so the cell velocities
+    /// and the fluxes stay consistent (Rhie-Chow) whatever α_f is.
+    pub fn set_alpha_pressure(&mut self, on: bool) {
+        self.alpha_pressure = on;
     }
 
     /// ∇p (m/s², kinematic) per cell, Gauss linear (`fvc::grad(p)` with the default scheme).
@@ -303,7 +316,7 @@ impl FluidSolver {
                 if !self.solve_dirs[d] {
                     continue;
                 }
-                let rhs: Vec<f64> = (0..n).map(|c| b[c][d] - gp[c][d] * vol[c]).collect();
+                let rhs: Vec<f64> = (0..n).map(|c| b[c][d] - self.pressure_factor(c) * gp[c][d] * vol[c]).collect();
                 let mut x: Vec<f64> = self.u.iter().map(|u| u[d]).collect();
                 report.u[d] = bicgstab(&m, &self.topo, &rhs, &mut x, &st.u_solver);
                 for (u, xv) in self.u.iter_mut().zip(&x) {
@@ -316,6 +329,15 @@ impl FluidSolver {
         let r_au: Vec<f64> = vol.iter().zip(&m.diag).map(|(v, d)| v / d).collect();
         let r_au_bc = alpha_bc.zero_gradient_like(&r_au);
         let r_au_f = self.geo.interpolate(&self.topo, &r_au, &r_au_bc);
+        // The pressure term's coefficient: r_AU, times α_f with `alpha_pressure`.
+        let (r_aup, r_aup_f) = if self.alpha_pressure {
+            let r_aup: Vec<f64> = r_au.iter().zip(&self.alpha).map(|(r, a)| r * a).collect();
+            let bc = alpha_bc.zero_gradient_like(&r_aup);
+            let f = self.geo.interpolate(&self.topo, &r_aup, &bc);
+            (r_aup, f)
+        } else {
+            (r_au.clone(), r_au_f.clone())
+        };
         let has_p_fixed = self.p_bc.any_fixed();
         // ddtCorr of the step: (φ⁰ − S·U⁰_f)/Δt weighted by OpenFOAM's ddtCouplingCoeff, zero on
         // fixed-value velocity patches. It does not change between the corrections.
@@ -362,7 +384,7 @@ impl FluidSolver {
 
             for nonorth in 0..=st.n_non_orth {
                 let last = corr + 1 == st.n_correctors && nonorth == st.n_non_orth;
-                let (pm, pb, corr_flux) = self.pressure_matrix(&alpha_f, &r_au_f, &phi_hbya, has_p_fixed, &vol);
+                let (pm, pb, corr_flux) = self.pressure_matrix(&alpha_f, &r_aup_f, &phi_hbya, has_p_fixed, &vol);
                 let controls = if last { st.p_final_solver } else { st.p_solver };
                 let method = if last { st.p_final_method } else { st.p_method };
                 let stats = match self.deflated_pcg(method)? {
@@ -376,7 +398,7 @@ impl FluidSolver {
                     let own = &self.topo.owner;
                     let nei = &self.topo.neighbour;
                     for f in 0..self.mesh.n_faces() {
-                        let g = alpha_f[f] * r_au_f[f] * self.geo.mag_sf[f] * self.geo.delta_coeffs[f];
+                        let g = alpha_f[f] * r_aup_f[f] * self.geo.mag_sf[f] * self.geo.delta_coeffs[f];
                         let pflux = if f < ni {
                             g * (self.p[nei[f] as usize] - self.p[own[f] as usize]) + corr_flux[f]
                         } else {
@@ -397,7 +419,7 @@ impl FluidSolver {
             self.u
                 .par_iter_mut()
                 .enumerate()
-                .for_each(|(c, u)| *u = hbya[c] - gp[c] * r_au[c]);
+                .for_each(|(c, u)| *u = hbya[c] - gp[c] * r_aup[c]);
             self.u_bc.correct(&self.u);
         }
 
@@ -455,6 +477,17 @@ impl FluidSolver {
     /// The pressure equation `−∇·(α_f (1/A)_f ∇p) = −∂α/∂t − ∇·(α_f φ_HbyA)` (the negated
     /// Laplacian, positive definite), with the reference level if no patch fixes p; returns the
     /// matrix, the source and the explicit non-orthogonal flux per internal face.
+    /// The factor of the pressure term in cell `c`: α_f with `alpha_pressure`, else 1.
+    fn pressure_factor(&self, c: usize) -> f64 {
+        if self.alpha_pressure {
+            self.alpha[c]
+        } else {
+            1.0
+        }
+    }
+
+    /// The pressure equation with the face coefficient α_f r_f (`r_au_f`: r_AU, or α_f r_AU
+    /// interpolated with `alpha_pressure`).
     fn pressure_matrix(
         &self,
         alpha_f: &[f64],

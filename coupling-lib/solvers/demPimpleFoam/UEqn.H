@@ -32,7 +32,7 @@ fvOptions.constrain(UEqn);
 
 if (pimple.momentumPredictor())
 {
-    solve(UEqn == -fvc::grad(p));
+    solve(UEqn == -alphaP*fvc::grad(p));  // erodem: -alpha grad p (createCouplingFields.H)
 
     fvOptions.correct(U);
 }

@@ -93,3 +93,16 @@ volVectorField Sexp
 
 // The particle engine for this case (its processor directory in parallel)
 erodemEngine engine(mesh);
+
+// The factor of the pressure term, -alphaP grad p (docs/coupling.md "Pressure"): alpha when
+// the particles feel the pressure-gradient force -V_p grad p (its reaction, (1 - alpha) grad p,
+// is then part of this term, face by face in the pressure equation, and not in Sexp), 1 when
+// that force is off. Set with alpha in updateVoidFraction.H.
+const bool alphaPressure = engine.alphaPressure();
+Info<< "erodem: pressure term -" << (alphaPressure ? "alpha " : "") << "grad(p)" << nl << endl;
+volScalarField alphaP("alphaP", alpha);
+if (!alphaPressure)
+{
+    alphaP == dimensionedScalar("one", dimless, 1);
+}
+surfaceScalarField alphaPf("alphaPf", fvc::interpolate(alphaP));

@@ -22,9 +22,15 @@ if (pimple.consistent())
 {
     rAtU = 1.0/max(1.0/rAU - UEqn.H1(), 0.1/rAU);
     phiHbyA +=
-        fvc::interpolate(rAtU() - rAU)*fvc::snGrad(p)*mesh.magSf();
-    HbyA -= (rAU - rAtU())*fvc::grad(p);
+        fvc::interpolate(alphaP*(rAtU() - rAU))*fvc::snGrad(p)*mesh.magSf();
+    HbyA -= (rAU - rAtU())*alphaP*fvc::grad(p);
 }
+
+// erodem: the pressure term is -alphaP grad p (createCouplingFields.H): its face coefficient
+// interpolate(alphaP rAtU) in the flux, alphaP rAtU in the cell velocity, so that the two agree
+// as in pimpleFoam (Rhie-Chow) whatever alphaP is
+const volScalarField rAtUp("rAtUp", alphaP*rAtU());
+const surfaceScalarField rAtUpf("rAtUpf", fvc::interpolate(rAtUp));
 
 if (pimple.nCorrPISO() <= 1)
 {
@@ -32,7 +38,7 @@ if (pimple.nCorrPISO() <= 1)
 }
 
 // Update the pressure BCs to ensure flux consistency
-constrainPressure(p, U, phiHbyA, rAtU(), MRF);
+constrainPressure(p, U, phiHbyA, rAtUp, MRF);
 
 // Non-orthogonal pressure corrector loop
 while (pimple.correctNonOrthogonal())
@@ -40,7 +46,7 @@ while (pimple.correctNonOrthogonal())
     // erodem: continuity of the volume-averaged flux alpha_f phi
     fvScalarMatrix pEqn
     (
-        fvm::laplacian(alphaf*fvc::interpolate(rAtU()), p)
+        fvm::laplacian(alphaf*rAtUpf, p)
      == fvc::ddt(alpha) + fvc::div(alphaf*phiHbyA)
     );
 
@@ -60,7 +66,7 @@ while (pimple.correctNonOrthogonal())
 // Explicitly relax pressure for momentum corrector
 p.relax();
 
-U = HbyA - rAtU*fvc::grad(p);
+U = HbyA - rAtUp*fvc::grad(p);
 U.correctBoundaryConditions();
 fvOptions.correct(U);
 

@@ -3,3 +3,8 @@
 engine.setVoidFraction(alpha);
 alphaf = fvc::interpolate(alpha);
 alphaPhi = alphaf*phi;
+if (alphaPressure)
+{
+    alphaP = alpha;
+    alphaPf = alphaf;
+}
