@@ -12,13 +12,12 @@
 //! the sources were computed from).
 //!
 //! `F_other` holds the fluid forces on the body other than drag that the fluid's equations do
-//! not already contain: lift, virtual mass, and the pressure-gradient force of the dynamic
-//! pressure, -V_p grad p. demPimpleFoam keeps pimpleFoam's `-grad(p)` without alpha (paper
-//! Eq. 2, as DPMFoam), so the fluid feels the particles' pressure-gradient force only through
-//! this source: summed over the cell its reaction is (1 - alpha) grad p, and with the fluid's
-//! -grad p the total is -alpha grad p. Buoyancy from the hydrostatic field (pimpleFoam's p
-//! holds no gravity) is not fed back: in the volume-averaged equations it cancels against the
-//! fluid's own weight, which pimpleFoam leaves out.
+//! not already contain: lift and virtual mass. The pressure-gradient force -V_p grad p is not in
+//! it: its reaction, summed over a cell, is (1 - alpha) grad p, which the fluid solvers hold in
+//! their pressure term, -alpha grad p instead of -grad p (docs/coupling.md "Pressure"; the same
+//! equations as the paper's Eq. 2 with that part of F_s written there). Buoyancy from the
+//! hydrostatic field (pimpleFoam's p holds no gravity) is not fed back: in the volume-averaged
+//! equations it cancels against the fluid's own weight, which pimpleFoam leaves out.
 
 use super::void_fraction::{CellLocator, CellWeights};
 use crate::math::Vec3;
@@ -46,8 +45,8 @@ pub struct BodyExchange {
     pub velocity: Vec3,
     /// Fluid velocity at the body that the drag was computed with (m/s).
     pub fluid_velocity: Vec3,
-    /// Lift + virtual mass + dynamic pressure-gradient force on the body (N); not drag, not
-    /// gravity or hydrostatic buoyancy.
+    /// Lift + virtual mass on the body (N); not drag, not the pressure-gradient force (the
+    /// fluid's -alpha grad p holds its reaction), not gravity or hydrostatic buoyancy.
     pub other_force: Vec3,
 }
 
