@@ -200,3 +200,69 @@ fn results_do_not_depend_on_the_thread_count() {
     eprintln!("collisions {}, max |x(1) - x(2)| = {dx:e} m", a.2);
     assert!(dx < 1e-12, "{dx}");
 }
+
+/// The run statistics' mean drag in the bend (`mean_drag_force_bend`, issue 17 §2: the paper's
+/// Table 3 is of "particles passing through the elbow") counts exactly the bodies whose centre
+/// is between the bend's inlet and outlet planes. Single 1 mm spheres on the committed coarse
+/// elbow mesh (its bend found from the `bend` and `inlet` patches), two in the inlet leg at rest,
+/// two in the bend at 30° and 60° moving at (1, 0, 0) and (0, 0, 1) m/s, one in the outlet leg
+/// at (0.5, 0, 0), in a uniform stream of (2, 0, 0) m/s, Schiller-Naumann drag only, gravity
+/// off. Reference: F = C_D rho (pi d²/4) |w|²/2 with Schiller-Naumann's C_D (0.44 from Re 1000)
+/// of each body's slip by hand (Re 1000-2200 here); the means
+/// over all bodies and over the two in the bend at the start velocities. Tolerance 5e-4: the
+/// drag is evaluated during the step, after a kick that changes the slip by up to dt F/m,
+/// 2.2e-4 of it for the bodies at 2 m/s slip (F 6.9e-4 N, m 1.57e-6 kg); the drag is
+/// quadratic in the slip here, so twice that.
+#[test]
+fn mean_drag_in_the_bend_counts_the_bodies_in_the_bend() {
+    let case = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-case/elbow/fallback/coarse");
+    let mesh = Mesh::read(&case).expect("the committed coarse elbow mesh");
+    let r = 0.136;
+    let at = |deg: f64| {
+        let t = deg.to_radians();
+        (r * t.sin(), 0.0, r - r * t.cos())
+    };
+    let (b30, b60) = (at(30.0), at(60.0));
+    let bodies = [
+        ((-0.1, 0.0, 0.0), (0.0, 0.0, 0.0)),
+        ((-0.2, 0.005, 0.0), (0.0, 0.0, 0.0)),
+        (b30, (1.0, 0.0, 0.0)),
+        (b60, (0.0, 0.0, 1.0)),
+        ((r, 0.0, 0.3), (0.5, 0.0, 0.0)),
+    ];
+    let particles: String = bodies
+        .iter()
+        .map(|((x, y, z), (u, v, w))| format!("{{ position ({x} {y} {z}); velocity ({u} {v} {w}); }}\n"))
+        .collect();
+    let text = format!(
+        "timeStep 1e-6; endTime 1; gravity (0 0 0);
+         particles {{ shape sphere; diameter 1e-3; density 3000; }}
+         initialParticles ( {particles} );
+         fluid {{ type uniform; U (2 0 0); rho 998.2; mu 1.003e-3;
+                  forces {{ drag SchillerNaumann; voidage off; lift none; virtualMass off; pressureGradient off; buoyancy none; }} }}"
+    );
+    let dict = parse_dictionary(text.as_bytes(), std::path::Path::new("demProperties")).expect("dictionary");
+    let config = DemConfig::from_dictionary(&dict).expect("config");
+    let mut run = build_world_from_mesh(mesh, &config).expect("world");
+    assert!(run.world.bend.is_some(), "the coarse elbow's bend is found from its patches");
+    run.step().unwrap();
+    let (rho, mu, d) = (998.2, 1.003e-3, 1e-3);
+    let drag = |(u, v, w): (f64, f64, f64)| {
+        let slip = ((2.0 - u) * (2.0 - u) + v * v + w * w).sqrt();
+        let re = rho * d * slip / mu;
+        // Schiller-Naumann, C_D = 0.44 from Re 1000 on (Newton's regime).
+        let cd = if re < 1000.0 { 24.0 / re * (1.0 + 0.15 * re.powf(0.687)) } else { 0.44 };
+        0.5 * rho * cd * std::f64::consts::PI * d * d / 4.0 * slip * slip
+    };
+    let all = bodies.iter().map(|b| drag(b.1)).sum::<f64>() / bodies.len() as f64;
+    let bend = (drag(bodies[2].1) + drag(bodies[3].1)) / 2.0;
+    let s = run.world.stats.run_statistics();
+    eprintln!("mean drag {:.6e} N (hand {all:.6e}), in the bend {:.6e} N (hand {bend:.6e})", s.mean_drag_force, s.mean_drag_force_bend);
+    assert!((s.mean_drag_force / all - 1.0).abs() < 5e-4, "{} vs {all}", s.mean_drag_force);
+    assert!((s.mean_drag_force_bend / bend - 1.0).abs() < 5e-4, "{} vs {bend}", s.mean_drag_force_bend);
+    // A body counted in the wrong region would move the bend's mean by far more.
+    assert!((bend / all - 1.0).abs() > 0.05);
+    // The JSON the run writes holds the same figure.
+    let json: serde_json::Value = serde_json::from_str(&run.world.stats.to_json()).unwrap();
+    assert_eq!(json["mean_drag_force_bend"], s.mean_drag_force_bend);
+}

@@ -235,6 +235,7 @@ fn summary_json_keys_round_trip() {
         particle_particle_collisions: 56789,
         particle_wall_collisions: 4321,
         mean_drag_force: 1.25e-5,
+        mean_drag_force_bend: 4.5e-5,
         injected: 2000,
         left_through_outlets: 900,
         lost: 1,
@@ -257,6 +258,7 @@ fn summary_json_keys_round_trip() {
             "left_through_outlets",
             "lost",
             "mean_drag_force",
+            "mean_drag_force_bend",
             "particle_particle_collisions",
             "particle_wall_collisions",
             "particles_through_elbow",
@@ -270,6 +272,7 @@ fn summary_json_keys_round_trip() {
     assert_eq!(json["particles_through_elbow"], 1234);
     assert_eq!(json["particle_particle_collisions"], 56789);
     assert_eq!(json["mean_drag_force"], 1.25e-5);
+    assert_eq!(json["mean_drag_force_bend"], 4.5e-5);
     assert_eq!(json["lambda"], serde_json::Value::Null);
     assert_eq!(json["untracked_wall_samples"], 17);
     assert_eq!(json["stokes"]["diameter_kind"], "cylinder_diameter");

@@ -95,6 +95,10 @@ impl BodyForces for Unlocatable {
     fn velocity_at(&self, _: &Vec3) -> Option<Vec3> {
         None
     }
+
+    fn body_drag(&self, i: usize) -> f64 {
+        self.0.body_drag(i)
+    }
 }
 
 /// Injection with `velocity fluid` at a point without a fluid velocity gave the body zero

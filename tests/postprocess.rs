@@ -16,7 +16,7 @@ use std::process::{Command, Output};
 /// The summary.csv columns docs/postprocessing.md lists (scripts/erodem_post/records.py).
 const SUMMARY_COLUMNS: &str = "run,velocity_m_s,aspect_ratio,drag,mesh,simulated_time_s,stokes,stokes_source,\
 bend_max_erosion_rate,lambda,max_inner,max_outer,max_region,theta_at_max_deg,En_max,Et_max,Et_over_En,\
-particles_through_elbow,particle_particle_collisions,particle_wall_collisions,mean_drag_force_N,injected,\
+particles_through_elbow,particle_particle_collisions,particle_wall_collisions,mean_drag_force_N,mean_drag_force_bend_N,injected,\
 left_through_outlets,lost";
 
 fn venv_python(test: &str) -> Option<PathBuf> {
@@ -210,7 +210,8 @@ fn figures_study_and_errors_on_real_dem_runs() {
     let table3 = std::fs::read_to_string(out.join("table3.md")).unwrap();
     assert!(table3.starts_with("| quantity | U=4 Ar=1 HaiderLevenspiel |"), "{table3}");
     for row in ["Particles through the elbow", "Collisions (particle-particle)", "Collisions (particle-wall)",
-        "Mean drag force (10^-3 N)", "Particles injected", "Particles left through outlets"] {
+        "Mean drag force (10^-3 N)", "Mean drag force in the bend (10^-3 N)", "Particles injected",
+        "Particles left through outlets"] {
         assert!(table3.contains(&format!("| {row} | ")), "{row}: {table3}");
     }
     // Every figure names its run: the caption of the velocity, Ar, drag, mesh and time is in

@@ -8,7 +8,7 @@ COLUMNS = ["run", "velocity_m_s", "aspect_ratio", "drag", "mesh", "simulated_tim
            "bend_max_erosion_rate", "lambda", "max_inner", "max_outer", "max_region", "theta_at_max_deg",
            "En_max", "Et_max", "Et_over_En",
            "particles_through_elbow", "particle_particle_collisions", "particle_wall_collisions",
-           "mean_drag_force_N", "injected", "left_through_outlets", "lost"]
+           "mean_drag_force_N", "mean_drag_force_bend_N", "injected", "left_through_outlets", "lost"]
 
 
 def record(run, quiet=True):
@@ -44,6 +44,7 @@ def record(run, quiet=True):
             "particles_through_elbow": summary.get("particles_through_elbow"),
             "particle_particle_collisions": summary.get("particle_particle_collisions"),
             "particle_wall_collisions": summary.get("particle_wall_collisions"),
-            "mean_drag_force_N": summary.get("mean_drag_force"), "injected": summary.get("injected"),
+            "mean_drag_force_N": summary.get("mean_drag_force"),
+            "mean_drag_force_bend_N": summary.get("mean_drag_force_bend"), "injected": summary.get("injected"),
             "left_through_outlets": summary.get("left_through_outlets"), "lost": summary.get("lost"),
             "_path": run, "_info": info}

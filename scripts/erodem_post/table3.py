@@ -9,6 +9,7 @@ ROWS = [("Particles through the elbow", "particles_through_elbow", 1.0, "d"),
         ("Collisions (particle-particle)", "particle_particle_collisions", 1.0, "d"),
         ("Collisions (particle-wall)", "particle_wall_collisions", 1.0, "d"),
         ("Mean drag force (10^-3 N)", "mean_drag_force", 1e3, ".3g"),
+        ("Mean drag force in the bend (10^-3 N)", "mean_drag_force_bend", 1e3, ".3g"),
         ("Particles injected", "injected", 1.0, "d"),
         ("Particles left through outlets", "left_through_outlets", 1.0, "d"),
         ("Particles lost", "lost", 1.0, "d")]

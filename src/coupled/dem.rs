@@ -282,13 +282,23 @@ impl CoupledDem {
             let Some(wt) = wt else { continue };
             to.add(wt, r, b.inertia[b.template[i] as usize].mass, b.force[i], count, last);
         }
+        let bend = self.run.world.bend;
         let s = &mut self.run.world.stats;
         if adv.sums.bodies > 0 {
             // The trapezoid of each body's drag over its coarse step, once per sub-step it
-            // stands for (the exact path samples it at every sub-step), in body order.
+            // stands for (the exact path samples it at every sub-step), in body order; in the
+            // bend's mean when its end position is in the bend.
             let trapezoid: f64 = adv.records.iter().zip(&adv.start_drag).map(|(r, &d0)| 0.5 * (d0 + r.drag)).sum();
             s.drag_sum += count * trapezoid;
             s.drag_samples += adv.sub_steps as u64 * adv.sums.bodies as u64;
+            if let Some(g) = &bend {
+                for (i, (r, &d0)) in adv.records.iter().zip(&adv.start_drag).enumerate() {
+                    if g.in_bend(&b.position[i]) {
+                        s.bend_drag_sum += count * 0.5 * (d0 + r.drag);
+                        s.bend_drag_samples += adv.sub_steps as u64;
+                    }
+                }
+            }
         }
         s.coarse_body_steps += b.len() as u64;
         s.coarse_body_time += count * self.run.params.dt * b.len() as f64;

@@ -669,6 +669,15 @@ impl DemPipeline {
         if sums.bodies > 0 {
             w.stats.drag_sum += sums.drag_magnitude;
             w.stats.drag_samples += sums.bodies as u64;
+            if let Some(g) = &w.bend {
+                // In body order, as the whole mean: independent of the thread count.
+                for (i, p) in w.bodies.position.iter().enumerate() {
+                    if g.in_bend(p) {
+                        w.stats.bend_drag_sum += fluid.body_drag(i);
+                        w.stats.bend_drag_samples += 1;
+                    }
+                }
+            }
         }
         let t1 = Instant::now();
         // Lists built and marked before the placement, counted as neighbour time.

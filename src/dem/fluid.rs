@@ -39,6 +39,10 @@ pub trait BodyForces: Send {
 
     /// Fluid velocity at `p` [m/s] (for `injection { velocity fluid; }`), `None` without a fluid.
     fn velocity_at(&self, p: &Vec3) -> Option<Vec3>;
+
+    /// |F_drag| [N] on body `i` in the last `add_forces` (0 for a body it gave no drag), for
+    /// the run statistics' mean drag in the bend.
+    fn body_drag(&self, i: usize) -> f64;
 }
 
 /// Per template, the force models prepared for its fluid-force shape ([`ShapeForces`]: models
@@ -88,6 +92,10 @@ impl BodyForces for NoFluid {
 
     fn velocity_at(&self, _: &Vec3) -> Option<Vec3> {
         None
+    }
+
+    fn body_drag(&self, _: usize) -> f64 {
+        0.0
     }
 }
 
@@ -145,5 +153,9 @@ impl BodyForces for UniformFluid {
 
     fn velocity_at(&self, _: &Vec3) -> Option<Vec3> {
         Some(self.sample.u)
+    }
+
+    fn body_drag(&self, i: usize) -> f64 {
+        self.drag.get(i).copied().unwrap_or(0.0)
     }
 }

@@ -275,4 +275,13 @@ impl BodyForces for FoamFluid {
         let cell = self.mesh.locate(p)?;
         Some(self.fields.u.vector_at(self.fields.stencil(), cell, p))
     }
+
+    fn body_drag(&self, i: usize) -> f64 {
+        // Before the first fluid step `add_forces` adds nothing and leaves no records.
+        if self.updated {
+            self.records.get(i).map_or(0.0, |r| r.drag)
+        } else {
+            0.0
+        }
+    }
 }

@@ -40,7 +40,7 @@ pub const STATE_FILE: &str = "dem.state";
 /// First bytes of a state file.
 pub const MAGIC: &[u8; 8] = b"ERODEMST";
 /// Version of the payload layout; bumped whenever a saved struct changes.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 const HEADER: usize = 24;
 
 /// What can go wrong reading or writing a restart file (each names the file).
@@ -138,6 +138,8 @@ struct StateFile {
     stats: DemStatistics,
     drag_sum: f64,
     drag_samples: u64,
+    bend_drag_sum: f64,
+    bend_drag_samples: u64,
     injector: Option<Injector>,
 }
 
@@ -271,6 +273,8 @@ fn capture(run: &DemRun) -> StateFile {
         stats: w.stats.clone(),
         drag_sum: w.stats.drag_sum,
         drag_samples: w.stats.drag_samples,
+        bend_drag_sum: w.stats.bend_drag_sum,
+        bend_drag_samples: w.stats.bend_drag_samples,
         injector: w.injection.as_ref().map(|inj| {
             let s = inj.injector.export_state();
             Injector {
@@ -448,6 +452,8 @@ pub fn read_state(run: &mut DemRun, dir: &Path) -> Result<(), DemError> {
     w.stats = s.stats;
     w.stats.drag_sum = s.drag_sum;
     w.stats.drag_samples = s.drag_samples;
+    w.stats.bend_drag_sum = s.bend_drag_sum;
+    w.stats.bend_drag_samples = s.bend_drag_samples;
     if let (Some(inj), Some(saved)) = (w.injection.as_mut(), s.injector) {
         inj.injector.import_state(&InjectorState {
             seed: saved.seed,

@@ -46,6 +46,14 @@ pub struct DemStatistics {
     pub drag_sum: f64,
     #[serde(skip)]
     pub drag_samples: u64,
+    /// The same mean over bodies whose centre is in the bend (`BendGeometry::in_bend`) (N); 0
+    /// when none was or the run has no bend geometry.
+    #[serde(default)]
+    pub mean_drag_force_bend: f64,
+    #[serde(skip)]
+    pub bend_drag_sum: f64,
+    #[serde(skip)]
+    pub bend_drag_samples: u64,
     /// Sub-sphere contacts in the last step: particle-particle and particle-wall.
     pub particle_contacts_now: usize,
     pub wall_contacts_now: usize,
@@ -111,7 +119,8 @@ impl DemStatistics {
             particles_through_elbow: self.particles_through_elbow,
             particle_particle_collisions: self.particle_particle_collisions,
             particle_wall_collisions: self.particle_wall_collisions,
-            mean_drag_force: if self.drag_samples > 0 { self.drag_sum / self.drag_samples as f64 } else { 0.0 },
+            mean_drag_force: mean(self.drag_sum, self.drag_samples),
+            mean_drag_force_bend: mean(self.bend_drag_sum, self.bend_drag_samples),
             injected: self.injected,
             left_through_outlets: self.left_through_outlets,
             lost: self.lost,
@@ -125,7 +134,17 @@ impl DemStatistics {
     /// The statistics as pretty JSON.
     pub fn to_json(&self) -> String {
         let mut s = self.clone();
-        s.mean_drag_force = if self.drag_samples > 0 { self.drag_sum / self.drag_samples as f64 } else { 0.0 };
+        s.mean_drag_force = mean(self.drag_sum, self.drag_samples);
+        s.mean_drag_force_bend = mean(self.bend_drag_sum, self.bend_drag_samples);
         serde_json::to_string_pretty(&s).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }
+}
+
+/// `sum / samples`, 0 without samples.
+fn mean(sum: f64, samples: u64) -> f64 {
+    if samples > 0 {
+        sum / samples as f64
+    } else {
+        0.0
     }
 }

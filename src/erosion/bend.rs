@@ -137,6 +137,18 @@ impl BendGeometry {
         Self::new(centre, axis, r0, radius, angle, pipe_radius)
     }
 
+    /// Whether a point lies between the bend's inlet and outlet planes, 0 <= theta <= angle
+    /// (the wedge about the bend axis through the centre of curvature; a bend angle of at most
+    /// pi). Six products, no trigonometry: the run statistics ask it of every body each DEM step.
+    #[inline]
+    pub fn in_bend(&self, p: &Vec3) -> bool {
+        let q = p - self.centre;
+        let side = self.axis.cross(&self.start);
+        let (c, s) = (self.angle.cos(), self.angle.sin());
+        let tangent_out = side * c - self.start * s;
+        q.dot(&side) >= 0.0 && q.dot(&tangent_out) <= 0.0
+    }
+
     /// Bend angle of a point (rad): 0 at the bend inlet, `self.angle` at its outlet; negative
     /// upstream of the bend plane's start line.
     #[inline]

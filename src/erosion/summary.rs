@@ -60,6 +60,10 @@ pub struct RunStatistics {
     pub particle_wall_collisions: u64,
     /// Mean magnitude of the drag force on a particle, averaged over particles and fluid steps (N).
     pub mean_drag_force: f64,
+    /// The same mean over the particles whose centre is in the bend (between its inlet and
+    /// outlet planes, `BendGeometry::in_bend`) (N); 0 when none was or without a bend.
+    #[serde(default)]
+    pub mean_drag_force_bend: f64,
     /// Particles injected (-).
     pub injected: u64,
     /// Particles removed through outlet patches (-).
