@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// The summary.csv columns docs/postprocessing.md lists (scripts/erodem_post/records.py).
-const SUMMARY_COLUMNS: &str = "run,velocity_m_s,aspect_ratio,drag,mesh,simulated_time_s,stokes,stokes_source,\
+const SUMMARY_COLUMNS: &str = "run,velocity_m_s,aspect_ratio,drag,mesh,simulated_time_s,stokes,stokes_source,stokes_length,\
 bend_max_erosion_rate,lambda,max_inner,max_outer,max_region,theta_at_max_deg,En_max,Et_max,Et_over_En,\
 particles_through_elbow,particle_particle_collisions,particle_wall_collisions,mean_drag_force_N,mean_drag_force_bend_N,injected,\
 left_through_outlets,lost";
@@ -142,11 +142,16 @@ fn figures_study_and_errors_on_real_dem_runs() {
     assert_eq!(header, SUMMARY_COLUMNS);
     assert_eq!(rows, 4);
     let summary = std::fs::read_to_string(study.join("summary.csv")).unwrap();
+    let column = |name: &str| SUMMARY_COLUMNS.split(',').position(|c| c == name).unwrap();
     for line in summary.lines().skip(1) {
         let cells: Vec<&str> = line.split(',').collect();
-        let max: f64 = cells[8].parse().unwrap_or_else(|_| panic!("bend_max_erosion_rate: {line}"));
+        let max: f64 = cells[column("bend_max_erosion_rate")].parse().unwrap_or_else(|_| panic!("bend_max_erosion_rate: {line}"));
         assert!(max > 0.0, "every run erodes the bend: {line}");
-        assert!(["inner", "outer"].contains(&cells[12]), "{line}");
+        assert!(["inner", "outer"].contains(&cells[column("max_region")]), "{line}");
+        // St with the particle's length: Ar² times St with the diameter (the same formula).
+        let (st, st_len, ar): (f64, f64, f64) =
+            (cells[column("stokes")].parse().unwrap(), cells[column("stokes_length")].parse().unwrap(), cells[column("aspect_ratio")].parse().unwrap());
+        assert!((st_len / (st * ar.max(1.0).powi(2)) - 1.0).abs() < 1e-6, "{line}");
     }
     let report = std::fs::read_to_string(study.join("report.md")).unwrap();
     let verdicts = report.lines().filter(|l| l.starts_with("- **")).collect::<Vec<_>>();

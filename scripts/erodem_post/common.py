@@ -368,6 +368,18 @@ def stokes_number(run, info, summary):
     return st, "demProperties"
 
 
+def stokes_number_length(info):
+    """The paper's St = rho_p d^2 U / (18 mu D) with d the particle's length L = Ar d (the
+    cylinder's height; the diameter for a sphere): the reading of d that puts the paper's
+    critical St = 113.7 at its 6 m/s (docs/postprocessing.md, "Stokes number"); None when a
+    property is unknown."""
+    if None in (info.get("density"), info.get("diameter"), info.get("viscosity"), info.get("velocity"),
+                info.get("aspect_ratio")):
+        return None
+    length = info["diameter"] * max(float(info["aspect_ratio"]), 1.0)
+    return info["density"] * length ** 2 * info["velocity"] / (18 * info["viscosity"] * PIPE_DIAMETER)
+
+
 def parse_size(text):
     m = re.fullmatch(r"(\d+)x(\d+)", text or "")
     if not m:

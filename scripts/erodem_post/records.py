@@ -2,9 +2,10 @@
 import os
 
 from .common import (BEND_COLUMNS, PostError, check_run_dir, erosion_dir, read_csv, read_summary, run_info,
-                     stokes_number)
+                     stokes_number, stokes_number_length)
 
 COLUMNS = ["run", "velocity_m_s", "aspect_ratio", "drag", "mesh", "simulated_time_s", "stokes", "stokes_source",
+           "stokes_length",
            "bend_max_erosion_rate", "lambda", "max_inner", "max_outer", "max_region", "theta_at_max_deg",
            "En_max", "Et_max", "Et_over_En",
            "particles_through_elbow", "particle_particle_collisions", "particle_wall_collisions",
@@ -28,6 +29,7 @@ def record(run, quiet=True):
     inner, outer = mx(by.get("inner", []), "erosionRate"), mx(by.get("outer", []), "erosionRate")
     en, et = mx(by["all"], "En"), mx(by["all"], "Et")
     st, st_src = stokes_number(run, info, summary)
+    st_len = stokes_number_length(info)
     bend_max = summary.get("bend_max_erosion_rate")
     if bend_max is None:
         bend_max = mx(by["all"], "erosionRate")
@@ -37,6 +39,7 @@ def record(run, quiet=True):
     return {"run": os.path.basename(os.path.normpath(run)), "velocity_m_s": info["velocity"],
             "aspect_ratio": info["aspect_ratio"], "drag": info["drag"], "mesh": info["mesh"],
             "simulated_time_s": info["simulated_time"], "stokes": st, "stokes_source": st_src,
+            "stokes_length": st_len,
             "bend_max_erosion_rate": bend_max, "lambda": lam, "max_inner": inner, "max_outer": outer,
             "max_region": ("none" if bend_max == 0 else "inner" if inner >= outer else "outer"),
             "theta_at_max_deg": 0.5 * (best["theta_lo_deg"] + best["theta_hi_deg"]) if bend_max else None,

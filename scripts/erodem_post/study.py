@@ -166,8 +166,14 @@ def finding_stokes(recs):
         return title, "not enough runs", (f"all {len(rs)} runs have the maximum on the {side} wall "
                                           f"(St {sts[0]:.3g}-{sts[-1]:.3g}): the transition is outside the range")
     if outer[-1] < inner[0]:
-        return title, "holds", (f"outer wall for St <= {outer[-1]:.3g} ({len(outer)} runs), inner wall for "
-                                f"St >= {inner[0]:.3g} ({len(inner)} runs): St_c in ({outer[-1]:.3g}, {inner[0]:.3g})")
+        text = (f"outer wall for St <= {outer[-1]:.3g} ({len(outer)} runs), inner wall for "
+                f"St >= {inner[0]:.3g} ({len(inner)} runs): St_c in ({outer[-1]:.3g}, {inner[0]:.3g})")
+        lo = max((r["stokes_length"] for r in rs if r["max_region"] == "outer" and r.get("stokes_length")), default=None)
+        hi = min((r["stokes_length"] for r in rs if r["max_region"] == "inner" and r.get("stokes_length")), default=None)
+        if lo is not None and hi is not None:
+            text += (f"; with d the particle's length (St_L, the reading that puts the paper's {PAPER_ST_CRITICAL} "
+                     f"at its 6 m/s) St_L,c in ({lo:.3g}, {hi:.3g})")
+        return title, "holds", text
     return title, "does not hold", (f"outer-wall maxima up to St {outer[-1]:.3g} and inner-wall maxima from "
                                     f"St {inner[0]:.3g} overlap")
 
