@@ -105,4 +105,3 @@ if (!alphaPressure)
 {
     alphaP == dimensionedScalar("one", dimless, 1);
 }
-surfaceScalarField alphaPf("alphaPf", fvc::interpolate(alphaP));

@@ -6,5 +6,4 @@ alphaPhi = alphaf*phi;
 if (alphaPressure)
 {
     alphaP = alpha;
-    alphaPf = alphaf;
 }
