@@ -20,7 +20,11 @@
 //!   or the settling steps);
 //! - `ERODEM_BENCH_BED` = a file prefix for profiling: the settled bed of each deck is written to
 //!   `PREFIX-N.txt` (N = sphere count) when missing, and read instead of loading and settling
-//!   when present (histories are not stored: the first steps rebuild them).
+//!   when present (histories are not stored: the first steps rebuild them); the lattice at
+//!   release is written to `PREFIX-N-start.txt` when missing (same format; benches/liggghts
+//!   runs LIGGGHTS-PUBLIC from both files);
+//! - `ERODEM_BENCH_SKIN` = `neighbourSkin` of the dense decks in m (default: the key's default,
+//!   0.1 d; the trajectories do not depend on it).
 //!
 //! After loading and after the settled-bed steps a state checksum is printed (equal hashes from
 //! two builds = bit-identical results).
@@ -61,10 +65,12 @@ fn deck_with_friction(mu: f64) -> String {
     DECK.replace("friction 0.6; rollingFriction 0.05;", &format!("friction {mu}; rollingFriction 0;"))
 }
 
-/// An empty run of `deck` in the walled box of `box_mm` millimetres.
+/// An empty run of `deck` in the walled box of `box_mm` millimetres; `ERODEM_BENCH_SKIN=M` sets
+/// `neighbourSkin M` (m) in the dense decks (benches/liggghts compares at 3e-4 m).
 fn box_run(box_mm: [f64; 3], deck: &str) -> DemRun {
     let mesh = Mesh::new(box_mesh(Vec3::zeros(), vec3(box_mm[0], box_mm[1], box_mm[2]) * 1e-3, [4, 4, 4], "wall")).unwrap();
-    build_world_from_mesh(mesh, &config(deck)).unwrap()
+    let skin = std::env::var("ERODEM_BENCH_SKIN").map_or(String::new(), |m| format!("\nneighbourSkin {m};"));
+    build_world_from_mesh(mesh, &config(&format!("{deck}{skin}"))).unwrap()
 }
 
 /// The jittered 1.2 mm lattice at rest in its box, primed (no sphere touches another or a wall).
@@ -185,6 +191,13 @@ fn dense(label: &str, n: [usize; 3], box_mm: [f64; 3], loading_steps: usize, set
     let mut runs: Vec<(usize, DemRun)> = Vec::new();
     for t in threads() {
         let mut run = dense_run(n, box_mm);
+        // The lattice at release, for running the same deck elsewhere (benches/liggghts).
+        if let Some(start) = std::env::var("ERODEM_BENCH_BED").ok().map(|p| format!("{p}-{spheres}-start.txt")) {
+            if !Path::new(&start).exists() {
+                std::fs::write(&start, write_bed(&run)).unwrap();
+                println!("{label}: the lattice at release written to {start}");
+            }
+        }
         if phase("loading") {
             pool(t).install(|| time_steps(&format!("{label} loading (first {loading_steps} steps after release)"), &mut run, loading_steps, t, 1));
         }
