@@ -51,6 +51,9 @@ pub struct StepStats {
     /// Body pairs in contact this step whose sub-sphere contacts all began this step (no
     /// history): new particle-particle collisions, counted per body pair.
     pub new_pair_contacts: usize,
-    /// Whether the neighbour lists were rebuilt this step.
+    /// Whether the neighbour lists were rebuilt in full this step.
     pub rebuilt: bool,
+    /// Whether the lists were kept but changed this step: bodies added to them, or renumbered
+    /// since the last step (`remap_bodies`); see `ContactSystem`'s doc.
+    pub lists_updated: bool,
 }

@@ -38,6 +38,21 @@ const CELLS_PER_BODY: usize = 8;
 /// whatever the cells (sorted).
 const MIN_CELLS: usize = 1 << 12;
 
+/// Whether a body at `p` [m] with bounding radius `rb` [m] takes part in pairs: a non-finite
+/// position or radius takes part in none (the integrator reports and removes such bodies).
+#[inline]
+pub(crate) fn pairs_body(p: &Vec3, rb: f64) -> bool {
+    p.iter().all(|v| v.is_finite()) && rb.is_finite()
+}
+
+/// The pair cut: bodies at `pi`, `pj` [m] with bounding radii `ri`, `rj` [m] are a candidate pair
+/// when `|pi - pj| < ri + rj + skin` (the one test of every pair list, full or incremental).
+#[inline(always)]
+pub(crate) fn pair_candidate(pi: &Vec3, ri: f64, pj: &Vec3, rj: f64, skin: f64) -> bool {
+    let cut = ri + rj + skin;
+    (pi - pj).norm_squared() < cut * cut
+}
+
 /// Builds the candidate body pairs with `|x_i - x_j| < rb_i + rb_j + skin` on a dense cell grid
 /// over the bodies' bounding box, cell size at least `2 max(rb) + skin` (counting sort into
 /// cells; each body scans the 27 cells around its own).
@@ -49,7 +64,7 @@ pub fn build_pair_list(position: &[Vec3], bounding_radius: &[f64], skin: f64) ->
     let rmax = bounding_radius.iter().cloned().filter(|r| r.is_finite()).fold(0.0, f64::max);
     // Bodies with a non-finite position or radius take part in no pair (the integrator reports
     // and removes them); they must not stretch the grid.
-    let finite = |i: usize| position[i].iter().all(|v| v.is_finite()) && bounding_radius[i].is_finite();
+    let finite = |i: usize| pairs_body(&position[i], bounding_radius[i]);
     let Some(first) = (0..n).find(|&i| finite(i)) else {
         return PairList::default();
     };
@@ -126,8 +141,7 @@ pub fn build_pair_list(position: &[Vec3], bounding_radius: &[f64], skin: f64) ->
                             if j <= i {
                                 continue;
                             }
-                            let cut = bounding_radius[i] + bounding_radius[j] + skin;
-                            if (position[i] - position[j]).norm_squared() < cut * cut {
+                            if pair_candidate(&position[i], bounding_radius[i], &position[j], bounding_radius[j], skin) {
                                 local.push((i as u32, j as u32));
                             }
                         }
@@ -140,6 +154,96 @@ pub fn build_pair_list(position: &[Vec3], bounding_radius: &[f64], skin: f64) ->
         .collect::<Vec<Vec<(u32, u32)>>>()
         .concat();
     PairList { pairs }
+}
+
+/// A hashed cell grid over the centres the standing pair list was built at, kept between builds
+/// so that a body added to the lists ([`add_pairs`]) scans only the cells around it: the cost of
+/// adding bodies does not grow with the bodies already listed. Holds the bodies that take part
+/// in pairs ([`pairs_body`]).
+#[derive(Debug, Clone, Default)]
+pub struct BuiltGrid {
+    /// Cell edge [m].
+    h: f64,
+    /// Largest bounding radius in the grid [m].
+    rmax: f64,
+    cells: HashMap<Cell, Vec<u32>>,
+}
+
+impl BuiltGrid {
+    /// The grid of the bodies at `built_at` [m] with bounding radii `bounding_radius` [m], cell
+    /// edge `2 rmax + skin` (`rmax` the largest finite radius of `bounding_radius`, whose slice
+    /// may be longer than `built_at`: the bodies about to be added count too).
+    pub fn new(built_at: &[Vec3], bounding_radius: &[f64], skin: f64) -> Self {
+        let rmax = bounding_radius.iter().cloned().filter(|r| r.is_finite()).fold(0.0, f64::max);
+        let mut g = BuiltGrid { h: (2.0 * rmax + skin).max(1e-12), rmax: 0.0, cells: HashMap::new() };
+        for (i, p) in built_at.iter().enumerate() {
+            g.insert(i as u32, p, bounding_radius[i]);
+        }
+        g
+    }
+
+    /// Registers body `i` built at `p` [m] with bounding radius `rb` [m] (ascending `i` keeps each
+    /// cell's bodies ascending; nothing depends on it).
+    pub fn insert(&mut self, i: u32, p: &Vec3, rb: f64) {
+        if pairs_body(p, rb) {
+            self.rmax = self.rmax.max(rb);
+            self.cells.entry(cell_of(p, self.h)).or_default().push(i);
+        }
+    }
+
+    /// Calls `f(j)` for every body `j` of the grid that is a [`pair_candidate`] of a body at `p`
+    /// [m] with bounding radius `rb` [m] (`built_at`, `bounding_radius`: those of the grid's bodies).
+    pub fn candidates(&self, p: &Vec3, rb: f64, skin: f64, built_at: &[Vec3], bounding_radius: &[f64], mut f: impl FnMut(u32)) {
+        if !pairs_body(p, rb) {
+            return;
+        }
+        let mut test = |j: u32| {
+            if pair_candidate(p, rb, &built_at[j as usize], bounding_radius[j as usize], skin) {
+                f(j);
+            }
+        };
+        // Cells within the largest cut of this body: one layer when rb <= rmax.
+        let k = ((rb + self.rmax + skin) / self.h).ceil().max(1.0);
+        if (2.0 * k + 1.0).powi(3) > self.cells.len() as f64 {
+            self.cells.values().flatten().for_each(|&j| test(j));
+            return;
+        }
+        let k = k as i64;
+        let c = cell_of(p, self.h);
+        for x in -k..=k {
+            for y in -k..=k {
+                for z in -k..=k {
+                    let cell = [c[0].saturating_add(x), c[1].saturating_add(y), c[2].saturating_add(z)];
+                    if let Some(v) = self.cells.get(&cell) {
+                        v.iter().for_each(|&j| test(j));
+                    }
+                }
+            }
+        }
+    }
+
+    /// Renumbers the bodies: `map(old)` is the new index, `None` drops the body.
+    pub fn renumber(&mut self, map: impl Fn(u32) -> Option<u32>) {
+        for v in self.cells.values_mut() {
+            v.retain_mut(|j| map(*j).map(|k| *j = k).is_some());
+        }
+        self.cells.retain(|_, v| !v.is_empty());
+    }
+}
+
+/// The candidate pairs of the bodies `fresh` (ascending, not in `grid`) built at `built_at[k]`
+/// [m], against the bodies of `grid` and each other: `(i, k)` with [`pair_candidate`] at the
+/// build positions of both (the cut of [`build_pair_list`]), as `(min, max)`, ascending. The
+/// fresh bodies are then in `grid`.
+pub fn add_pairs(grid: &mut BuiltGrid, built_at: &[Vec3], bounding_radius: &[f64], fresh: &[u32], skin: f64) -> Vec<(u32, u32)> {
+    let mut pairs = Vec::new();
+    for &k in fresh {
+        let (p, rb) = (built_at[k as usize], bounding_radius[k as usize]);
+        grid.candidates(&p, rb, skin, built_at, bounding_radius, |j| pairs.push((j.min(k), j.max(k))));
+        grid.insert(k, &p, rb);
+    }
+    pairs.sort_unstable();
+    pairs
 }
 
 /// Static uniform grid of wall triangles: each triangle is registered in every cell its bounding
@@ -230,28 +334,29 @@ pub fn wall_list_cut(rb: f64, skin: f64) -> f64 {
     (rb + 0.5 * skin) * (1.0 + 1e-9)
 }
 
-/// Builds the per-body wall candidate lists.
-pub fn build_wall_lists(mesh: &WallMesh, grid: &WallGrid, position: &[Vec3], bounding_radius: &[f64], skin: f64) -> WallLists {
-    let rows: Vec<Vec<u32>> = position
-        .par_iter()
-        .zip(bounding_radius.par_iter())
-        .map(|(p, &rb)| {
-            let cut = wall_list_cut(rb, skin);
-            let mut row: Vec<u32> = grid
-                .near(p)
-                .iter()
-                .copied()
-                .filter(|&t| {
-                    let (lo, hi) = &mesh.tri_box[t as usize];
-                    super::triangle::point_box_distance2(p, lo, hi) < cut * cut
-                        && (closest_point_on_triangle(p, &mesh.triangles[t as usize].vertices).0 - p).norm_squared()
-                            < cut * cut
-                })
-                .collect();
-            row.sort_unstable();
-            row
+/// The wall candidate list of one body at `p` [m] with bounding radius `rb` [m]: the triangles
+/// of `grid` whose closest point lies within [`wall_list_cut`], ascending (the row of
+/// [`build_wall_lists`], and of a body added to standing lists).
+pub fn wall_row(mesh: &WallMesh, grid: &WallGrid, p: &Vec3, rb: f64, skin: f64) -> Vec<u32> {
+    let cut = wall_list_cut(rb, skin);
+    let mut row: Vec<u32> = grid
+        .near(p)
+        .iter()
+        .copied()
+        .filter(|&t| {
+            let (lo, hi) = &mesh.tri_box[t as usize];
+            super::triangle::point_box_distance2(p, lo, hi) < cut * cut
+                && (closest_point_on_triangle(p, &mesh.triangles[t as usize].vertices).0 - p).norm_squared() < cut * cut
         })
         .collect();
+    row.sort_unstable();
+    row
+}
+
+/// Builds the per-body wall candidate lists.
+pub fn build_wall_lists(mesh: &WallMesh, grid: &WallGrid, position: &[Vec3], bounding_radius: &[f64], skin: f64) -> WallLists {
+    let rows: Vec<Vec<u32>> =
+        position.par_iter().zip(bounding_radius.par_iter()).map(|(p, &rb)| wall_row(mesh, grid, p, rb, skin)).collect();
     let mut start = Vec::with_capacity(rows.len() + 1);
     let mut triangles = Vec::new();
     start.push(0);

@@ -21,6 +21,13 @@ pub struct ContactState {
     /// Per-body wall candidate lists: row starts (one per body plus one) and triangle indices.
     pub wall_list_start: Vec<u32>,
     pub wall_list_triangles: Vec<u32>,
-    /// Neighbour-list builds so far.
+    /// Full neighbour-list builds so far.
     pub rebuilds: usize,
+    /// Incremental list updates so far (`ContactSystem::list_updates`).
+    pub list_updates: usize,
+    /// Slots of bodies without lists yet (ascending; their `built_at` entries are unused):
+    /// they get theirs at the next step.
+    pub unbuilt: Vec<u32>,
+    /// The lists were renumbered since the last step, which then reports `lists_updated`.
+    pub renumbered: bool,
 }

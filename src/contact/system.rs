@@ -18,7 +18,7 @@ use super::error::ContactError;
 use super::events::{StepStats, WallContactEvent};
 use super::group_damping::{damping_mass, ClumpDamping, StiffnessGroup};
 use super::material::{harmonic, MaterialTable, PairCoefficients};
-use super::neighbour::{build_pair_list, build_wall_lists, PairList, WallGrid, WallLists};
+use super::neighbour::{add_pairs, build_pair_list, build_wall_lists, wall_row, BuiltGrid, PairList, WallGrid, WallLists};
 use super::params::ContactParams;
 use super::triangle::closest_point_on_triangle;
 use super::wall_contact::{sphere_wall_touches, WallTouch};
@@ -113,7 +113,49 @@ struct PendingWall {
     stiffness: f64,
 }
 
+/// What the next [`ContactSystem::compute`] does to the neighbour lists.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ListPlan {
+    /// Nothing: the lists stand.
+    Current,
+    /// Nothing more: the lists stand, renumbered since the last `compute` (`remap_bodies`).
+    Renumbered,
+    /// Bodies without lists (added, or filling a slot of `remap_bodies`) get theirs; the
+    /// others keep theirs (`ContactSystem::add_bodies`).
+    Add,
+    /// Every list built anew.
+    Full,
+}
+
 /// The contact pipeline: walls, material coefficients, neighbour lists, contact histories.
+///
+/// # Neighbour lists: full rebuilds and incremental updates
+/// Each body `i` has a build position `built_at[i]` [m], where its lists were made. The lists
+/// stand while every body lies within `skin/2` of its own `built_at` (`lists_due`); once one
+/// does not, every list is built anew at the current centres (a full rebuild). Bodies removed
+/// or renumbered (`remap_bodies`) do not rebuild: their pairs and wall lists are dropped, the
+/// others renumbered (the pair list re-sorted if the order changed, so it stays in the
+/// canonical order of a full build). A body added to standing lists (`add_bodies`) gets
+/// `built_at[k]` = its centre now, its wall list made there, and the pairs `(i, k)` with
+/// `|built_at[i] - built_at[k]| < rb_i + rb_k + skin`: the cut of a full build, evaluated at the
+/// build positions of both (a hashed grid over the build positions, `BuiltGrid`, finds them
+/// without visiting the other bodies).
+///
+/// Why no contact is missed, whatever the build times. Take two bodies i and j at any step
+/// before the next full rebuild, and let b_i, b_j be their build positions. The later of the
+/// two builds tested the pair at (b_i, b_j); if it was not listed, `|b_i - b_j| >= rb_i + rb_j +
+/// skin`. Both bodies are still within `skin/2` of their own build position (otherwise the
+/// lists were rebuilt), so `|x_i - x_j| >= |b_i - b_j| - |x_i - b_i| - |x_j - b_j| >= rb_i + rb_j`:
+/// their bounding spheres do not overlap and no sub-sphere pair can touch. A wall triangle
+/// left out of body i's list was farther than `rb_i + skin/2` from b_i, so it is still farther
+/// than `rb_i` (walls are static). Renumbering changes no position and no cut. The argument
+/// never compares the two build times: mixed build times are as safe as one.
+///
+/// Results do not depend on the lists beyond that: a step's forces come only from touching
+/// pairs, summed in ascending pair order, and each body's wall touches are found from its
+/// candidate triangles by a rule that depends only on the touching ones (sorted by overlap,
+/// ties by triangle index: `wall_contact`), so lists of other build times give the same bits
+/// as a full rebuild at every change (`set_full_rebuilds`, the reference of the tests).
 pub struct ContactSystem {
     params: ContactParams,
     n_classes: usize,
@@ -126,6 +168,22 @@ pub struct ContactSystem {
     /// Bodies with a non-empty wall candidate list, ascending.
     wall_bodies: Vec<u32>,
     built_at: Vec<Vec3>,
+    /// Whether the lists (`pairs`, `wall_lists`, `built_at`) describe the bodies, apart from
+    /// `unbuilt` and bodies beyond `built_at.len()`; false: the next `compute` rebuilds all.
+    lists_valid: bool,
+    /// Slots below `built_at.len()` that `remap_bodies` gave to bodies without lists, ascending.
+    unbuilt: Vec<u32>,
+    /// The lists were renumbered since the last `compute` (reported as `lists_updated`).
+    renumbered: bool,
+    /// Bodies given their lists by the last `add_bodies` (ascending): their bounding radii are
+    /// checked by the next `compute`.
+    fresh: Vec<u32>,
+    /// Grid of the build positions for `add_bodies`; made at the first addition after a full
+    /// rebuild.
+    built_grid: Option<BuiltGrid>,
+    /// Rebuild every list at every change of the bodies, as before incremental updates
+    /// ([`ContactSystem::set_full_rebuilds`]).
+    full_rebuilds: bool,
     pair_history: HistoryTable<PairKey, Vec3>,
     wall_history: HistoryTable<WallKey, WallMemory>,
     events: Vec<WallContactEvent>,
@@ -133,9 +191,11 @@ pub struct ContactSystem {
     pair_chunks: Vec<PairChunk>,
     wall_chunks: Vec<WallChunk>,
     rebuilds: usize,
-    /// A [`ContactSystem::prebuild`] since the last `compute`, which then reports its lists as
-    /// rebuilt.
-    prebuilt: bool,
+    /// Incremental list updates so far (bodies added or renumbered without a full rebuild).
+    updates: usize,
+    /// What a [`ContactSystem::prebuild`] since the last `compute` did, which that `compute`
+    /// then reports.
+    prebuilt: Option<ListPlan>,
     /// A [`ContactSystem::will_rebuild`] since the last `compute` found the lists current: the
     /// next `compute` does not check them again.
     checked_current: bool,
@@ -173,13 +233,20 @@ impl ContactSystem {
             wall_lists: WallLists::default(),
             wall_bodies: Vec::new(),
             built_at: Vec::new(),
+            lists_valid: false,
+            unbuilt: Vec::new(),
+            renumbered: false,
+            fresh: Vec::new(),
+            built_grid: None,
+            full_rebuilds: false,
             pair_history: HistoryTable::default(),
             wall_history: HistoryTable::default(),
             events: Vec::new(),
             pair_chunks: Vec::new(),
             wall_chunks: Vec::new(),
             rebuilds: 0,
-            prebuilt: false,
+            updates: 0,
+            prebuilt: None,
             checked_current: false,
         })
     }
@@ -199,9 +266,36 @@ impl ContactSystem {
         &self.wall
     }
 
-    /// Number of neighbour-list builds so far.
+    /// Number of full neighbour-list builds so far.
     pub fn rebuilds(&self) -> usize {
         self.rebuilds
+    }
+
+    /// Number of incremental list updates so far: steps whose lists were kept but changed for
+    /// bodies added, removed or renumbered (see the type's doc).
+    pub fn list_updates(&self) -> usize {
+        self.updates
+    }
+
+    /// With `true`, every change of the bodies (added, removed, renumbered) rebuilds every
+    /// list, as a system without incremental updates would: for tests and benchmarks, the
+    /// reference the incremental updates must equal bit for bit. Takes effect at the next change.
+    pub fn set_full_rebuilds(&mut self, on: bool) {
+        self.full_rebuilds = on;
+    }
+
+    /// Whether the system keeps its lists through changes of the bodies: it has lists and
+    /// [`ContactSystem::set_full_rebuilds`] is off. The DEM engine then places, after such a
+    /// change, only the sub-spheres that the standing lists read (and those of the added bodies).
+    pub fn keeps_lists(&self) -> bool {
+        self.lists_valid && !self.full_rebuilds
+    }
+
+    /// The bodies given their lists by the last incremental update, ascending, until the next
+    /// `compute`: it checks their bounding radii against their sub-spheres, so a caller that
+    /// places sub-spheres selectively must place theirs.
+    pub fn fresh_bodies(&self) -> &[u32] {
+        &self.fresh
     }
 
     /// Number of candidate body pairs in the current Verlet list.
@@ -209,19 +303,25 @@ impl ContactSystem {
         self.pairs.pairs.len()
     }
 
-    /// Forgets the neighbour lists (e.g. after bodies were added or removed); histories of
-    /// bodies that keep their index are kept.
+    /// Forgets the neighbour lists, which the next `compute` rebuilds in full; histories are kept.
     pub fn invalidate_lists(&mut self) {
         self.built_at.clear();
-        self.prebuilt = false;
+        self.lists_valid = false;
+        self.unbuilt.clear();
+        self.fresh.clear();
+        self.built_grid = None;
+        self.renumbered = false;
+        self.prebuilt = None;
         self.checked_current = false;
     }
 
     /// Renumbers the bodies after the caller removed, added or reordered some:
     /// `new_index[old] = Some(new)` keeps body `old` as `new`, `None` drops it (bodies beyond the
     /// slice are dropped too). Contact histories follow their bodies (a pair whose order flips
-    /// has its displacement negated, as it is that of i relative to j); the lists are rebuilt at
-    /// the next [`ContactSystem::compute`].
+    /// has its displacement negated, as it is that of i relative to j). The lists follow too
+    /// (see the type's doc): slots no kept body takes, and bodies beyond, get theirs at the next
+    /// [`ContactSystem::compute`], the others keep theirs. With
+    /// [`ContactSystem::set_full_rebuilds`] the lists are instead rebuilt at the next `compute`.
     pub fn remap_bodies(&mut self, new_index: &[Option<u32>]) {
         let map = |b: u32| new_index.get(b as usize).copied().flatten();
         let pairs: Vec<(PairKey, Vec3)> = (0..self.pair_history.len())
@@ -244,27 +344,174 @@ impl ContactSystem {
         self.pair_history = HistoryTable::from_pairs(pairs);
         self.wall_history = HistoryTable::from_pairs(walls);
         self.events.clear();
-        self.invalidate_lists();
+        if self.full_rebuilds || !self.lists_valid {
+            self.invalidate_lists();
+        } else {
+            self.renumber_lists(new_index);
+        }
     }
 
-    /// Whether the next [`ContactSystem::compute`] with these body centres [m] rebuilds the
-    /// neighbour lists (the body count changed, or a body moved more than skin/2 since the last
-    /// build). A rebuild reads every sub-sphere; otherwise only those of
+    /// The lists of `remap_bodies`: those of dropped bodies dropped, the others renumbered.
+    fn renumber_lists(&mut self, new_index: &[Option<u32>]) {
+        let old_n = self.built_at.len();
+        let mut had_lists = vec![true; old_n];
+        self.unbuilt.iter().for_each(|&k| had_lists[k as usize] = false);
+        let map = |b: u32| new_index.get(b as usize).copied().flatten();
+        // Slots that a body with lists takes; the others (up to the last one taken) are unbuilt.
+        let m = (0..old_n as u32).filter(|&b| had_lists[b as usize]).filter_map(map).max().map_or(0, |k| k as usize + 1);
+        let mut from = vec![u32::MAX; m];
+        let mut built_at = vec![Vec3::repeat(f64::NAN); m];
+        for b in (0..old_n as u32).filter(|&b| had_lists[b as usize]) {
+            if let Some(k) = map(b) {
+                from[k as usize] = b;
+                built_at[k as usize] = self.built_at[b as usize];
+            }
+        }
+        self.unbuilt = (0..m as u32).filter(|&k| from[k as usize] == u32::MAX).collect();
+        self.built_at = built_at;
+        let pairs = &mut self.pairs.pairs;
+        pairs.retain_mut(|(i, j)| match (map(*i), map(*j)) {
+            (Some(a), Some(b)) => {
+                (*i, *j) = (a.min(b), a.max(b));
+                true
+            }
+            _ => false,
+        });
+        // A reordering may change the order: back to the canonical one of a full build.
+        if !pairs.windows(2).all(|w| w[0] < w[1]) {
+            pairs.sort_unstable();
+        }
+        let mut start = Vec::with_capacity(m + 1);
+        let mut triangles = Vec::with_capacity(self.wall_lists.triangles.len());
+        start.push(0);
+        for &b in &from {
+            if b != u32::MAX {
+                triangles.extend_from_slice(self.wall_lists.of(b as usize));
+            }
+            start.push(triangles.len() as u32);
+        }
+        self.wall_lists = WallLists { start, triangles };
+        self.wall_bodies = (0..m as u32).filter(|&i| !self.wall_lists.of(i as usize).is_empty()).collect();
+        if let Some(g) = &mut self.built_grid {
+            g.renumber(map);
+        }
+        self.fresh.clear();
+        self.renumbered = true;
+        self.prebuilt = None;
+        self.checked_current = false;
+    }
+
+    /// Whether the next [`ContactSystem::compute`] with these body centres [m] changes the
+    /// neighbour lists: a full rebuild (a body moved more than skin/2 from where its lists were
+    /// built, or the lists were invalidated) or an incremental update (bodies without lists, or
+    /// lists renumbered since the last `compute`). Without a change only the sub-spheres of
     /// [`ContactSystem::mark_list_bodies`] are read, so a caller may place only those.
     /// A `false` is kept for the next `compute`, which then skips its own check (one pass over
     /// the bodies a step, not two): the centres must not move in between.
     pub fn will_rebuild(&mut self, position: &[Vec3]) -> bool {
-        let due = self.lists_due(position);
+        let due = self.lists_due(position) != ListPlan::Current;
         self.checked_current = !due;
         due
     }
 
-    fn lists_due(&self, position: &[Vec3]) -> bool {
-        if self.built_at.len() != position.len() {
-            return true;
+    fn lists_due(&self, position: &[Vec3]) -> ListPlan {
+        let n = position.len();
+        let grown = self.built_at.len() < n || !self.unbuilt.is_empty();
+        if !self.lists_valid || self.built_at.len() > n || (self.full_rebuilds && grown) {
+            return ListPlan::Full;
         }
+        // Each body against its own build position (slots without lists hold NaN: never due).
         let lim = 0.25 * self.params.skin * self.params.skin;
-        position.par_iter().zip(self.built_at.par_iter()).any(|(p, q)| (p - q).norm_squared() > lim)
+        if position.par_iter().zip(self.built_at.par_iter()).any(|(p, q)| (p - q).norm_squared() > lim) {
+            ListPlan::Full
+        } else if grown {
+            ListPlan::Add
+        } else if self.renumbered {
+            ListPlan::Renumbered
+        } else {
+            ListPlan::Current
+        }
+    }
+
+    /// Does what `plan` says from the centres [m] and bounding radii [m] (the incremental update
+    /// of the type's doc, or a full rebuild).
+    fn apply_plan(&mut self, plan: ListPlan, position: &[Vec3], bounding_radius: &[f64]) {
+        match plan {
+            ListPlan::Full => self.rebuild_lists(position, bounding_radius),
+            ListPlan::Add => self.add_bodies(position, bounding_radius),
+            ListPlan::Renumbered => self.updates += 1,
+            ListPlan::Current => {}
+        }
+    }
+
+    /// Gives the bodies without lists (`unbuilt` and those beyond `built_at`) their lists at
+    /// their centres now, keeping everyone else's (the type's doc).
+    fn add_bodies(&mut self, position: &[Vec3], bounding_radius: &[f64]) {
+        let n = position.len();
+        let old_n = self.built_at.len();
+        let skin = self.params.skin;
+        let tail_only = self.unbuilt.is_empty();
+        let mut fresh = std::mem::take(&mut self.unbuilt);
+        fresh.extend(old_n as u32..n as u32);
+        let grid = self.built_grid.get_or_insert_with(|| BuiltGrid::new(&self.built_at, bounding_radius, skin));
+        self.built_at.resize(n, Vec3::zeros());
+        for &k in &fresh {
+            self.built_at[k as usize] = position[k as usize];
+        }
+        let new_pairs = add_pairs(grid, &self.built_at, bounding_radius, &fresh, skin);
+        if !new_pairs.is_empty() {
+            // Merge: both ascending and disjoint (each new pair holds a body that had none).
+            let old = std::mem::take(&mut self.pairs.pairs);
+            let mut merged = Vec::with_capacity(old.len() + new_pairs.len());
+            let (mut a, mut b) = (old.into_iter().peekable(), new_pairs.into_iter().peekable());
+            while let (Some(x), Some(y)) = (a.peek(), b.peek()) {
+                merged.push(if x < y { a.next() } else { b.next() }.unwrap_or_default());
+            }
+            merged.extend(a);
+            merged.extend(b);
+            self.pairs.pairs = merged;
+        }
+        // Wall lists at the build positions, as a full build makes them.
+        let reach = fresh.iter().map(|&k| bounding_radius[k as usize]).filter(|r| r.is_finite()).fold(0.0, f64::max) + skin;
+        if !self.wall.is_empty() && self.wall_grid.as_ref().is_none_or(|g| g.reach < reach) {
+            self.wall_grid = Some(WallGrid::new(&self.wall, reach * 1.25));
+        }
+        let rows: Vec<Vec<u32>> = match &self.wall_grid {
+            Some(g) => fresh.par_iter().map(|&k| wall_row(&self.wall, g, &position[k as usize], bounding_radius[k as usize], skin)).collect(),
+            None => vec![Vec::new(); fresh.len()],
+        };
+        if self.wall_lists.start.is_empty() {
+            self.wall_lists.start.push(0);
+        }
+        if tail_only {
+            for (&k, row) in fresh.iter().zip(&rows) {
+                self.wall_lists.triangles.extend_from_slice(row);
+                self.wall_lists.start.push(self.wall_lists.triangles.len() as u32);
+                if !row.is_empty() {
+                    self.wall_bodies.push(k);
+                }
+            }
+        } else {
+            let mut start = Vec::with_capacity(n + 1);
+            let mut triangles = Vec::with_capacity(self.wall_lists.triangles.len());
+            start.push(0);
+            let mut next = fresh.iter().zip(&rows).peekable();
+            for i in 0..n {
+                match next.peek() {
+                    Some(&(&k, row)) if k as usize == i => {
+                        triangles.extend_from_slice(row);
+                        next.next();
+                    }
+                    _ if i < old_n => triangles.extend_from_slice(self.wall_lists.of(i)),
+                    _ => {}
+                }
+                start.push(triangles.len() as u32);
+            }
+            self.wall_lists = WallLists { start, triangles };
+            self.wall_bodies = (0..n as u32).filter(|&i| !self.wall_lists.of(i as usize).is_empty()).collect();
+        }
+        self.fresh = fresh;
+        self.updates += 1;
     }
 
     /// Sets `out[i]` (resized to `n` bodies) for every body whose sub-spheres `compute` reads
@@ -293,9 +540,14 @@ impl ContactSystem {
     /// the caller vouches for them (a rigid clump's radius holds all its spheres in any
     /// orientation, and `compute` checked it at the first build). Its time is not in the
     /// `neighbour_seconds` of `compute`: the caller measures it.
+    ///
+    /// Does whatever the lists need (a full rebuild or an incremental update, the type's doc;
+    /// nothing if they stand): the next `compute` reports it. After an incremental update the
+    /// bodies of [`ContactSystem::fresh_bodies`] are checked by `compute` and must be placed.
     pub fn prebuild(&mut self, position: &[Vec3], bounding_radius: &[f64]) {
-        self.rebuild_lists(position, bounding_radius);
-        self.prebuilt = true;
+        let plan = self.lists_due(position);
+        self.apply_plan(plan, position, bounding_radius);
+        self.prebuilt = Some(plan);
         self.checked_current = false;
     }
 
@@ -336,6 +588,11 @@ impl ContactSystem {
         }
         self.wall_bodies = (0..n as u32).filter(|&i| !self.wall_lists.of(i as usize).is_empty()).collect();
         self.built_at = position.to_vec();
+        self.lists_valid = true;
+        self.unbuilt.clear();
+        self.fresh.clear();
+        self.built_grid = None;
+        self.renumbered = false;
         self.rebuilds += 1;
     }
 
@@ -354,25 +611,39 @@ impl ContactSystem {
             return Err(ContactError::BadClass { what: "body", index: i, class: c as usize, len: self.n_classes });
         }
         let t0 = std::time::Instant::now();
-        let prebuilt = std::mem::take(&mut self.prebuilt);
-        if prebuilt && self.built_at.len() != n {
+        let prebuilt = self.prebuilt.take();
+        if prebuilt.is_some() && self.built_at.len() != n {
             return Err(ContactError::Shape { what: "body centres of the prebuilt lists", got: self.built_at.len(), expected: n });
         }
         // The caller's `will_rebuild` found the lists current for these centres: no second pass.
         let checked = std::mem::take(&mut self.checked_current) && self.built_at.len() == n;
-        let rebuilt = prebuilt || (!checked && self.lists_due(b.position));
-        if rebuilt && !prebuilt {
-            // Checked at rebuilds only (amortised): a too small bounding radius hides contacts.
-            let bad = (0..n).into_par_iter().find_first(|&i| {
-                let need = b.spheres(i).map(|a| (b.sphere_position[a] - b.position[i]).norm() + b.sphere_radius[a]).fold(0.0, f64::max);
-                need > b.bounding_radius[i] * (1.0 + 1e-9)
-            });
-            if let Some(i) = bad {
-                let needed = b.spheres(i).map(|a| (b.sphere_position[a] - b.position[i]).norm() + b.sphere_radius[a]).fold(0.0, f64::max);
-                return Err(ContactError::BoundingRadius { body: i, given: b.bounding_radius[i], needed });
-            }
-            self.rebuild(b);
+        let plan = match prebuilt {
+            Some(p) => p,
+            None if checked => ListPlan::Current,
+            None => self.lists_due(b.position),
+        };
+        // Bounding radii are checked at rebuilds (amortised) and for added bodies: a too small
+        // one hides contacts. Lists prebuilt in full were vouched for by the caller.
+        let need = |i: usize| b.spheres(i).map(|a| (b.sphere_position[a] - b.position[i]).norm() + b.sphere_radius[a]).fold(0.0, f64::max);
+        let too_small = |i: usize| need(i) > b.bounding_radius[i] * (1.0 + 1e-9);
+        let bad = match (plan, prebuilt) {
+            (ListPlan::Full, None) => (0..n).into_par_iter().find_first(|&i| too_small(i)),
+            _ => None,
+        };
+        if let Some(i) = bad {
+            return Err(ContactError::BoundingRadius { body: i, given: b.bounding_radius[i], needed: need(i) });
         }
+        if prebuilt.is_none() {
+            self.apply_plan(plan, b.position, b.bounding_radius);
+        }
+        if let Some(&i) = self.fresh.iter().find(|&&i| too_small(i as usize)) {
+            let i = i as usize;
+            return Err(ContactError::BoundingRadius { body: i, given: b.bounding_radius[i], needed: need(i) });
+        }
+        self.fresh.clear();
+        self.renumbered = false;
+        let rebuilt = plan == ListPlan::Full;
+        let lists_updated = matches!(plan, ListPlan::Add | ListPlan::Renumbered);
 
         let t1 = std::time::Instant::now();
         // Fixed-size chunks of the sorted candidate list: each chunk's contacts come out in key
@@ -487,6 +758,7 @@ impl ContactSystem {
             wall_contacts: n_wall,
             new_pair_contacts: pair_chunks.iter().map(|c| c.new_pairs).sum(),
             rebuilt,
+            lists_updated,
         };
         self.pair_chunks = pair_chunks;
         self.events.clear();
@@ -835,11 +1107,15 @@ impl ContactSystem {
         super::ContactState {
             pair_history: (0..self.pair_history.len()).map(|k| { let (key, d) = self.pair_history.at(k); (*key, *d) }).collect(),
             wall_history: (0..self.wall_history.len()).map(|k| { let (key, m) = self.wall_history.at(k); (*key, *m) }).collect(),
-            built_at: self.built_at.clone(),
+            // Slots without lists hold NaN here; the file gets 0 (unused, `unbuilt` names them).
+            built_at: if self.lists_valid { self.built_at.iter().map(|p| if p.iter().all(|v| v.is_nan()) { Vec3::zeros() } else { *p }).collect() } else { Vec::new() },
             pairs: self.pairs.pairs.clone(),
             wall_list_start: self.wall_lists.start.clone(),
             wall_list_triangles: self.wall_lists.triangles.clone(),
             rebuilds: self.rebuilds,
+            list_updates: self.updates,
+            unbuilt: self.unbuilt.clone(),
+            renumbered: self.renumbered,
         }
     }
 
@@ -873,13 +1149,18 @@ impl ContactSystem {
             if !rows_ok || s.wall_list_triangles.iter().any(|&t| t as usize >= self.wall.len()) {
                 return bad(format!("wall candidate lists do not fit {n_bodies} bodies and {} wall triangles", self.wall.len()));
             }
+            let lists_of = |k: u32| st[k as usize] != st[k as usize + 1] || s.pairs.iter().any(|&(i, j)| i == k || j == k);
+            if !s.unbuilt.windows(2).all(|w| w[0] < w[1]) || s.unbuilt.iter().any(|&k| k as u64 >= n || lists_of(k)) {
+                return bad(format!("bodies without lists ({:?}) out of range, not ascending or with lists", s.unbuilt));
+            }
         }
         self.pair_history = HistoryTable::from_pairs(s.pair_history);
         self.wall_history = HistoryTable::from_pairs(s.wall_history);
         self.rebuilds = s.rebuilds;
+        self.updates = s.list_updates;
         self.events.clear();
+        self.invalidate_lists();
         if s.built_at.is_empty() {
-            self.invalidate_lists();
             return Ok(());
         }
         // The derived wall-body list, as `rebuild` makes it.
@@ -887,6 +1168,12 @@ impl ContactSystem {
         self.wall_lists = WallLists { start: s.wall_list_start, triangles: s.wall_list_triangles };
         self.wall_bodies = (0..n_bodies as u32).filter(|&i| !self.wall_lists.of(i as usize).is_empty()).collect();
         self.built_at = s.built_at;
+        for &k in &s.unbuilt {
+            self.built_at[k as usize] = Vec3::repeat(f64::NAN);
+        }
+        self.unbuilt = s.unbuilt;
+        self.renumbered = s.renumbered;
+        self.lists_valid = true;
         Ok(())
     }
 }

@@ -2,10 +2,11 @@
 //!
 //! One step of length dt (velocity Verlet with NO_SQUISH rotation, `particles::integrator`);
 //! the forces stored in the world belong to its current state on entry:
-//! 1. outflow: after a neighbour-list rebuild (every body has then moved less than skin/2 since
-//!    the previous check) each body is located from its last cell; bodies whose centre left
-//!    through an outlet are removed and counted, those that left elsewhere are removed, reported
-//!    and counted as lost;
+//! 1. outflow: after a step at which bodies had been added or removed, or some body had moved
+//!    more than skin/2 since the last such step (`DemPipeline::schedule_outflow`: every body has
+//!    then moved less than skin/2 since it was last located), each body is located from its last
+//!    cell; bodies whose centre left through an outlet are removed and counted, those that left
+//!    elsewhere are removed, reported and counted as lost;
 //! 2. kick(dt/2), drift(dt) (one pass);
 //! 3. injection (new bodies appended, so no contact history moves);
 //! 4. forces: cleared, gravity m g, the fluid hook ([`BodyForces`]), sub-sphere world positions,
@@ -360,6 +361,10 @@ pub struct DemPipeline {
     located: Vec<u32>,
     removal: Vec<usize>,
     locate_due: bool,
+    /// Body centres [m] at the last step that scheduled the outflow check, and whether bodies
+    /// were added or removed since ([`DemPipeline::schedule_outflow`]).
+    outflow_from: Vec<Vec3>,
+    bodies_added_or_removed: bool,
 }
 
 impl DemPipeline {
@@ -383,18 +388,45 @@ impl DemPipeline {
         self.active.iter().filter(|&&a| a).count()
     }
 
-    /// Whether the next step starts by locating the bodies (after a list rebuild); restart
-    /// files save it.
+    /// Whether the next step starts by locating the bodies ([`DemPipeline::schedule_outflow`]);
+    /// restart files save it.
     pub fn locate_due(&self) -> bool {
         self.locate_due
     }
 
+    /// What decides the next outflow checks (restart files save it): the centres [m] at the
+    /// last step that scheduled one, and whether bodies were added or removed since.
+    pub fn outflow_schedule(&self) -> (&[Vec3], bool) {
+        (&self.outflow_from, self.bodies_added_or_removed)
+    }
+
+    /// Whether the step that ends now is followed by the outflow check (module doc, step 1):
+    /// when bodies were added or removed since the last such step, or some body lies more than
+    /// skin/2 (`skin` [m]) from its centre [m] then. These are the steps at which lists rebuilt
+    /// at every change of the bodies would be rebuilt (`ContactSystem::set_full_rebuilds`):
+    /// every body has moved less than skin/2 since it was last located, so the walk from its
+    /// last cell is short and a body that left the mesh is found within skin/2 of its exit.
+    /// The schedule does not depend on how the lists were changed (rebuilt or updated), so
+    /// neither do the removals.
+    fn schedule_outflow(&mut self, position: &[Vec3], skin: f64) -> bool {
+        let lim = 0.25 * skin * skin;
+        let due = std::mem::take(&mut self.bodies_added_or_removed)
+            || self.outflow_from.len() != position.len()
+            || position.par_iter().zip(self.outflow_from.par_iter()).any(|(p, q)| (p - q).norm_squared() > lim);
+        if due {
+            self.outflow_from.clear();
+            self.outflow_from.extend_from_slice(position);
+        }
+        due
+    }
+
     /// Forgets the layout after bodies were moved into or out of the world by its caller
     /// (the multi-rate engine, `coupled::multi_rate`): the next step rebuilds the per-body
-    /// arrays, and the contact system its lists (`DemWorld::remove_bodies` and
-    /// `DemWorld::insert_bodies` remap its histories).
+    /// arrays, and the contact system updates its lists (`DemWorld::remove_bodies` and
+    /// `DemWorld::attach_bodies` remap its histories and lists).
     pub fn bodies_changed(&mut self) {
         self.layout_valid = false;
+        self.bodies_added_or_removed = true;
     }
 
     /// Makes the next step start by locating every body (the outflow check), as after a list
@@ -404,11 +436,14 @@ impl DemPipeline {
     }
 
     /// Forgets every cached layout after the world was replaced (a restart), keeping only
-    /// `locate_due` from the run that wrote it: the next step then does what that run's did.
-    pub fn reset_for_restored(&mut self, locate_due: bool) {
+    /// `locate_due` and the outflow schedule ([`DemPipeline::outflow_schedule`]) from the run
+    /// that wrote it: the next steps then do what that run's did.
+    pub fn reset_for_restored(&mut self, locate_due: bool, outflow_from: Vec<Vec3>, bodies_added_or_removed: bool) {
         self.layout_valid = false;
         self.active_valid = false;
         self.locate_due = locate_due;
+        self.outflow_from = outflow_from;
+        self.bodies_added_or_removed = bodies_added_or_removed;
     }
 
     /// Computes the forces of the world's current state (before the first step) and checks
@@ -416,6 +451,9 @@ impl DemPipeline {
     pub fn prime(&mut self, w: &mut DemWorld, p: &DemParams, fluid: &mut dyn BodyForces) -> Result<StepStats, DemError> {
         self.layout_valid = false;
         let stats = self.forces(w, p, fluid, false)?;
+        // As a rebuild in `prime` would (the first build, or one due after a restart), without
+        // an outflow check at the first step.
+        self.schedule_outflow(&w.bodies.position, w.contacts.skin());
         let mut walls: Vec<String> = Vec::new();
         for e in w.contacts.wall_events() {
             let s = format!("particle {} touches wall face {} by {:.3e} m", e.body, e.face, e.overlap);
@@ -479,6 +517,7 @@ impl DemPipeline {
         let injected = self.inject(w, fluid, dt)?;
         let t3 = Instant::now();
         let contacts = self.forces(w, p, fluid, true)?;
+        let locate_next = self.schedule_outflow(&w.bodies.position, w.contacts.skin());
         let t4 = Instant::now();
         // `forces` built the rotation matrices of the orientations after the drift, one per body
         // (single spheres: the kick rebuilds them alike). The closing kick checks that every
@@ -496,7 +535,7 @@ impl DemPipeline {
             removed += self.remove_non_finite(w);
         }
         w.track_bend_crossings();
-        self.locate_due = contacts.rebuilt;
+        self.locate_due = locate_next;
         w.time += dt;
         let s = &mut w.stats;
         s.time = w.time;
@@ -508,6 +547,7 @@ impl DemPipeline {
         s.wall_contacts_now = contacts.wall_contacts;
         s.particle_particle_collisions += contacts.new_pair_contacts as u64;
         s.rebuilds += contacts.rebuilt as u64;
+        s.list_updates += contacts.lists_updated as u64;
         s.seconds.integration += (t2 - t1).as_secs_f64() + (t5 - t4).as_secs_f64();
         s.seconds.bookkeeping += (t1 - t0).as_secs_f64() + (t3 - t2).as_secs_f64() + t5.elapsed().as_secs_f64();
         Ok(StepReport { contacts, injected, removed })
@@ -550,6 +590,7 @@ impl DemPipeline {
             w.remove_bodies(&removal);
             self.removal = removal;
             self.layout_valid = false;
+            self.bodies_added_or_removed = true;
         }
         n
     }
@@ -584,6 +625,7 @@ impl DemPipeline {
         }
         if !new.is_empty() {
             self.layout_valid = false;
+            self.bodies_added_or_removed = true;
         }
         Ok(new.len())
     }
@@ -682,8 +724,9 @@ impl DemPipeline {
                     self.active.clear();
                     self.active.resize(n, true);
                 }
-            } else if !self.active_valid || self.place_all {
-                // The first step after a new layout places every sphere, and the contact system
+            } else if self.place_all || (!self.active_valid && !w.contacts.keeps_lists()) {
+                // The first step after a new layout without standing lists (the first step, or
+                // full rebuilds at every change) places every sphere, and the contact system
                 // rebuilds its lists checking every bounding radius against them.
                 self.active.clear();
                 self.active.resize(n, true);
@@ -693,7 +736,13 @@ impl DemPipeline {
                 // Clumps: lists due for a rebuild are built from the centres first; then only
                 // the bodies whose sub-spheres the contacts read this step are placed (bounding
                 // sphere overlapping another's, or near a wall): a clump in free flight is not.
+                // After a new layout (bodies added or removed, standing lists kept) the lists are
+                // updated here: the added bodies get theirs, and their spheres are placed so that
+                // `compute` checks their bounding radii.
                 let tn = Instant::now();
+                if !self.active_valid {
+                    self.pair_bodies_valid = false;
+                }
                 if w.contacts.will_rebuild(&b.position) {
                     w.contacts.prebuild(&b.position, &self.bounding_radius);
                     self.pair_bodies_valid = false;
@@ -707,6 +756,9 @@ impl DemPipeline {
                 capsule_axes(&mut self.capsule_axis, &self.capsule_half_length, &b.orientation, Some(&self.pair_bodies));
                 let capsules = Capsules { axis: &self.capsule_axis, radius: &self.capsule_radius };
                 w.contacts.mark_reachable_bodies(&b.position, &self.bounding_radius, Some(capsules), &mut self.active);
+                for &k in w.contacts.fresh_bodies() {
+                    self.active[k as usize] = true;
+                }
                 list_seconds = tn.elapsed().as_secs_f64();
             }
             let (centres, templates, tpl, active) = (&b.position, &w.templates, &b.template, &self.active);
@@ -785,7 +837,7 @@ impl DemPipeline {
             };
             w.contacts.compute(&view, dt, force, torque)?
         };
-        if self.centred_spheres && stats.rebuilt {
+        if self.centred_spheres && (stats.rebuilt || stats.lists_updated) {
             w.contacts.mark_list_bodies(n, &mut self.active);
         }
         self.active_valid = true;
@@ -848,6 +900,7 @@ impl DemPipeline {
         w.stats.non_finite += bad.len() as u64;
         w.remove_bodies(&bad);
         self.layout_valid = false;
+        self.bodies_added_or_removed = true;
         bad.len()
     }
 }

@@ -20,7 +20,8 @@
 //! velocity, body-frame angular velocity, force and torque: the integrator starts a step with
 //! the stored forces), per-body `cell`, `wall_touch` and `bend_state`, the contact histories and
 //! the Verlet lists with the positions they were built at (`contact::ContactState`: the rebuild
-//! decision and the summation order follow them), the pipeline's `locate_due`, the erosion
+//! decision and the summation order follow them), the pipeline's `locate_due` and outflow
+//! schedule (the centres at the last step that scheduled an outflow check), the erosion
 //! totals, `DemStatistics` (with the drag sums), the injector (random stream position, carried
 //! fraction, counters) and the time. The case (mesh, demProperties) supplies everything else.
 
@@ -40,7 +41,7 @@ pub const STATE_FILE: &str = "dem.state";
 /// First bytes of a state file.
 pub const MAGIC: &[u8; 8] = b"ERODEMST";
 /// Version of the payload layout; bumped whenever a saved struct changes.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 const HEADER: usize = 24;
 
 /// What can go wrong reading or writing a restart file (each names the file).
@@ -102,6 +103,11 @@ struct Contacts {
     /// Skin [m] the lists were built with (0 in files written before it was stored).
     #[serde(default)]
     skin: f64,
+    /// Incremental list updates, bodies still without lists, and whether the lists were
+    /// renumbered since the last step (`contact::ContactState`).
+    list_updates: u64,
+    unbuilt: Vec<u32>,
+    renumbered: bool,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -129,6 +135,9 @@ struct StateFile {
     signature: Signature,
     time: f64,
     locate_due: bool,
+    /// The pipeline's outflow schedule (`DemPipeline::outflow_schedule`).
+    outflow_from: Vec<[f64; 3]>,
+    bodies_added_or_removed: bool,
     bodies: Bodies,
     cell: Vec<u32>,
     wall_touch: Vec<bool>,
@@ -231,6 +240,8 @@ fn capture(run: &DemRun) -> StateFile {
         signature: signature(run),
         time: w.time,
         locate_due: run.pipeline.locate_due(),
+        outflow_from: vecs(run.pipeline.outflow_schedule().0),
+        bodies_added_or_removed: run.pipeline.outflow_schedule().1,
         bodies: Bodies {
             ids: b.ids.clone(),
             next_id: b.next_id(),
@@ -259,6 +270,9 @@ fn capture(run: &DemRun) -> StateFile {
             wall_list_triangles: c.wall_list_triangles,
             rebuilds: c.rebuilds as u64,
             skin: w.contacts.skin(),
+            list_updates: c.list_updates as u64,
+            unbuilt: c.unbuilt,
+            renumbered: c.renumbered,
         },
         erosion: Erosion {
             archard_volume: e.archard_volume.clone(),
@@ -409,6 +423,9 @@ pub fn read_state(run: &mut DemRun, dir: &Path) -> Result<(), DemError> {
         wall_list_start: c.wall_list_start.clone(),
         wall_list_triangles: c.wall_list_triangles.clone(),
         rebuilds: c.rebuilds as usize,
+        list_updates: c.list_updates as usize,
+        unbuilt: c.unbuilt.clone(),
+        renumbered: c.renumbered,
     };
     let n = s.bodies.ids.len();
     // The last fallible step: from here on nothing fails, so an error leaves `run` unchanged.
@@ -460,6 +477,6 @@ pub fn read_state(run: &mut DemRun, dir: &Path) -> Result<(), DemError> {
     }
     w.time = s.time;
     w.messages.clear();
-    run.pipeline.reset_for_restored(s.locate_due);
+    run.pipeline.reset_for_restored(s.locate_due, s.outflow_from.iter().map(v3).collect(), s.bodies_added_or_removed);
     Ok(())
 }

@@ -49,8 +49,12 @@ pub struct DemStatistics {
     /// Sub-sphere contacts in the last step: particle-particle and particle-wall.
     pub particle_contacts_now: usize,
     pub wall_contacts_now: usize,
-    /// Neighbour-list builds.
+    /// Full neighbour-list builds.
     pub rebuilds: u64,
+    /// Steps whose neighbour lists were kept but updated for bodies added, removed or
+    /// renumbered (docs/contacts.md, "Skin and list rebuilds").
+    #[serde(default)]
+    pub list_updates: u64,
     /// Body-steps of the step pipeline at the DEM step (each body, each step), and the
     /// body-seconds they advanced (s).
     #[serde(default)]

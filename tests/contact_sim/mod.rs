@@ -109,12 +109,63 @@ impl Spheres {
     /// One symplectic Euler step; returns the step's counts.
     pub fn step(&mut self, dt: f64) -> StepStats {
         let s = self.forces(dt);
+        self.integrate(dt);
+        s
+    }
+
+    /// The update of [`Spheres::step`] with the forces in `self.f`, `self.t`.
+    pub fn integrate(&mut self, dt: f64) {
         for k in 0..self.x.len() {
             self.v[k] += (self.f[k] / self.m[k] + self.gravity) * dt;
             self.w[k] += self.t[k] / self.inertia[k] * dt;
             self.x[k] += self.v[k] * dt;
         }
-        s
+    }
+
+    /// Renumbers the bodies as `ContactSystem::remap_bodies` is told (`new_index[old]`: the new
+    /// slot, `None` drops the body) and puts `added` bodies (slot, centre [m], velocity [m/s],
+    /// radius [m]) into the remaining slots: the slots of the kept and added bodies must be
+    /// exactly 0..(kept + added). Without renumbering (`new_index` the identity, bodies only
+    /// appended) the contact system is not told: it finds the new bodies by their count.
+    pub fn rearrange(&mut self, new_index: &[Option<u32>], added: &[(usize, Vec3, Vec3, f64)]) {
+        let n = new_index.iter().flatten().count() + added.len();
+        let mut slot: Vec<Option<usize>> = vec![None; n];
+        for (old, k) in new_index.iter().enumerate() {
+            if let Some(k) = k {
+                slot[*k as usize] = Some(old);
+            }
+        }
+        let add: std::collections::HashMap<usize, (Vec3, Vec3, f64)> = added.iter().map(|&(k, x, v, r)| (k, (x, v, r))).collect();
+        let (mut x, mut v, mut w, mut r) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for (k, s) in slot.iter().enumerate() {
+            match s {
+                Some(o) => {
+                    x.push(self.x[*o]);
+                    v.push(self.v[*o]);
+                    w.push(self.w[*o]);
+                    r.push(self.r[*o]);
+                }
+                None => {
+                    let (xa, va, ra) = add[&k];
+                    x.push(xa);
+                    v.push(va);
+                    w.push(Vec3::zeros());
+                    r.push(ra);
+                }
+            }
+        }
+        self.m = r.iter().map(|r| PARTICLE.density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)).collect();
+        self.inertia = self.m.iter().zip(&r).map(|(m, r)| 0.4 * m * r * r).collect();
+        (self.x, self.v, self.w, self.r) = (x, v, w, r);
+        self.f = vec![Vec3::zeros(); n];
+        self.t = vec![Vec3::zeros(); n];
+        self.start = (0..=n as u32).collect();
+        self.material = vec![0; n];
+        // Bodies only appended (the injection of the DEM engine): no renumbering to tell.
+        let identity = new_index.len() == self.x.len() - added.len() && new_index.iter().enumerate().all(|(i, k)| *k == Some(i as u32));
+        if !identity {
+            self.sys.remap_bodies(new_index);
+        }
     }
 
     /// Wall contacts of the last step.
