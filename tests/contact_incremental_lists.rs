@@ -9,6 +9,8 @@
 mod contact_sim;
 use contact_sim::*;
 use erodem::math::{vec3, Vec3};
+use erodem::contact::neighbour::wall_list_cut;
+use erodem::contact::triangle::closest_point_on_triangle;
 use erodem::mesh::WallTriangle;
 use proptest::prelude::*;
 
@@ -40,6 +42,8 @@ enum Op {
     Permute(u64),
     /// Bodies put into slots between the others (the multi-rate engine's `attach_bodies`).
     Insert(u8, u64),
+    /// The incremental system's state exported and imported (a restart; only right after steps).
+    Restart,
 }
 
 fn op() -> impl Strategy<Value = Op> {
@@ -49,6 +53,7 @@ fn op() -> impl Strategy<Value = Op> {
         1 => any::<u64>().prop_map(Op::Remove),
         1 => any::<u64>().prop_map(Op::Permute),
         1 => (1u8..5, any::<u64>()).prop_map(|(m, s)| Op::Insert(m, s)),
+        1 => Just(Op::Restart),
     ]
 }
 
@@ -60,11 +65,19 @@ impl Lcg {
     }
 }
 
-/// A free spot in the box (no overlap with a body or a wall), and a velocity of up to 0.5 m/s per component.
+/// A free spot in the box (no overlap with a body or a wall), and a velocity of up to 0.5 m/s per
+/// component; mostly within two skins of a body, so that the new body's pairs matter.
 fn free_spot(s: &Spheres, rng: &mut Lcg) -> Option<(Vec3, Vec3)> {
-    for _ in 0..100 {
-        let x = vec3(R + (L - 2.0 * R) * rng.unit(), R + (L - 2.0 * R) * rng.unit(), R + 1.5 * L * rng.unit());
-        if s.x.iter().zip(&s.r).all(|(p, r)| (p - x).norm() > r + R + 1e-6) {
+    for attempt in 0..100 {
+        let x = if attempt % 4 != 3 && !s.x.is_empty() {
+            let i = (rng.unit() * s.x.len() as f64) as usize % s.x.len();
+            let d = vec3(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5).normalize();
+            s.x[i] + d * (s.r[i] + R + 2e-4 * rng.unit())
+        } else {
+            vec3(R + (L - 2.0 * R) * rng.unit(), R + (L - 2.0 * R) * rng.unit(), R + 1.5 * L * rng.unit())
+        };
+        let inside = (0..2).all(|k| x[k] > R && x[k] < L - R) && x.z > R;
+        if inside && s.x.iter().zip(&s.r).all(|(p, r)| (p - x).norm() > r + R + 1e-6) {
             let v = vec3(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5);
             return Some((x, v));
         }
@@ -96,7 +109,7 @@ fn pile(seed: u64) -> Spheres {
 fn rearrangement(op: &Op, s: &Spheres, rng: &mut Lcg) -> (Vec<Option<u32>>, Vec<(usize, Vec3, Vec3, f64)>) {
     let n = s.x.len();
     match *op {
-        Op::Steps(_) => unreachable!(),
+        Op::Steps(_) | Op::Restart => unreachable!(),
         Op::Append(m) => {
             let mut probe = Spheres::new(s.x.clone(), s.r.clone(), Vec::new(), &table(ip(0.5, 0.6, 0.05), ip(0.5, 0.4, 0.05)));
             let mut added = Vec::new();
@@ -176,8 +189,31 @@ fn compare(seed: u64, ops: &[Op]) -> Result<(usize, usize, usize, usize, usize),
                 prop_assert_eq!((sa.particle_contacts, sa.wall_contacts, sa.new_pair_contacts), (sb.particle_contacts, sb.wall_contacts, sb.new_pair_contacts));
                 pair_steps += (sa.particle_contacts > 0) as usize;
                 wall_steps += (sa.wall_contacts > 0) as usize;
-                // Every touching pair is a candidate of the incremental lists (all pairs searched).
-                let pairs = a.sys.export_state().pairs;
+                // The incremental lists are exactly what their definition says: the pairs within
+                // the cut at the build positions of both, the triangles within the wall cut of
+                // each build position (all pairs and triangles searched).
+                let state = a.sys.export_state();
+                let (pairs, b_at) = (&state.pairs, &state.built_at);
+                let mut want = Vec::new();
+                for i in 0..a.x.len() {
+                    for j in i + 1..a.x.len() {
+                        let cut = a.r[i] + a.r[j] + a.sys.skin();
+                        if (b_at[i] - b_at[j]).norm_squared() < cut * cut {
+                            want.push((i as u32, j as u32));
+                        }
+                    }
+                }
+                prop_assert!(pairs == &want, "op {k}, step {step}: pair list {} pairs, definition {}", pairs.len(), want.len());
+                let mesh = a.sys.wall_mesh();
+                for i in 0..a.x.len() {
+                    let cut = wall_list_cut(a.r[i], a.sys.skin());
+                    let row: Vec<u32> = (0..mesh.len() as u32)
+                        .filter(|&t| (closest_point_on_triangle(&b_at[i], &mesh.triangles[t as usize].vertices).0 - b_at[i]).norm_squared() < cut * cut)
+                        .collect();
+                    let (s0, s1) = (state.wall_list_start[i] as usize, state.wall_list_start[i + 1] as usize);
+                    prop_assert!(state.wall_list_triangles[s0..s1] == row[..], "op {k}, step {step}: wall list of body {i}");
+                }
+                // Every touching pair is a candidate.
                 for i in 0..a.x.len() {
                     for j in i + 1..a.x.len() {
                         if (a.x[i] - a.x[j]).norm() < a.r[i] + a.r[j] {
@@ -189,6 +225,14 @@ fn compare(seed: u64, ops: &[Op]) -> Result<(usize, usize, usize, usize, usize),
                 b.integrate(DT);
                 prop_assert!(a.x == b.x && a.w == b.w);
             }
+        } else if let Op::Restart = op {
+            // Restart files are written after a step (the lists then know every body).
+            if k == 0 || !matches!(ops[k - 1], Op::Steps(_)) {
+                continue;
+            }
+            let n = a.x.len();
+            let state = a.sys.export_state();
+            a.sys.import_state(state, n).map_err(|e| TestCaseError::fail(e.to_string()))?;
         } else {
             let (map, added) = rearrangement(op, &a, &mut rng);
             a.rearrange(&map, &added);
@@ -221,6 +265,9 @@ fn a_fixed_sequence_updates_and_matches() {
         Op::Steps(30),
         Op::Insert(3, 11),
         Op::Steps(30),
+        Op::Restart,
+        Op::Append(3),
+        Op::Steps(30),
         Op::Permute(5),
         Op::Steps(30),
         Op::Append(2),
@@ -231,7 +278,7 @@ fn a_fixed_sequence_updates_and_matches() {
     let (ra, rb, updates, pair_steps, wall_steps) = compare(3, &ops).unwrap();
     println!("incremental: {ra} full rebuilds and {updates} updates; full path: {rb} rebuilds; {pair_steps} steps with pair contacts, {wall_steps} with wall contacts");
     assert!(pair_steps > 500 && wall_steps > 300, "{pair_steps} pair steps, {wall_steps} wall steps");
-    // Five changes reach a step: each is an update.
-    assert_eq!(updates, 5, "{updates} updates");
+    // Six changes reach a step: each is an update.
+    assert_eq!(updates, 6, "{updates} updates");
     assert!(ra < rb, "{ra} against {rb} rebuilds");
 }

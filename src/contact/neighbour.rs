@@ -53,113 +53,188 @@ pub(crate) fn pair_candidate(pi: &Vec3, ri: f64, pj: &Vec3, rj: f64, skin: f64) 
     (pi - pj).norm_squared() < cut * cut
 }
 
-/// Builds the candidate body pairs with `|x_i - x_j| < rb_i + rb_j + skin` on a dense cell grid
-/// over the bodies' bounding box, cell size at least `2 max(rb) + skin` (counting sort into
-/// cells; each body scans the 27 cells around its own).
+/// The dense cell grid of [`build_pair_list`] over the bodies' bounding box: cell edge at least
+/// `2 max(rb) + skin` (coarser when that would exceed `max(8 n, 2^12)` cells), the bodies of each
+/// cell contiguous and ascending (counting sort). Bodies that take part in no pair
+/// ([`pairs_body`]) are left out. Kept by the contact system after a full build, so that bodies
+/// added to the standing lists find their candidates in it ([`PairGrid::candidates`]).
+#[derive(Debug, Clone, Default)]
+pub struct PairGrid {
+    lo: Vec3,
+    h: f64,
+    dims: [usize; 3],
+    /// Largest bounding radius of the bodies in the grid [m].
+    rmax: f64,
+    /// Cell `c` holds `members[start[c]..start[c + 1]]`.
+    start: Vec<u32>,
+    members: Vec<u32>,
+}
+
+impl PairGrid {
+    /// The grid of the bodies at `position` [m] with bounding radii `bounding_radius` [m];
+    /// `None` when no body takes part in pairs.
+    pub fn new(position: &[Vec3], bounding_radius: &[f64], skin: f64) -> Option<Self> {
+        let n = position.len();
+        let rmax = bounding_radius.iter().cloned().filter(|r| r.is_finite()).fold(0.0, f64::max);
+        // Bodies with a non-finite position or radius must not stretch the grid.
+        let finite = |i: usize| pairs_body(&position[i], bounding_radius[i]);
+        let first = (0..n).find(|&i| finite(i))?;
+        let mut lo = position[first];
+        let mut hi = position[first];
+        for (i, p) in position.iter().enumerate() {
+            if finite(i) {
+                lo = lo.inf(p);
+                hi = hi.sup(p);
+            }
+        }
+        let ext = hi - lo;
+        let mut h = 2.0 * rmax + skin;
+        let max_cells = (CELLS_PER_BODY * n).max(MIN_CELLS) as f64;
+        let cells_at = |h: f64| (0..3).map(|k| (ext[k] / h).floor() + 1.0).product::<f64>();
+        if cells_at(h) > max_cells {
+            // Volume-based first guess, then grow until it fits.
+            h = h.max((ext.x.max(h) * ext.y.max(h) * ext.z.max(h) / max_cells).cbrt());
+            while cells_at(h) > max_cells {
+                h *= 1.1;
+            }
+        }
+        let dims = [(ext.x / h).floor() as usize + 1, (ext.y / h).floor() as usize + 1, (ext.z / h).floor() as usize + 1];
+        let mut g = PairGrid { lo, h, dims, rmax, start: Vec::new(), members: Vec::new() };
+        let ncell = dims[0] * dims[1] * dims[2];
+        let cell_of_body: Vec<u32> =
+            (0..n).into_par_iter().map(|i| if finite(i) { g.lin(g.cell3(&position[i])) as u32 } else { u32::MAX }).collect();
+        // Counting sort: bodies of a cell are contiguous and ascending.
+        let mut start = vec![0u32; ncell + 1];
+        for &c in &cell_of_body {
+            if c != u32::MAX {
+                start[c as usize + 1] += 1;
+            }
+        }
+        for c in 0..ncell {
+            start[c + 1] += start[c];
+        }
+        let mut fill = start.clone();
+        let mut members = vec![0u32; start[ncell] as usize];
+        for (i, &c) in cell_of_body.iter().enumerate() {
+            if c == u32::MAX {
+                continue;
+            }
+            members[fill[c as usize] as usize] = i as u32;
+            fill[c as usize] += 1;
+        }
+        (g.start, g.members) = (start, members);
+        Some(g)
+    }
+
+    /// The cell holding `p`, clamped to the grid (a point outside it goes to the nearest
+    /// border cell: its neighbours within one cell edge are then still in the adjacent cells).
+    #[inline]
+    fn cell3(&self, p: &Vec3) -> [usize; 3] {
+        let c = (p - self.lo) / self.h;
+        let clamp = |v: f64, d: usize| if v > 0.0 { (v as usize).min(d - 1) } else { 0 };
+        [clamp(c.x, self.dims[0]), clamp(c.y, self.dims[1]), clamp(c.z, self.dims[2])]
+    }
+
+    #[inline]
+    fn lin(&self, c: [usize; 3]) -> usize {
+        c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])
+    }
+
+    /// Calls `f(j)` for every body `j` in the cells within `layers` cells of `c`, in cell order.
+    #[inline]
+    fn around(&self, c: [usize; 3], layers: usize, mut f: impl FnMut(u32)) {
+        let range = |k: usize| c[k].saturating_sub(layers)..(c[k] + layers + 1).min(self.dims[k]);
+        for z in range(2) {
+            for y in range(1) {
+                for x in range(0) {
+                    let k = self.lin([x, y, z]);
+                    self.members[self.start[k] as usize..self.start[k + 1] as usize].iter().for_each(|&j| f(j));
+                }
+            }
+        }
+    }
+
+    /// Calls `f(j)` for every body `j` of the grid that is a [`pair_candidate`] of a body at `p`
+    /// [m] with bounding radius `rb` [m] (`built_at`, `bounding_radius`: those of the grid's
+    /// bodies, at the positions the grid was made from).
+    pub fn candidates(&self, p: &Vec3, rb: f64, skin: f64, built_at: &[Vec3], bounding_radius: &[f64], mut f: impl FnMut(u32)) {
+        if !pairs_body(p, rb) {
+            return;
+        }
+        // A point outside the grid is clamped onto its border, which is no farther from any
+        // body inside; one layer more covers the rounding of the clamp.
+        let layers = ((rb + self.rmax + skin) / self.h).ceil().max(1.0) as usize + usize::from(self.outside(p));
+        self.around(self.cell3(p), layers, |j| {
+            if pair_candidate(p, rb, &built_at[j as usize], bounding_radius[j as usize], skin) {
+                f(j);
+            }
+        });
+    }
+
+    fn outside(&self, p: &Vec3) -> bool {
+        let c = (p - self.lo) / self.h;
+        (0..3).any(|k| c[k] < 0.0 || c[k] >= self.dims[k] as f64)
+    }
+
+    /// Renumbers the bodies: `map(old)` is the new index, `None` drops the body. Each cell
+    /// stays ascending when the map keeps the order (nothing depends on it).
+    pub fn renumber(&mut self, map: impl Fn(u32) -> Option<u32>) {
+        let mut w = 0;
+        let mut cell_start = 0;
+        for c in 0..self.start.len() - 1 {
+            let end = self.start[c + 1] as usize;
+            for k in cell_start..end {
+                if let Some(j) = map(self.members[k]) {
+                    self.members[w] = j;
+                    w += 1;
+                }
+            }
+            cell_start = end;
+            self.start[c + 1] = w as u32;
+        }
+        self.members.truncate(w);
+    }
+}
+
+/// Builds the candidate body pairs with `|x_i - x_j| < rb_i + rb_j + skin` on a [`PairGrid`]
+/// (each body scans the 27 cells around its own).
 pub fn build_pair_list(position: &[Vec3], bounding_radius: &[f64], skin: f64) -> PairList {
+    build_pair_list_and_grid(position, bounding_radius, skin).0
+}
+
+/// [`build_pair_list`] and the grid it used.
+pub fn build_pair_list_and_grid(position: &[Vec3], bounding_radius: &[f64], skin: f64) -> (PairList, Option<PairGrid>) {
     let n = position.len();
-    if n < 2 {
-        return PairList::default();
-    }
-    let rmax = bounding_radius.iter().cloned().filter(|r| r.is_finite()).fold(0.0, f64::max);
-    // Bodies with a non-finite position or radius take part in no pair (the integrator reports
-    // and removes them); they must not stretch the grid.
-    let finite = |i: usize| pairs_body(&position[i], bounding_radius[i]);
-    let Some(first) = (0..n).find(|&i| finite(i)) else {
-        return PairList::default();
+    let grid = PairGrid::new(position, bounding_radius, skin);
+    let Some(g) = grid.as_ref().filter(|_| n >= 2) else {
+        return (PairList::default(), grid);
     };
-    let mut lo = position[first];
-    let mut hi = position[first];
-    for (i, p) in position.iter().enumerate() {
-        if finite(i) {
-            lo = lo.inf(p);
-            hi = hi.sup(p);
-        }
-    }
-    let ext = hi - lo;
-    let mut h = 2.0 * rmax + skin;
-    let max_cells = (CELLS_PER_BODY * n).max(MIN_CELLS) as f64;
-    let cells_at = |h: f64| (0..3).map(|k| (ext[k] / h).floor() + 1.0).product::<f64>();
-    if cells_at(h) > max_cells {
-        // Volume-based first guess, then grow until it fits.
-        h = h.max((ext.x.max(h) * ext.y.max(h) * ext.z.max(h) / max_cells).cbrt());
-        while cells_at(h) > max_cells {
-            h *= 1.1;
-        }
-    }
-    let dims = [
-        (ext.x / h).floor() as usize + 1,
-        (ext.y / h).floor() as usize + 1,
-        (ext.z / h).floor() as usize + 1,
-    ];
-    let cell3 = |p: &Vec3| -> [usize; 3] {
-        let c = (p - lo) / h;
-        [
-            (c.x as usize).min(dims[0] - 1),
-            (c.y as usize).min(dims[1] - 1),
-            (c.z as usize).min(dims[2] - 1),
-        ]
-    };
-    let lin = |c: [usize; 3]| c[0] + dims[0] * (c[1] + dims[1] * c[2]);
-    let ncell = dims[0] * dims[1] * dims[2];
-    let cell_of_body: Vec<u32> =
-        (0..n).into_par_iter().map(|i| if finite(i) { lin(cell3(&position[i])) as u32 } else { u32::MAX }).collect();
-    // Counting sort: bodies of a cell are contiguous and ascending.
-    let mut start = vec![0u32; ncell + 1];
-    for &c in &cell_of_body {
-        if c != u32::MAX {
-            start[c as usize + 1] += 1;
-        }
-    }
-    for c in 0..ncell {
-        start[c + 1] += start[c];
-    }
-    let mut fill = start.clone();
-    let mut members = vec![0u32; start[ncell] as usize];
-    for (i, &c) in cell_of_body.iter().enumerate() {
-        if c == u32::MAX {
-            continue;
-        }
-        members[fill[c as usize] as usize] = i as u32;
-        fill[c as usize] += 1;
-    }
     let pairs: Vec<(u32, u32)> = (0..n)
         .into_par_iter()
         .with_min_len(512)
         .fold_with(Vec::new(), |mut local: Vec<(u32, u32)>, i| {
-            if !finite(i) {
+            if !pairs_body(&position[i], bounding_radius[i]) {
                 return local;
             }
-            let c = cell3(&position[i]);
             let first = local.len();
-            for z in c[2].saturating_sub(1)..(c[2] + 2).min(dims[2]) {
-                for y in c[1].saturating_sub(1)..(c[1] + 2).min(dims[1]) {
-                    for x in c[0].saturating_sub(1)..(c[0] + 2).min(dims[0]) {
-                        let k = lin([x, y, z]);
-                        for &j in &members[start[k] as usize..start[k + 1] as usize] {
-                            let j = j as usize;
-                            if j <= i {
-                                continue;
-                            }
-                            if pair_candidate(&position[i], bounding_radius[i], &position[j], bounding_radius[j], skin) {
-                                local.push((i as u32, j as u32));
-                            }
-                        }
-                    }
+            g.around(g.cell3(&position[i]), 1, |j| {
+                let j = j as usize;
+                if j > i && pair_candidate(&position[i], bounding_radius[i], &position[j], bounding_radius[j], skin) {
+                    local.push((i as u32, j as u32));
                 }
-            }
+            });
             local[first..].sort_unstable();
             local
         })
         .collect::<Vec<Vec<(u32, u32)>>>()
         .concat();
-    PairList { pairs }
+    (PairList { pairs }, grid)
 }
 
-/// A hashed cell grid over the centres the standing pair list was built at, kept between builds
-/// so that a body added to the lists ([`add_pairs`]) scans only the cells around it: the cost of
-/// adding bodies does not grow with the bodies already listed. Holds the bodies that take part
-/// in pairs ([`pairs_body`]).
+/// A hashed cell grid of the bodies added to standing lists since the last full build (at their
+/// build positions), so that a body added later ([`add_pairs`]) scans only the cells around it:
+/// the cost of adding bodies does not grow with the bodies already listed. Holds the bodies that
+/// take part in pairs ([`pairs_body`]).
 #[derive(Debug, Clone, Default)]
 pub struct BuiltGrid {
     /// Cell edge [m].
@@ -170,16 +245,9 @@ pub struct BuiltGrid {
 }
 
 impl BuiltGrid {
-    /// The grid of the bodies at `built_at` [m] with bounding radii `bounding_radius` [m], cell
-    /// edge `2 rmax + skin` (`rmax` the largest finite radius of `bounding_radius`, whose slice
-    /// may be longer than `built_at`: the bodies about to be added count too).
-    pub fn new(built_at: &[Vec3], bounding_radius: &[f64], skin: f64) -> Self {
-        let rmax = bounding_radius.iter().cloned().filter(|r| r.is_finite()).fold(0.0, f64::max);
-        let mut g = BuiltGrid { h: (2.0 * rmax + skin).max(1e-12), rmax: 0.0, cells: HashMap::new() };
-        for (i, p) in built_at.iter().enumerate() {
-            g.insert(i as u32, p, bounding_radius[i]);
-        }
-        g
+    /// An empty grid of cell edge `h` [m] (e.g. `2 rb + skin` of the bodies it will hold).
+    pub fn new(h: f64) -> Self {
+        BuiltGrid { h: h.max(1e-12), rmax: 0.0, cells: HashMap::new() }
     }
 
     /// Registers body `i` built at `p` [m] with bounding radius `rb` [m] (ascending `i` keeps each
@@ -231,16 +299,21 @@ impl BuiltGrid {
     }
 }
 
-/// The candidate pairs of the bodies `fresh` (ascending, not in `grid`) built at `built_at[k]`
-/// [m], against the bodies of `grid` and each other: `(i, k)` with [`pair_candidate`] at the
-/// build positions of both (the cut of [`build_pair_list`]), as `(min, max)`, ascending. The
-/// fresh bodies are then in `grid`.
-pub fn add_pairs(grid: &mut BuiltGrid, built_at: &[Vec3], bounding_radius: &[f64], fresh: &[u32], skin: f64) -> Vec<(u32, u32)> {
+/// The candidate pairs of the bodies `fresh` (ascending, in neither grid) built at
+/// `built_at[k]` [m], against the bodies of the last full build (`built`, its grid) and of
+/// `added` (those added since) and each other: `(i, k)` with [`pair_candidate`] at the build
+/// positions of both (the cut of [`build_pair_list`]), as `(min, max)`, ascending. The fresh
+/// bodies are then in `added`.
+pub fn add_pairs(built: Option<&PairGrid>, added: &mut BuiltGrid, built_at: &[Vec3], bounding_radius: &[f64], fresh: &[u32], skin: f64) -> Vec<(u32, u32)> {
     let mut pairs = Vec::new();
     for &k in fresh {
         let (p, rb) = (built_at[k as usize], bounding_radius[k as usize]);
-        grid.candidates(&p, rb, skin, built_at, bounding_radius, |j| pairs.push((j.min(k), j.max(k))));
-        grid.insert(k, &p, rb);
+        let mut push = |j: u32| pairs.push((j.min(k), j.max(k)));
+        if let Some(g) = built {
+            g.candidates(&p, rb, skin, built_at, bounding_radius, &mut push);
+        }
+        added.candidates(&p, rb, skin, built_at, bounding_radius, &mut push);
+        added.insert(k, &p, rb);
     }
     pairs.sort_unstable();
     pairs

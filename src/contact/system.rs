@@ -18,7 +18,7 @@ use super::error::ContactError;
 use super::events::{StepStats, WallContactEvent};
 use super::group_damping::{damping_mass, ClumpDamping, StiffnessGroup};
 use super::material::{harmonic, MaterialTable, PairCoefficients};
-use super::neighbour::{add_pairs, build_pair_list, build_wall_lists, wall_row, BuiltGrid, PairList, WallGrid, WallLists};
+use super::neighbour::{add_pairs, build_pair_list_and_grid, build_wall_lists, wall_row, BuiltGrid, PairGrid, PairList, WallGrid, WallLists};
 use super::params::ContactParams;
 use super::triangle::closest_point_on_triangle;
 use super::wall_contact::{sphere_wall_touches, WallTouch};
@@ -138,8 +138,9 @@ enum ListPlan {
 /// canonical order of a full build). A body added to standing lists (`add_bodies`) gets
 /// `built_at[k]` = its centre now, its wall list made there, and the pairs `(i, k)` with
 /// `|built_at[i] - built_at[k]| < rb_i + rb_k + skin`: the cut of a full build, evaluated at the
-/// build positions of both (a hashed grid over the build positions, `BuiltGrid`, finds them
-/// without visiting the other bodies).
+/// build positions of both (the grid of the last full rebuild, `PairGrid`, kept with it, and a
+/// hashed grid of the bodies added since, `BuiltGrid`, find them without visiting the other
+/// bodies).
 ///
 /// Why no contact is missed, whatever the build times. Take two bodies i and j at any step
 /// before the next full rebuild, and let b_i, b_j be their build positions. The later of the
@@ -178,9 +179,13 @@ pub struct ContactSystem {
     /// Bodies given their lists by the last `add_bodies` (ascending): their bounding radii are
     /// checked by the next `compute`.
     fresh: Vec<u32>,
-    /// Grid of the build positions for `add_bodies`; made at the first addition after a full
-    /// rebuild.
-    built_grid: Option<BuiltGrid>,
+    /// The pair grid of the last full rebuild (its bodies at their build positions) and a
+    /// grid of the bodies added since, for `add_bodies`.
+    pair_grid: Option<PairGrid>,
+    added_grid: Option<BuiltGrid>,
+    /// `pair_grid` holds the bodies of the lists but those of `added_grid` (false after an
+    /// import: the first addition makes it from `built_at`).
+    grids_ready: bool,
     /// Rebuild every list at every change of the bodies, as before incremental updates
     /// ([`ContactSystem::set_full_rebuilds`]).
     full_rebuilds: bool,
@@ -237,8 +242,11 @@ impl ContactSystem {
             unbuilt: Vec::new(),
             renumbered: false,
             fresh: Vec::new(),
-            built_grid: None,
-            full_rebuilds: false,
+            pair_grid: None,
+            added_grid: None,
+            grids_ready: false,
+            // For benchmarks of whole runs only (docs/contacts.md): the reference path.
+            full_rebuilds: std::env::var_os("ERODEM_FULL_LIST_REBUILDS").is_some_and(|v| v == "1"),
             pair_history: HistoryTable::default(),
             wall_history: HistoryTable::default(),
             events: Vec::new(),
@@ -280,6 +288,8 @@ impl ContactSystem {
     /// With `true`, every change of the bodies (added, removed, renumbered) rebuilds every
     /// list, as a system without incremental updates would: for tests and benchmarks, the
     /// reference the incremental updates must equal bit for bit. Takes effect at the next change.
+    /// A system is made with it on when the environment has `ERODEM_FULL_LIST_REBUILDS=1`
+    /// (for timing whole runs against the reference; not an input of the case).
     pub fn set_full_rebuilds(&mut self, on: bool) {
         self.full_rebuilds = on;
     }
@@ -309,7 +319,9 @@ impl ContactSystem {
         self.lists_valid = false;
         self.unbuilt.clear();
         self.fresh.clear();
-        self.built_grid = None;
+        self.pair_grid = None;
+        self.added_grid = None;
+        self.grids_ready = false;
         self.renumbered = false;
         self.prebuilt = None;
         self.checked_current = false;
@@ -392,7 +404,10 @@ impl ContactSystem {
         }
         self.wall_lists = WallLists { start, triangles };
         self.wall_bodies = (0..m as u32).filter(|&i| !self.wall_lists.of(i as usize).is_empty()).collect();
-        if let Some(g) = &mut self.built_grid {
+        if let Some(g) = &mut self.pair_grid {
+            g.renumber(map);
+        }
+        if let Some(g) = &mut self.added_grid {
             g.renumber(map);
         }
         self.fresh.clear();
@@ -453,12 +468,20 @@ impl ContactSystem {
         let tail_only = self.unbuilt.is_empty();
         let mut fresh = std::mem::take(&mut self.unbuilt);
         fresh.extend(old_n as u32..n as u32);
-        let grid = self.built_grid.get_or_insert_with(|| BuiltGrid::new(&self.built_at, bounding_radius, skin));
+        if !self.grids_ready {
+            // Lists read from a restart: the grid of their build positions (slots without
+            // lists hold NaN and stay out).
+            self.pair_grid = PairGrid::new(&self.built_at, &bounding_radius[..old_n], skin);
+            self.added_grid = None;
+            self.grids_ready = true;
+        }
         self.built_at.resize(n, Vec3::zeros());
         for &k in &fresh {
             self.built_at[k as usize] = position[k as usize];
         }
-        let new_pairs = add_pairs(grid, &self.built_at, bounding_radius, &fresh, skin);
+        let rmax = fresh.iter().map(|&k| bounding_radius[k as usize]).filter(|r| r.is_finite()).fold(0.0, f64::max);
+        let added = self.added_grid.get_or_insert_with(|| BuiltGrid::new(2.0 * rmax + skin));
+        let new_pairs = add_pairs(self.pair_grid.as_ref(), added, &self.built_at, bounding_radius, &fresh, skin);
         if !new_pairs.is_empty() {
             // Merge: both ascending and disjoint (each new pair holds a body that had none).
             let old = std::mem::take(&mut self.pairs.pairs);
@@ -472,7 +495,7 @@ impl ContactSystem {
             self.pairs.pairs = merged;
         }
         // Wall lists at the build positions, as a full build makes them.
-        let reach = fresh.iter().map(|&k| bounding_radius[k as usize]).filter(|r| r.is_finite()).fold(0.0, f64::max) + skin;
+        let reach = rmax + skin;
         if !self.wall.is_empty() && self.wall_grid.as_ref().is_none_or(|g| g.reach < reach) {
             self.wall_grid = Some(WallGrid::new(&self.wall, reach * 1.25));
         }
@@ -581,7 +604,7 @@ impl ContactSystem {
         if self.wall_grid.as_ref().is_none_or(|g| g.reach < reach) {
             self.wall_grid = Some(WallGrid::new(&self.wall, reach * 1.25));
         }
-        self.pairs = build_pair_list(position, bounding_radius, skin);
+        (self.pairs, self.pair_grid) = build_pair_list_and_grid(position, bounding_radius, skin);
         let n = position.len();
         if let Some(g) = &self.wall_grid {
             self.wall_lists = build_wall_lists(&self.wall, g, position, bounding_radius, skin);
@@ -591,7 +614,8 @@ impl ContactSystem {
         self.lists_valid = true;
         self.unbuilt.clear();
         self.fresh.clear();
-        self.built_grid = None;
+        self.added_grid = None;
+        self.grids_ready = true;
         self.renumbered = false;
         self.rebuilds += 1;
     }
