@@ -8,12 +8,16 @@
 //!   [`settled`]), then 20,000 steps are timed at 1 thread and 20,000 more at 2 threads.
 //! - dilute: 13,000 Ar = 2 clumps (143 spheres) in flight along the inlet leg of the coarse
 //!   elbow (blockMesh; skipped without OpenFOAM), a few at the wall.
+//! - dilute-inject: the dilute deck with the paper's feed injected at the inlet (0.2 kg/s at
+//!   4 m/s, a clump every ~24 steps), timed with the neighbour lists updated incrementally
+//!   (the default) and rebuilt in full at every change (`ContactSystem::set_full_rebuilds`);
+//!   equal checksums: the same bits.
 //!
 //! Environment (the defaults are the real decks):
 //! - `ERODEM_BENCH_SCALE` scales the timed step counts (default 1);
 //! - `ERODEM_BENCH_SETTLE_MAX` caps the settling steps (default 400,000; 0 times the "settled"
 //!   phase right after loading, for a quick or profiled run);
-//! - `ERODEM_BENCH_ONLY` = comma list of `8000`, `32000`, `dilute` (default all);
+//! - `ERODEM_BENCH_ONLY` = comma list of `8000`, `32000`, `dilute`, `dilute-inject` (default all);
 //! - `ERODEM_BENCH_THREADS` = comma list of thread counts (default `1,2`);
 //! - `ERODEM_BENCH_PHASES` = comma list of `loading`, `settled` (default both): a left-out
 //!   phase is not timed (for profiling one phase; the settled bed then needs `ERODEM_BENCH_BED`
@@ -122,6 +126,8 @@ fn time_steps(label: &str, run: &mut DemRun, steps: usize, threads: usize, spher
         // A few events per step at most in the dilute deck, ~1,300 on the settled 8,000 bed
         // (0.1 % of its step): kept inside the timing.
         wall_touches += r.contacts.wall_contacts;
+        // Injected bodies are appended (the count is a statistic: indices move at removals).
+        touched.resize(touched.len().max(run.world.bodies.len()), false);
         for e in run.world.contacts.wall_events() {
             touched[e.body as usize] = true;
         }
@@ -130,12 +136,12 @@ fn time_steps(label: &str, run: &mut DemRun, steps: usize, threads: usize, spher
     let wall = t0.elapsed().as_secs_f64();
     let cpu = cpu_time() - c0;
     let candidates = run.world.contacts.candidate_pairs() as f64 / run.world.bodies.len().max(1) as f64;
-    let rebuilds = run.world.stats.rebuilds;
+    let (rebuilds, updates) = (run.world.stats.rebuilds, run.world.stats.list_updates);
     let n = run.world.bodies.len();
     let s = run.world.stats.seconds;
     let split = |a: f64, b: f64| (a - b) / wall * 100.0;
     println!(
-        "{label}: {threads} thread(s), {steps} steps, {n} bodies, {wall:.1} s wall, {cpu:.1} s CPU: {:.3e} body-steps/s per core ({:.3e} sphere-steps/s per core; by CPU time {:.3e}), {:.2} contacts per body (2 pairs + walls), {candidates:.2} candidate pairs per body at the end, {rebuilds} list builds so far; time split %: neighbour {:.0}, particle contacts {:.0}, walls {:.0}, integration {:.0}, sphere positions {:.0}, gravity/fluid {:.0}, other {:.0}",
+        "{label}: {threads} thread(s), {steps} steps, {n} bodies, {wall:.1} s wall, {cpu:.1} s CPU: {:.3e} body-steps/s per core ({:.3e} sphere-steps/s per core; by CPU time {:.3e}), {:.2} contacts per body (2 pairs + walls), {candidates:.2} candidate pairs per body at the end, {rebuilds} list builds and {updates} incremental updates so far; time split %: neighbour {:.0}, particle contacts {:.0}, walls {:.0}, integration {:.0}, sphere positions {:.0}, gravity/fluid {:.0}, other {:.0}",
         n as f64 * steps as f64 / wall / threads as f64,
         (n * spheres_per_body) as f64 * steps as f64 / wall / threads as f64,
         (n * spheres_per_body) as f64 * steps as f64 / cpu,
@@ -305,7 +311,7 @@ fn phase(name: &str) -> bool {
 }
 
 fn only(deck: &str) -> bool {
-    env_list("ERODEM_BENCH_ONLY", "8000,32000,dilute").iter().any(|d| d == deck)
+    env_list("ERODEM_BENCH_ONLY", "8000,32000,dilute,dilute-inject").iter().any(|d| d == deck)
 }
 
 /// Starting points of the dilute deck: centre [m] and unit tangent of the pipe's centreline there.
@@ -361,12 +367,17 @@ fn elbow_lattice(n: usize, r_max: f64, rb: f64) -> ElbowLattice {
     }
 }
 
-fn dilute(steps: usize) {
+/// The dilute deck; with `inject`, the paper's feed at the inlet, timed with incremental list
+/// updates and with full rebuilds at every change.
+fn dilute(steps: usize, inject: bool) {
     let Some(case) = common::elbow_mesh("coarse") else { return };
     let mesh = Mesh::read(case.path()).unwrap();
     // Skin 0.3 d: at 4 m/s and 1e-6 s the default 0.1 d rebuilds every 12 steps, 0.3 d every
     // 37 (the same trajectories; tests/dem_clump_shortcuts.rs).
-    let text = DECK.replace("shape sphere;", "shape cylinder; aspectRatio 2;") + "\noutlets (outlet);\nneighbourSkin 3e-4;";
+    let mut text = DECK.replace("shape sphere;", "shape cylinder; aspectRatio 2;") + "\noutlets (outlet);\nneighbourSkin 3e-4;";
+    if inject {
+        text += "\ninjection { patch inlet; massFlowRate 0.2; velocity (4 0 0); seed 1; }";
+    }
     let t_build = Instant::now();
     let mut base = build_world_from_mesh(mesh, &config(&text)).unwrap();
     println!("dilute: clump template and world built in {:.1} s", t_build.elapsed().as_secs_f64());
@@ -386,15 +397,27 @@ fn dilute(steps: usize) {
         placed as f64 * base.world.templates[0].clump.mass_properties.volume / 1.12004e-3 * 100.0
     );
     let spheres = base.world.templates[0].clump.radii.len();
+    let modes: &[bool] = if inject { &[false, true] } else { &[false] };
     for threads in threads() {
-        pool(threads).install(|| {
-            let mut run = build_world_from_mesh(Mesh::read(case.path()).unwrap(), &config(&text)).unwrap();
-            run.world.bodies = base.world.bodies.clone();
-            run.world.cell = base.world.cell.clone();
-            run.world.wall_touch = base.world.wall_touch.clone();
-            run.pipeline.prime(&mut run.world, &run.params, run.fluid.as_mut()).unwrap();
-            time_steps("dilute Ar=2 clumps", &mut run, steps, threads, spheres);
-        });
+        for &full in modes {
+            pool(threads).install(|| {
+                let mut run = build_world_from_mesh(Mesh::read(case.path()).unwrap(), &config(&text)).unwrap();
+                run.world.bodies = base.world.bodies.clone();
+                run.world.cell = base.world.cell.clone();
+                run.world.wall_touch = base.world.wall_touch.clone();
+                run.world.contacts.set_full_rebuilds(full);
+                run.pipeline.prime(&mut run.world, &run.params, run.fluid.as_mut()).unwrap();
+                let label = match (inject, full) {
+                    (false, _) => "dilute Ar=2 clumps",
+                    (true, false) => "dilute Ar=2 clumps + 0.2 kg/s, lists updated",
+                    (true, true) => "dilute Ar=2 clumps + 0.2 kg/s, lists rebuilt at every change",
+                };
+                time_steps(label, &mut run, steps, threads, spheres);
+                if inject {
+                    println!("{label}: {} injected; state checksum {:016x}", run.world.stats.injected, checksum(&run));
+                }
+            });
+        }
     }
 }
 
@@ -410,6 +433,9 @@ fn main() {
         dense("dense 32,000", [40, 40, 20], [48.0, 48.0, 30.0], steps(20_000.0), steps(20_000.0), settle_max);
     }
     if only("dilute") {
-        dilute(steps(10_000.0));
+        dilute(steps(10_000.0), false);
+    }
+    if only("dilute-inject") {
+        dilute(steps(10_000.0), true);
     }
 }
