@@ -1,6 +1,8 @@
 //! A DEM run with injection and outflow, whose body count changes every few dozen steps, with
-//! the neighbour lists updated incrementally (the default) and rebuilt in full at every change
-//! (`ContactSystem::set_full_rebuilds`): everything but the list counters must be the same bits
+//! the neighbour lists updated incrementally and the pipeline's per-body arrays extended and
+//! compacted (the defaults), against lists rebuilt in full at every change
+//! (`ContactSystem::set_full_rebuilds`) and arrays remade at every step
+//! (`DemPipeline::forget_layout`): everything but the list counters must be the same bits
 //! (bodies, forces, contact histories, erosion, statistics, removals at the same steps), as
 //! forces come only from touching pairs summed in ascending pair order, and the outflow check
 //! follows every list change in both (docs/contacts.md, "Skin and list rebuilds").
@@ -61,6 +63,9 @@ fn injection_and_outflow_equal_full_rebuilds() {
     let (mut injected_steps, mut removal_steps, mut pair_steps, mut wall_steps) = (0, 0, 0, 0);
     for step in 0..10000 {
         let a = inc.step().unwrap();
+        // The reference also remakes the pipeline's per-body arrays at every step, which the
+        // default extends at injections and compacts at removals.
+        full.pipeline.forget_layout();
         let b = full.step().unwrap();
         assert_eq!((a.injected, a.removed), (b.injected, b.removed), "step {step}");
         assert_eq!((a.contacts.particle_contacts, a.contacts.wall_contacts), (b.contacts.particle_contacts, b.contacts.wall_contacts), "step {step}");

@@ -230,21 +230,10 @@ impl DemWorld {
             })
             .collect();
         self.bodies.remove(indices);
-        let mut k = 0;
-        self.cell.retain(|_| {
-            k += 1;
-            !drop[k - 1]
-        });
-        k = 0;
-        self.wall_touch.retain(|_| {
-            k += 1;
-            !drop[k - 1]
-        });
-        k = 0;
-        self.bend_state.retain(|_| {
-            k += 1;
-            !drop[k - 1]
-        });
+        let keep: Vec<bool> = drop.iter().map(|d| !d).collect();
+        retain_marked(&mut self.cell, &keep);
+        retain_marked(&mut self.wall_touch, &keep);
+        retain_marked(&mut self.bend_state, &keep);
         self.contacts.remap_bodies(&map);
     }
 
@@ -320,11 +309,23 @@ pub fn fold_added_mass(force: &mut [Vec3], mass: impl Fn(usize) -> f64 + Sync, a
     });
 }
 
+/// Keeps the entries `k` of `v` with `keep[k]`, in order.
+fn retain_marked<T>(v: &mut Vec<T>, keep: &[bool]) {
+    let mut k = 0;
+    v.retain(|_| {
+        k += 1;
+        keep[k - 1]
+    });
+}
+
 /// Scratch memory of the step pipeline.
 #[derive(Debug, Default)]
 pub struct DemPipeline {
     layout_bodies: usize,
     layout_valid: bool,
+    /// The layout still describes bodies `0..layout_bodies`: since it was made, bodies were
+    /// only appended (the injection), so `refresh_layout` extends it.
+    layout_prefix_valid: bool,
     sphere_start: Vec<u32>,
     sphere_body: Vec<u32>,
     sphere_local: Vec<u32>,
@@ -426,7 +427,16 @@ impl DemPipeline {
     /// `DemWorld::attach_bodies` remap its histories and lists).
     pub fn bodies_changed(&mut self) {
         self.layout_valid = false;
+        self.layout_prefix_valid = false;
         self.bodies_added_or_removed = true;
+    }
+
+    /// Makes the next step remake the per-body and per-sphere arrays from scratch instead of
+    /// extending or compacting them as bodies are added or removed: for tests, the reference
+    /// of that upkeep (nothing else changes).
+    pub fn forget_layout(&mut self) {
+        self.layout_valid = false;
+        self.layout_prefix_valid = false;
     }
 
     /// Makes the next step start by locating every body (the outflow check), as after a list
@@ -440,6 +450,7 @@ impl DemPipeline {
     /// that wrote it: the next steps then do what that run's did.
     pub fn reset_for_restored(&mut self, locate_due: bool, outflow_from: Vec<Vec3>, bodies_added_or_removed: bool) {
         self.layout_valid = false;
+        self.layout_prefix_valid = false;
         self.active_valid = false;
         self.locate_due = locate_due;
         self.outflow_from = outflow_from;
@@ -450,6 +461,7 @@ impl DemPipeline {
     /// that no body starts overlapping a wall or another body: the error names them.
     pub fn prime(&mut self, w: &mut DemWorld, p: &DemParams, fluid: &mut dyn BodyForces) -> Result<StepStats, DemError> {
         self.layout_valid = false;
+        self.layout_prefix_valid = false;
         let stats = self.forces(w, p, fluid, false)?;
         // As a rebuild in `prime` would (the first build, or one due after a restart), without
         // an outflow check at the first step.
@@ -588,8 +600,8 @@ impl DemPipeline {
         if n > 0 {
             let removal = std::mem::take(&mut self.removal);
             w.remove_bodies(&removal);
+            self.drop_from_layout(&removal);
             self.removal = removal;
-            self.layout_valid = false;
             self.bodies_added_or_removed = true;
         }
         n
@@ -630,22 +642,86 @@ impl DemPipeline {
         Ok(new.len())
     }
 
-    /// Per-body and per-sphere arrays that only change when bodies are added or removed.
+    /// Takes the bodies at `removed` (indices before the removal) out of the layout, as
+    /// `DemWorld::remove_bodies` takes them out of the world: the next `refresh_layout` then
+    /// has nothing to remake (a layout that does not describe the bodies is remade instead).
+    fn drop_from_layout(&mut self, removed: &[usize]) {
+        self.layout_valid = false;
+        let n = self.layout_bodies;
+        if !self.layout_prefix_valid || self.sphere_start.len() != n + 1 {
+            self.layout_prefix_valid = false;
+            return;
+        }
+        let mut keep = vec![true; n];
+        for &i in removed {
+            if i < n {
+                keep[i] = false;
+            }
+        }
+        retain_marked(&mut self.mass, &keep);
+        retain_marked(&mut self.bounding_radius, &keep);
+        retain_marked(&mut self.capsule_half_length, &keep);
+        retain_marked(&mut self.material, &keep);
+        // Empty with single centred spheres.
+        if self.capsule_radius.len() == n {
+            retain_marked(&mut self.capsule_radius, &keep);
+        }
+        if self.inverse_inertia.len() == n {
+            retain_marked(&mut self.inverse_inertia, &keep);
+        }
+        // Spheres: those of kept bodies, renumbered to the kept bodies' new indices.
+        let mut new_index = vec![u32::MAX; n];
+        let mut next = 0u32;
+        for (i, &kp) in keep.iter().enumerate() {
+            if kp {
+                new_index[i] = next;
+                next += 1;
+            }
+        }
+        let mut w = 0;
+        for s in 0..self.sphere_body.len() {
+            let b = new_index[self.sphere_body[s] as usize];
+            if b != u32::MAX {
+                self.sphere_body[w] = b;
+                self.sphere_local[w] = self.sphere_local[s];
+                self.sphere_radius[w] = self.sphere_radius[s];
+                w += 1;
+            }
+        }
+        self.sphere_body.truncate(w);
+        self.sphere_local.truncate(w);
+        self.sphere_radius.truncate(w);
+        let mut start = Vec::with_capacity(next as usize + 1);
+        start.push(0u32);
+        for i in 0..n {
+            if keep[i] {
+                start.push(start.last().copied().unwrap_or(0) + self.sphere_start[i + 1] - self.sphere_start[i]);
+            }
+        }
+        self.sphere_start = start;
+        self.layout_bodies = next as usize;
+    }
+
+    /// Per-body and per-sphere arrays that only change when bodies are added or removed: made
+    /// anew, or extended by the bodies appended since (`layout_prefix_valid`).
     fn refresh_layout(&mut self, w: &DemWorld) {
         let b = &w.bodies;
         let n = b.len();
-        self.sphere_start.clear();
-        self.sphere_body.clear();
-        self.sphere_local.clear();
-        self.sphere_radius.clear();
-        self.mass.clear();
-        self.bounding_radius.clear();
-        self.capsule_half_length.clear();
-        self.capsule_radius.clear();
-        self.material.clear();
-        self.inverse_inertia.clear();
-        self.sphere_start.push(0);
-        for i in 0..n {
+        let from = if self.layout_prefix_valid && self.layout_bodies <= n && self.sphere_start.len() == self.layout_bodies + 1 { self.layout_bodies } else { 0 };
+        if from == 0 {
+            self.sphere_start.clear();
+            self.sphere_body.clear();
+            self.sphere_local.clear();
+            self.sphere_radius.clear();
+            self.mass.clear();
+            self.bounding_radius.clear();
+            self.capsule_half_length.clear();
+            self.capsule_radius.clear();
+            self.material.clear();
+            self.inverse_inertia.clear();
+            self.sphere_start.push(0);
+        }
+        for i in from..n {
             let t = &w.templates[b.template[i] as usize];
             for (k, &r) in t.clump.radii.iter().enumerate() {
                 self.sphere_body.push(i as u32);
@@ -679,15 +755,20 @@ impl DemPipeline {
         self.shapes = w.templates.iter().map(|t| t.shape).collect();
         self.layout_bodies = n;
         self.layout_valid = true;
+        self.layout_prefix_valid = true;
         self.active_valid = false;
     }
 
     /// Step 4 of the module doc. `record` adds the wall contacts to the erosion totals.
     fn forces(&mut self, w: &mut DemWorld, p: &DemParams, fluid: &mut dyn BodyForces, record: bool) -> Result<StepStats, DemError> {
         let dt = p.dt;
+        let tl = Instant::now();
         if !self.layout_valid || self.layout_bodies != w.bodies.len() {
             self.refresh_layout(w);
         }
+        // The per-body and per-sphere arrays remade after bodies were added or removed count
+        // as bookkeeping.
+        w.stats.seconds.bookkeeping += tl.elapsed().as_secs_f64();
         let t0 = Instant::now();
         let n = w.bodies.len();
         {
@@ -899,7 +980,7 @@ impl DemPipeline {
         }
         w.stats.non_finite += bad.len() as u64;
         w.remove_bodies(&bad);
-        self.layout_valid = false;
+        self.drop_from_layout(&bad);
         self.bodies_added_or_removed = true;
         bad.len()
     }

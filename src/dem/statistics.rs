@@ -92,7 +92,8 @@ pub struct TimeSplit {
     pub fluid: f64,
     /// Sub-sphere world positions.
     pub sphere_positions: f64,
-    /// Erosion recording, outflow, injection, removal.
+    /// Erosion recording, outflow, injection, removal, and the per-body arrays of the step
+    /// pipeline remade after bodies were added or removed.
     pub bookkeeping: f64,
     /// Multi-rate sub-stepping (`coupling.multiRate`): which bodies go free, the wake checks,
     /// the coarse steps but their fluid forces (counted in `fluid`), moving bodies in and out
