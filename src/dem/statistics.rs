@@ -57,8 +57,12 @@ pub struct DemStatistics {
     /// Sub-sphere contacts in the last step: particle-particle and particle-wall.
     pub particle_contacts_now: usize,
     pub wall_contacts_now: usize,
-    /// Neighbour-list builds.
+    /// Full neighbour-list builds.
     pub rebuilds: u64,
+    /// Steps whose neighbour lists were kept but updated for bodies added, removed or
+    /// renumbered (docs/contacts.md, "Skin and list rebuilds").
+    #[serde(default)]
+    pub list_updates: u64,
     /// Body-steps of the step pipeline at the DEM step (each body, each step), and the
     /// body-seconds they advanced (s).
     #[serde(default)]
@@ -96,7 +100,8 @@ pub struct TimeSplit {
     pub fluid: f64,
     /// Sub-sphere world positions.
     pub sphere_positions: f64,
-    /// Erosion recording, outflow, injection, removal.
+    /// Erosion recording, outflow, injection, removal, and the per-body arrays of the step
+    /// pipeline remade after bodies were added or removed.
     pub bookkeeping: f64,
     /// Multi-rate sub-stepping (`coupling.multiRate`): which bodies go free, the wake checks,
     /// the coarse steps but their fluid forces (counted in `fluid`), moving bodies in and out
