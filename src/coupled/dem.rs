@@ -282,7 +282,7 @@ impl CoupledDem {
             let Some(wt) = wt else { continue };
             to.add(wt, r, b.inertia[b.template[i] as usize].mass, b.force[i], count, last);
         }
-        let bend = self.run.world.bend;
+        let wedge = self.run.world.bend.map(|g| g.wedge());
         let s = &mut self.run.world.stats;
         if adv.sums.bodies > 0 {
             // The trapezoid of each body's drag over its coarse step, once per sub-step it
@@ -291,9 +291,9 @@ impl CoupledDem {
             let trapezoid: f64 = adv.records.iter().zip(&adv.start_drag).map(|(r, &d0)| 0.5 * (d0 + r.drag)).sum();
             s.drag_sum += count * trapezoid;
             s.drag_samples += adv.sub_steps as u64 * adv.sums.bodies as u64;
-            if let Some(g) = &bend {
+            if let Some(wedge) = &wedge {
                 for (i, (r, &d0)) in adv.records.iter().zip(&adv.start_drag).enumerate() {
-                    if g.in_bend(&b.position[i]) {
+                    if wedge.contains(&b.position[i]) {
                         s.bend_drag_sum += count * 0.5 * (d0 + r.drag);
                         s.bend_drag_samples += adv.sub_steps as u64;
                     }

@@ -794,8 +794,9 @@ impl DemPipeline {
             w.stats.drag_samples += sums.bodies as u64;
             if let Some(g) = &w.bend {
                 // In body order, as the whole mean: independent of the thread count.
+                let wedge = g.wedge();
                 for (i, p) in w.bodies.position.iter().enumerate() {
-                    if g.in_bend(p) {
+                    if wedge.contains(p) {
                         w.stats.bend_drag_sum += fluid.body_drag(i);
                         w.stats.bend_drag_samples += 1;
                     }

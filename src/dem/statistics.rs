@@ -46,7 +46,7 @@ pub struct DemStatistics {
     pub drag_sum: f64,
     #[serde(skip)]
     pub drag_samples: u64,
-    /// The same mean over bodies whose centre is in the bend (`BendGeometry::in_bend`) (N); 0
+    /// The same mean over bodies whose centre is in the bend (`BendGeometry::wedge`) (N); 0
     /// when none was or the run has no bend geometry.
     #[serde(default)]
     pub mean_drag_force_bend: f64,

@@ -42,6 +42,26 @@ pub struct BendGeometry {
     pub pipe_radius: f64,
 }
 
+/// The bend's wedge ([`BendGeometry::wedge`]): a point is in it when it is on the flow side of
+/// the inlet plane and behind the outlet plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BendWedge {
+    centre: Vec3,
+    /// Unit normal of the inlet plane, along the flow there.
+    side: Vec3,
+    /// Unit normal of the outlet plane, along the flow there.
+    tangent_out: Vec3,
+}
+
+impl BendWedge {
+    /// Whether `p` [m] lies between the inlet and outlet planes (two dot products).
+    #[inline]
+    pub fn contains(&self, p: &Vec3) -> bool {
+        let q = p - self.centre;
+        q.dot(&self.side) >= 0.0 && q.dot(&self.tangent_out) <= 0.0
+    }
+}
+
 /// The angular extent of a face, for binning faces that straddle bins.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FaceExtent {
@@ -137,16 +157,13 @@ impl BendGeometry {
         Self::new(centre, axis, r0, radius, angle, pipe_radius)
     }
 
-    /// Whether a point lies between the bend's inlet and outlet planes, 0 <= theta <= angle
-    /// (the wedge about the bend axis through the centre of curvature; a bend angle of at most
-    /// pi). Six products, no trigonometry: the run statistics ask it of every body each DEM step.
-    #[inline]
-    pub fn in_bend(&self, p: &Vec3) -> bool {
-        let q = p - self.centre;
+    /// The region between the bend's inlet and outlet planes, 0 <= theta <= angle (the wedge
+    /// about the bend axis through the centre of curvature; a bend angle of at most pi), with
+    /// its plane normals computed once: the run statistics test every body each DEM step.
+    pub fn wedge(&self) -> BendWedge {
         let side = self.axis.cross(&self.start);
         let (c, s) = (self.angle.cos(), self.angle.sin());
-        let tangent_out = side * c - self.start * s;
-        q.dot(&side) >= 0.0 && q.dot(&tangent_out) <= 0.0
+        BendWedge { centre: self.centre, side, tangent_out: side * c - self.start * s }
     }
 
     /// Bend angle of a point (rad): 0 at the bend inlet, `self.angle` at its outlet; negative

@@ -14,7 +14,7 @@ pub mod summary;
 pub mod totals;
 
 pub use archard::ArchardWear;
-pub use bend::{BendError, BendGeometry};
+pub use bend::{BendError, BendGeometry, BendWedge};
 pub use finnie::FinnieErosion;
 pub use output::{write_time, BendSource, ErosionOutputError, OutputOptions, WrittenTime};
 pub use profile::{AngleProfile, ErosionProfiles, ProfileBin, ProfileOptions};

@@ -61,7 +61,7 @@ pub struct RunStatistics {
     /// Mean magnitude of the drag force on a particle, averaged over particles and fluid steps (N).
     pub mean_drag_force: f64,
     /// The same mean over the particles whose centre is in the bend (between its inlet and
-    /// outlet planes, `BendGeometry::in_bend`) (N); 0 when none was or without a bend.
+    /// outlet planes, `BendGeometry::wedge`) (N); 0 when none was or without a bend.
     #[serde(default)]
     pub mean_drag_force_bend: f64,
     /// Particles injected (-).
