@@ -330,13 +330,15 @@ impl FluidSolver {
         let r_au_bc = alpha_bc.zero_gradient_like(&r_au);
         let r_au_f = self.geo.interpolate(&self.topo, &r_au, &r_au_bc);
         // The pressure term's coefficient: r_AU, times α_f with `alpha_pressure`.
-        let (r_aup, r_aup_f) = if self.alpha_pressure {
+        let alpha_scaled = self.alpha_pressure.then(|| {
             let r_aup: Vec<f64> = r_au.iter().zip(&self.alpha).map(|(r, a)| r * a).collect();
             let bc = alpha_bc.zero_gradient_like(&r_aup);
             let f = self.geo.interpolate(&self.topo, &r_aup, &bc);
             (r_aup, f)
-        } else {
-            (r_au.clone(), r_au_f.clone())
+        });
+        let (r_aup, r_aup_f) = match &alpha_scaled {
+            Some((c, f)) => (c.as_slice(), f.as_slice()),
+            None => (r_au.as_slice(), r_au_f.as_slice()),
         };
         let has_p_fixed = self.p_bc.any_fixed();
         // ddtCorr of the step: (φ⁰ − S·U⁰_f)/Δt weighted by OpenFOAM's ddtCouplingCoeff, zero on
@@ -384,7 +386,7 @@ impl FluidSolver {
 
             for nonorth in 0..=st.n_non_orth {
                 let last = corr + 1 == st.n_correctors && nonorth == st.n_non_orth;
-                let (pm, pb, corr_flux) = self.pressure_matrix(&alpha_f, &r_aup_f, &phi_hbya, has_p_fixed, &vol);
+                let (pm, pb, corr_flux) = self.pressure_matrix(&alpha_f, r_aup_f, &phi_hbya, has_p_fixed, &vol);
                 let controls = if last { st.p_final_solver } else { st.p_solver };
                 let method = if last { st.p_final_method } else { st.p_method };
                 let stats = match self.deflated_pcg(method)? {
