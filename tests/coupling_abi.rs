@@ -22,7 +22,7 @@ const PROBE: &str = r#"
 #define O(T, f) printf("offset " #T "." #f " %zu\n", offsetof(T, f));
 int main(void) {
     printf("header_version %d\n", ERODEM_ABI_VERSION);
-    S(erodem_result) S(erodem_fluid_in) S(erodem_coupling_out) S(erodem_info)
+    S(erodem_result) S(erodem_fluid_in) S(erodem_coupling_out) S(erodem_info) S(erodem_parallel)
     O(erodem_fluid_in, n_cells) O(erodem_fluid_in, U) O(erodem_fluid_in, U_len)
     O(erodem_fluid_in, p) O(erodem_fluid_in, gradP) O(erodem_fluid_in, curlU)
     O(erodem_fluid_in, DUDt) O(erodem_fluid_in, alpha) O(erodem_fluid_in, alpha_len)
@@ -31,7 +31,10 @@ int main(void) {
     O(erodem_coupling_out, Sexp_len)
     O(erodem_info, n_cells) O(erodem_info, n_particles) O(erodem_info, n_steps)
     O(erodem_info, time) O(erodem_info, dem_seconds) O(erodem_info, exchange_seconds)
-    O(erodem_info, alpha_pressure)
+    O(erodem_info, alpha_pressure) O(erodem_info, comm_seconds) O(erodem_info, rank)
+    O(erodem_info, n_ranks)
+    O(erodem_parallel, rank) O(erodem_parallel, n_ranks) O(erodem_parallel, exchange)
+    O(erodem_parallel, ctx)
 #ifdef LINKED
     printf("library_version %u\n", erodem_abi_version());
     printf("name_7 %s\n", erodem_result_name(ERODEM_ERR_PANIC));
@@ -87,6 +90,8 @@ fn gcc_sees_the_layouts_and_version_rust_implements() {
     assert_eq!(value(&c, "align erodem_coupling_out"), align_of::<erodem_coupling_out>());
     assert_eq!(value(&c, "size erodem_info"), size_of::<erodem_info>());
     assert_eq!(value(&c, "align erodem_info"), align_of::<erodem_info>());
+    assert_eq!(value(&c, "size erodem_parallel"), size_of::<erodem_parallel>());
+    assert_eq!(value(&c, "align erodem_parallel"), align_of::<erodem_parallel>());
 
     let offsets = [
         ("offset erodem_fluid_in.n_cells", offset_of!(erodem_fluid_in, n_cells)),
@@ -111,6 +116,13 @@ fn gcc_sees_the_layouts_and_version_rust_implements() {
         ("offset erodem_info.dem_seconds", offset_of!(erodem_info, dem_seconds)),
         ("offset erodem_info.exchange_seconds", offset_of!(erodem_info, exchange_seconds)),
         ("offset erodem_info.alpha_pressure", offset_of!(erodem_info, alpha_pressure)),
+        ("offset erodem_info.comm_seconds", offset_of!(erodem_info, comm_seconds)),
+        ("offset erodem_info.rank", offset_of!(erodem_info, rank)),
+        ("offset erodem_info.n_ranks", offset_of!(erodem_info, n_ranks)),
+        ("offset erodem_parallel.rank", offset_of!(erodem_parallel, rank)),
+        ("offset erodem_parallel.n_ranks", offset_of!(erodem_parallel, n_ranks)),
+        ("offset erodem_parallel.exchange", offset_of!(erodem_parallel, exchange)),
+        ("offset erodem_parallel.ctx", offset_of!(erodem_parallel, ctx)),
     ];
     for (key, rust) in offsets {
         assert_eq!(value(&c, key), rust, "{key}: gcc and Rust disagree");

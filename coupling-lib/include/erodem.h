@@ -25,7 +25,7 @@ extern "C" {
 #endif
 
 /* Raised on every incompatible change of this header; the C++ side checks it at start-up. */
-#define ERODEM_ABI_VERSION 3
+#define ERODEM_ABI_VERSION 4
 
 /* Result of every fallible call. The numbers are part of the ABI: never renumber. */
 typedef enum erodem_result {
@@ -85,7 +85,29 @@ typedef struct erodem_info {
     uint32_t alpha_pressure;        /* 1: the particles feel -V_p grad p and the fluid's pressure
                                        term is -alpha grad p (docs/coupling.md "Pressure"), not
                                        fed back in Sexp; 0: the fluid's term is -grad p */
+    double comm_seconds;            /* wall time inside the exchange callback (waiting on the
+                                       other ranks included) in the last call [s]; 0 serial */
+    uint32_t rank;                  /* this process's rank (0 serial) */
+    uint32_t n_ranks;               /* ranks of the run (1 serial) */
 } erodem_info;
+
+/* One collective all-to-all exchange of byte buffers among the ranks of a parallel run,
+   implemented by the caller (demPimpleFoam: OpenFOAM's PstreamBuffers), so that the Rust
+   library needs no MPI of its own. Every rank calls it at the same point. send[k] (send_len[k]
+   bytes; send[k] may be NULL when send_len[k] is 0) goes to rank k, for k < n_ranks, the rank
+   itself included; on return recv[r] (recv_len[r] bytes) holds what rank r sent to this rank.
+   The recv pointers stay valid until the next call with the same ctx. Returns 0 on success;
+   anything else fails the engine call with ERODEM_ERR_PARTICLE. It must not throw. */
+typedef int32_t (*erodem_exchange_fn)(void *ctx, const uint8_t *const *send, const size_t *send_len,
+                                      const uint8_t **recv, size_t *recv_len);
+
+/* How this process takes part in a parallel run (docs/parallel.md). */
+typedef struct erodem_parallel {
+    uint32_t rank;                  /* this process's rank, < n_ranks */
+    uint32_t n_ranks;               /* ranks of the run (decomposePar's numberOfSubdomains) */
+    erodem_exchange_fn exchange;    /* the collective exchange; must not be NULL */
+    void *ctx;                      /* passed to exchange unchanged */
+} erodem_parallel;
 
 /* ERODEM_ABI_VERSION of the library actually loaded. */
 uint32_t erodem_abi_version(void);
@@ -103,6 +125,15 @@ size_t erodem_last_error(const erodem_engine *engine, char *buf, size_t len);
 /* Creates an engine for the OpenFOAM case at case_dir (for a decomposed run: the processor
    directory). Reads constant/polyMesh and constant/demProperties. *out is set only on success. */
 erodem_result erodem_engine_new(const char *case_dir, erodem_engine **out);
+
+/* The engine of one rank of a parallel run (demPimpleFoam -parallel): processor_dir is this
+   rank's processor directory (<case>/processor<rank>); the engine reads the undecomposed case
+   one folder up (<case>/constant/polyMesh, constant/demProperties) and every rank's
+   constant/polyMesh/cellProcAddressing, and takes the fluid fields in this rank's cell
+   numbering. Steps, writes and restarts are collective: every rank makes the same calls in the
+   same order (n_ranks == 1, one processor directory, is allowed). *out is set only on success. */
+erodem_result erodem_engine_new_parallel(const char *processor_dir, const erodem_parallel *parallel,
+                                         erodem_engine **out);
 
 /* Releases an engine; NULL is allowed and does nothing. */
 void erodem_engine_free(erodem_engine *engine);

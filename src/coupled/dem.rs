@@ -87,6 +87,8 @@ pub struct CoupledDem {
     multi_rate: Option<MultiRate>,
     /// The templates' fluid-force shapes.
     shapes: Vec<crate::coupling::ParticleShape>,
+    /// No log lines (the ranks other than 0 of a parallel run, which replicate rank 0's).
+    quiet: bool,
 }
 
 impl CoupledDem {
@@ -139,6 +141,7 @@ impl CoupledDem {
             deposit_seconds: 0.0,
             multi_rate: config.coupling.multi_rate.then(|| MultiRate::new(config.coupling.relaxation_fraction)),
             shapes,
+            quiet: false,
         })
     }
 
@@ -357,10 +360,10 @@ impl CoupledDem {
         let w = &self.run.world;
         let bodies: f64 = w.bodies.template.iter().map(|&k| w.templates[k as usize].shape.volume).sum();
         let volume = if bodies > 0.0 { (solid - bodies).abs() / bodies } else { solid.abs() };
-        eprintln!(
+        self.log(format_args!(
             "erodem: balance t = {:.6e} s: force on fluid ({:.6e} {:.6e} {:.6e}) N, on particles ({:.6e} {:.6e} {:.6e}) N, momentum error {momentum:.2e}; solid volume {solid:.6e} m3, particles {bodies:.6e} m3, volume error {volume:.2e}",
             w.time, on_fluid.x, on_fluid.y, on_fluid.z, on_bodies.x, on_bodies.y, on_bodies.z
-        );
+        ));
     }
 
     /// Bulk velocity (m/s) through the injection patch (else a patch named `inlet`): the
@@ -385,8 +388,16 @@ impl CoupledDem {
     }
 
     fn drain_messages(&mut self) {
-        for m in self.run.world.messages.drain(..) {
-            eprintln!("erodem: {m}");
+        let messages = std::mem::take(&mut self.run.world.messages);
+        for m in &messages {
+            self.log(format_args!("erodem: {m}"));
+        }
+    }
+
+    /// A log line on stderr, unless the engine is quiet ([`CoupledEngine::set_quiet`]).
+    fn log(&self, line: std::fmt::Arguments<'_>) {
+        if !self.quiet {
+            eprintln!("{line}");
         }
     }
 }
@@ -470,6 +481,36 @@ impl CoupledEngine for CoupledDem {
         self.run.world.time
     }
 
+    fn set_quiet(&mut self, quiet: bool) {
+        self.quiet = quiet;
+    }
+
+    fn state_checksum(&self) -> u64 {
+        // FNV-1a over the bits of every body's id, position, velocity, orientation and
+        // angular velocity, in the body order, and the simulated time.
+        let b = &self.run.world.bodies;
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut mix = |bits: u64| {
+            for byte in bits.to_le_bytes() {
+                h = (h ^ u64::from(byte)).wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        };
+        mix(self.run.world.time.to_bits());
+        for i in 0..b.len() {
+            mix(b.ids[i]);
+            let q = b.orientation[i];
+            for v in [b.position[i], b.velocity[i], b.omega_body[i]] {
+                for k in 0..3 {
+                    mix(v[k].to_bits());
+                }
+            }
+            for k in [q.w, q.i, q.j, q.k] {
+                mix(k.to_bits());
+            }
+        }
+        h
+    }
+
     fn step(&mut self, fluid: &FluidState<'_>, out: &mut CouplingFields) -> Result<(), EngineError> {
         let input = FluidFieldsInput { u: fluid.u, p: fluid.p, grad_p: fluid.grad_p, curl_u: fluid.curl_u, du_dt: fluid.dudt, alpha: fluid.alpha };
         // The sampler keeps p and grad p kinematic, as OpenFOAM hands them over; mu = rho nu.
@@ -540,9 +581,10 @@ impl CoupledEngine for CoupledDem {
             w.stats.particles = w.bodies.len();
             w.stats.seconds.multi_rate += seconds;
             // The progress line of the step sizes (issue 14 §6).
+            let w = &self.run.world;
             let s = &w.stats;
             let total = s.coarse_body_time + s.fine_body_time;
-            eprintln!(
+            self.log(format_args!(
                 "erodem: multi-rate t = {:.6e} s: {free} of {} particles took the coarse step of {:.3e} s ({:.1} %; on the DEM step for wall contact {}, walls near {}, relaxation time {}, neighbours {}); run: {:.1} % of particle time on the coarse step, {} woken early",
                 fluid.time + fluid.dt,
                 w.bodies.len(),
@@ -554,7 +596,7 @@ impl CoupledEngine for CoupledDem {
                 why.neighbours,
                 if total > 0.0 { 100.0 * s.coarse_body_time / total } else { 0.0 },
                 s.woken
-            );
+            ));
         }
         let w = &mut self.run.world;
         w.time = fluid.time + fluid.dt;
@@ -624,7 +666,7 @@ impl CoupledEngine for CoupledDem {
         let dir = self.case.join(time_name).join(RESTART_DIR);
         if !dir.is_dir() {
             let initial = self.run.world.bodies.len();
-            eprintln!("erodem: no restart state in {}: starting fresh with {initial} particle(s) from initialParticles", dir.display());
+            self.log(format_args!("erodem: no restart state in {}: starting fresh with {initial} particle(s) from initialParticles", dir.display()));
             return Ok(());
         }
         let engine = dir.join(ENGINE_FILE);
@@ -636,12 +678,12 @@ impl CoupledEngine for CoupledDem {
         self.primed = true;
         self.restarted = Some(self.run.world.time);
         self.start_time = Some(start);
-        eprintln!(
+        self.log(format_args!(
             "erodem: restarted from {}: {} particle(s) at t = {:e} s, erosion accumulated since {start:e} s",
             dir.display(),
             self.run.world.bodies.len(),
             self.run.world.time
-        );
+        ));
         Ok(())
     }
 }

@@ -92,6 +92,23 @@ pub trait CoupledEngine: Send {
     /// Whether the fluid's pressure term is -alpha grad p (the particles feel -V_p grad p and
     /// its reaction is not in S_exp) rather than -grad p (docs/coupling.md "Pressure").
     fn alpha_pressure(&self) -> bool;
+    /// Wall seconds spent exchanging with the other ranks of a parallel run in the last call
+    /// (waiting on them included); 0 for a serial engine.
+    fn comm_seconds(&self) -> f64 {
+        0.0
+    }
+    /// This engine's rank and the run's rank count; `(0, 1)` serial.
+    fn ranks(&self) -> (usize, usize) {
+        (0, 1)
+    }
+    /// Silences the engine's log lines on stderr (the ranks other than 0 of a parallel run,
+    /// whose lines would repeat rank 0's); errors are still returned.
+    fn set_quiet(&mut self, _quiet: bool) {}
+    /// A checksum of the particle state (ids, positions, velocities, orientations, bit for
+    /// bit): equal for engines that followed the same path. 0 for an engine without particles.
+    fn state_checksum(&self) -> u64 {
+        0
+    }
     /// Advances the particles from `fluid.time` to `fluid.time + fluid.dt` and fills `out`
     /// (sized for [`n_cells`](Self::n_cells)) with alpha_f, K_sl and the explicit source.
     fn step(&mut self, fluid: &FluidState<'_>, out: &mut CouplingFields) -> Result<(), EngineError>;

@@ -9,6 +9,8 @@
 //!   and the momentum source, balances, restart state at write times;
 //! - [`particle_free`]: [`ParticleFree`] (`engine particleFree;`), no particles (alpha 1, no
 //!   source), for the fluid alone through the same solver;
+//! - [`parallel`]: [`parallel::ReplicatedEngine`], the engine of one rank of a parallel run
+//!   (the serial engine on the all-gathered fluid fields; docs/parallel.md);
 //! - [`case`]: what the engines read of the case (the `engine` entry, mesh size).
 //!
 //! `crate::ffi` only translates: handles, the panic boundary, length checks, result codes.
@@ -18,6 +20,7 @@ pub mod case;
 pub mod dem;
 pub mod engine;
 pub mod multi_rate;
+pub mod parallel;
 pub mod particle_free;
 
 pub use dem::CoupledDem;

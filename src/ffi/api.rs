@@ -7,11 +7,12 @@ use std::path::Path;
 use std::sync::Mutex;
 use std::time::Instant;
 
+use crate::coupled::parallel::{Exchange, ReplicatedEngine};
 use crate::coupled::{select_engine, CoupledEngine, CouplingFields, FluidState};
 use super::error::FfiError;
 use super::fields::{check, finite, input, write_output};
 use super::guard::{ffi_boundary, record_thread, set_thread_error, thread_error};
-use super::sys::{erodem_coupling_out, erodem_engine, erodem_fluid_in, erodem_info, erodem_result};
+use super::sys::{erodem_coupling_out, erodem_engine, erodem_fluid_in, erodem_info, erodem_parallel, erodem_result};
 
 /// `ERODEM_ABI_VERSION` of the header this library was built from.
 pub const ABI_VERSION: u32 = super::sys::ERODEM_ABI_VERSION;
@@ -154,6 +155,79 @@ pub unsafe extern "C" fn erodem_engine_new(case_dir: *const c_char, out: *mut *m
         let engine = select_engine(case)?;
         // SAFETY: `out` is non-NULL and writable by the contract.
         unsafe { *out = into_handle(engine) };
+        Ok(())
+    })
+}
+
+/// The caller's exchange callback as an [`Exchange`].
+struct CallbackExchange {
+    exchange: unsafe extern "C" fn(*mut std::ffi::c_void, *const *const u8, *const usize, *mut *const u8, *mut usize) -> i32,
+    ctx: *mut std::ffi::c_void,
+    n_ranks: usize,
+}
+
+// SAFETY: the handle is used by one thread at a time (erodem.h), and the callback with its ctx
+// is the caller's, called only from the thread that calls the engine.
+unsafe impl Send for CallbackExchange {}
+
+impl Exchange for CallbackExchange {
+    fn all_to_all(&mut self, send: &[Vec<u8>]) -> Result<Vec<Vec<u8>>, String> {
+        if send.len() != self.n_ranks {
+            return Err(format!("{} send buffers for {} ranks", send.len(), self.n_ranks));
+        }
+        let ptrs: Vec<*const u8> = send.iter().map(|b| b.as_ptr()).collect();
+        let lens: Vec<usize> = send.iter().map(Vec::len).collect();
+        let mut recv = vec![std::ptr::null::<u8>(); self.n_ranks];
+        let mut recv_len = vec![0usize; self.n_ranks];
+        // SAFETY: the arrays hold n_ranks entries each, as the callback's contract (erodem.h)
+        // says; the callback fills recv / recv_len.
+        let code = unsafe { (self.exchange)(self.ctx, ptrs.as_ptr(), lens.as_ptr(), recv.as_mut_ptr(), recv_len.as_mut_ptr()) };
+        if code != 0 {
+            return Err(format!("the exchange callback returned {code}"));
+        }
+        recv.iter()
+            .zip(&recv_len)
+            .enumerate()
+            .map(|(r, (&ptr, &len))| match (ptr.is_null(), len) {
+                (_, 0) => Ok(Vec::new()),
+                (true, _) => Err(format!("the exchange callback returned NULL for the {len} bytes of rank {r}")),
+                // SAFETY: the callback's contract: recv[r] holds recv_len[r] bytes until the
+                // next call; they are copied out here.
+                (false, _) => Ok(unsafe { std::slice::from_raw_parts(ptr, len) }.to_vec()),
+            })
+            .collect()
+    }
+}
+
+/// Creates the engine of one rank of a parallel run (erodem.h).
+///
+/// # Safety
+/// `processor_dir` is NULL or NUL-terminated; `parallel` is NULL or valid, its callback
+/// follows erodem.h; `out` is NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn erodem_engine_new_parallel(
+    processor_dir: *const c_char,
+    parallel: *const erodem_parallel,
+    out: *mut *mut erodem_engine,
+) -> erodem_result {
+    ffi_boundary!(record = record_thread, {
+        if out.is_null() {
+            return Err(FfiError::Null("out"));
+        }
+        // SAFETY: by the function's contract.
+        let dir = unsafe { path_arg("processor_dir", processor_dir) }?;
+        // SAFETY: as above.
+        let par = unsafe { parallel.as_ref() }.ok_or(FfiError::Null("parallel"))?;
+        let exchange = par.exchange.ok_or(FfiError::Null("parallel.exchange"))?;
+        if par.n_ranks == 0 || par.rank >= par.n_ranks {
+            return Err(FfiError::Invalid(format!("parallel.rank = {}, parallel.n_ranks = {}: need rank < n_ranks", par.rank, par.n_ranks)));
+        }
+        let _ = rayon::current_num_threads();
+        let n_ranks = par.n_ranks as usize;
+        let comm = CallbackExchange { exchange, ctx: par.ctx, n_ranks };
+        let engine = ReplicatedEngine::new(dir, par.rank as usize, n_ranks, Box::new(comm))?;
+        // SAFETY: `out` is non-NULL and writable by the contract.
+        unsafe { *out = into_handle(Box::new(engine)) };
         Ok(())
     })
 }
@@ -337,6 +411,9 @@ pub unsafe extern "C" fn erodem_engine_info(engine: *const erodem_engine, info: 
             dem_seconds: handle.dem_seconds,
             exchange_seconds: handle.exchange_seconds,
             alpha_pressure: handle.engine.alpha_pressure().into(),
+            comm_seconds: handle.engine.comm_seconds(),
+            rank: handle.engine.ranks().0 as u32,
+            n_ranks: handle.engine.ranks().1 as u32,
         };
         // SAFETY: non-NULL and writable by the contract.
         unsafe { info.write(figures) };

@@ -25,7 +25,7 @@ pub use field::{
 pub use header::{FoamHeader, Format};
 pub use parser::{parse_dictionary, read_dictionary};
 pub use polymesh::{BoundaryPatch, FaceList, PolyMeshData};
-pub use polymesh_read::{poly_mesh_dir, read_poly_mesh};
+pub use polymesh_read::{poly_mesh_dir, read_labels, read_poly_mesh};
 pub use source::read_bytes;
 pub use time::{latest_time, time_dirs, TimeDir};
 pub use writer::{dictionary_to_string, format_scalar, write_dictionary};

@@ -46,6 +46,12 @@ pub fn read_poly_mesh(case_dir: &Path) -> Result<PolyMeshData, FoamError> {
     Ok(mesh)
 }
 
+/// Reads a file that is a header and one counted list of labels (ascii or binary, optionally
+/// `.gz`), e.g. decomposePar's `cellProcAddressing`.
+pub fn read_labels(path: &Path) -> Result<Vec<u32>, FoamError> {
+    read_list_file::<u32>(path).map(|(v, _)| v)
+}
+
 /// Reads a file that is a header and one counted list of `T` (points, owner, neighbour).
 fn read_list_file<T: list::Item>(path: &Path) -> Result<(Vec<T>, PathBuf), FoamError> {
     let (bytes, actual) = read_bytes(path)?;
