@@ -4,6 +4,9 @@
 
 #include "erodemEngine.H"
 #include "fvc.H"
+#include "PstreamBuffers.H"
+#include "UIPstream.H"
+#include "UOPstream.H"
 
 #include <chrono>
 #include <ctime>
@@ -82,7 +85,19 @@ Foam::erodemEngine::erodemEngine(const fvMesh& mesh)
 
     // For a decomposed run, time().path() is the processor directory.
     const fileName caseDir(mesh.time().path());
-    check(erodem_engine_new(caseDir.c_str(), &engine_), "erodem_engine_new");
+    if (Pstream::parRun())
+    {
+        erodem_parallel par;
+        par.rank = uint32_t(Pstream::myProcNo());
+        par.n_ranks = uint32_t(Pstream::nProcs());
+        par.exchange = &erodemEngine::exchange;
+        par.ctx = this;
+        check(erodem_engine_new_parallel(caseDir.c_str(), &par, &engine_), "erodem_engine_new_parallel");
+    }
+    else
+    {
+        check(erodem_engine_new(caseDir.c_str(), &engine_), "erodem_engine_new");
+    }
 
     const erodem_info figures = info();
     if (figures.n_cells != size_t(mesh.nCells()))
@@ -95,6 +110,62 @@ Foam::erodemEngine::erodemEngine(const fvMesh& mesh)
     Info<< "erodem: engine for " << caseDir << " (ABI version " << label(loaded)
         << ", " << mesh.nCells() << " cells, "
         << label(figures.n_particles) << " particles)" << nl << endl;
+    if (Pstream::parRun())
+    {
+        Info<< "erodem: parallel run on " << Pstream::nProcs() << " ranks: the fluid is"
+            << " decomposed, every rank advances all particles on the gathered fluid fields"
+            << " (docs/parallel.md); rank 0 writes the particle output" << nl << endl;
+    }
+}
+
+
+int32_t Foam::erodemEngine::exchange
+(
+    void* ctx,
+    const uint8_t* const* send,
+    const size_t* sendLen,
+    const uint8_t** recv,
+    size_t* recvLen
+)
+{
+    // No exception may unwind into the Rust caller.
+    try
+    {
+        erodemEngine& self = *static_cast<erodemEngine*>(ctx);
+        const label nProcs = Pstream::nProcs();
+        PstreamBuffers buffers(Pstream::commsTypes::nonBlocking);
+        for (label k = 0; k < nProcs; ++k)
+        {
+            UOPstream os(k, buffers);
+            const uint64_t len = sendLen[k];
+            os.write(reinterpret_cast<const char*>(&len), sizeof(len));
+            if (len)
+            {
+                os.write(reinterpret_cast<const char*>(send[k]), std::streamsize(len));
+            }
+        }
+        buffers.finishedSends();
+        self.received_.resize(nProcs);
+        for (label r = 0; r < nProcs; ++r)
+        {
+            UIPstream is(r, buffers);
+            uint64_t len = 0;
+            is.read(reinterpret_cast<char*>(&len), sizeof(len));
+            std::vector<char>& into = self.received_[r];
+            into.resize(len);
+            if (len)
+            {
+                is.read(into.data(), std::streamsize(len));
+            }
+            recv[r] = reinterpret_cast<const uint8_t*>(into.data());
+            recvLen[r] = size_t(len);
+        }
+        return 0;
+    }
+    catch (...)
+    {
+        return -1;
+    }
 }
 
 
@@ -165,6 +236,8 @@ void Foam::erodemEngine::step
     const erodem_info figures = info();
     const double exchange = packSeconds + figures.exchange_seconds;
     const double total = fluidSeconds + fieldsSeconds + exchange + figures.dem_seconds;
+    // In a parallel run the wait on the other ranks is part of the engine's call.
+    const double dem = figures.dem_seconds - figures.comm_seconds;
     std::ostringstream split;
     split.setf(std::ios::fixed);
     split.precision(4);
@@ -174,12 +247,20 @@ void Foam::erodemEngine::step
         << std::fixed << std::setprecision(4)
         << ", wall s: fluid " << fluidSeconds
         << " (cpu " << fluidCpu << ")"
-        << ", DEM " << figures.dem_seconds
+        << ", DEM " << dem;
+    if (figures.n_ranks > 1)
+    {
+        // Slowest rank's wait on the others: what the decomposition costs the particles.
+        split
+            << ", ranks " << figures.n_ranks
+            << " (wait " << returnReduce(figures.comm_seconds, maxOp<scalar>()) << ")";
+    }
+    split
         << ", exchange " << exchange
         << " (" << std::setprecision(2) << (total > 0 ? 100.0*exchange/total : 0.0) << "%)"
         << std::setprecision(4) << ", coupling fields " << fieldsSeconds
         << ", DEM share " << std::setprecision(1)
-        << (total > 0 ? 100.0*figures.dem_seconds/total : 0.0) << "%";
+        << (total > 0 ? 100.0*dem/total : 0.0) << "%";
     Info<< split.str().c_str() << endl;
 
     fluidClock_.timeIncrement();

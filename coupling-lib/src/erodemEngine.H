@@ -29,6 +29,7 @@ SourceFiles
 #include "clockTime.H"
 
 #include <string>
+#include <vector>
 
 namespace Foam
 {
@@ -52,6 +53,21 @@ class erodemEngine
         //  engine step [s]: the fluid step's own CPU time, which the load of
         //  other processes on the machine does not inflate as it does wall time
         double fluidCpuMark_;
+
+        //- What the other ranks sent in the last exchange (parallel runs; the engine copies
+        //  it out before the next one)
+        std::vector<std::vector<char>> received_;
+
+        //- The collective all-to-all of byte buffers the engine calls in a parallel run
+        //  (erodem_exchange_fn, include/erodem.h), through PstreamBuffers; never throws
+        static int32_t exchange
+        (
+            void* ctx,
+            const uint8_t* const* send,
+            const size_t* sendLen,
+            const uint8_t** recv,
+            size_t* recvLen
+        );
 
     // Private member functions
 
