@@ -27,6 +27,7 @@
 #include "GAMGAgglomeration.H"
 #include "PrecisionAdaptor.H"
 #include "clockValue.H"
+#include "processorLduInterface.H"
 
 #include <algorithm>
 #include <cmath>
@@ -184,25 +185,45 @@ struct CoarseMatrix
     }
 };
 
-// What depends only on the mesh, the agglomeration and coarseCells: the aggregates,
-// the coarse matrix's ordering and envelope, and where each cell's diagonal and each face's
-// coefficient land in it. Built at the first solve and reused while the key matches (the
-// solver object itself lives for one solve only).
+// What depends only on the mesh, the agglomeration and coarseCells: the aggregates (numbered
+// over all ranks), the coarse matrix's ordering and envelope, and where each cell's diagonal,
+// each face's coefficient and each processor-interface face's coefficient land in it. Built
+// at the first solve and reused while the key matches on every rank (the solver object itself
+// lives for one solve only).
 struct Structure
 {
     const void* mesh = nullptr;
     label nCells = -1, nFaces = -1, coarseCells = -1;
     bool deflate = false;
-    Foam::labelList agg;
-    label nAgg = 0;
+    // Other coupled interfaces than processor ones (cyclic, AMI): no deflation
+    bool otherCoupled = false;
+    Foam::labelList agg;            // cell -> global aggregate (this rank's offset added)
+    label nAgg = 0;                 // aggregates over all ranks: E's size
+    label nLocal = 0, offset = 0;   // this rank's aggregates: offset .. offset + nLocal
+    label nRanks = 1;
     CoarseMatrix E;
     std::vector<size_t> cellSlot, faceSlot;
+    // Per processor interface (its index in the interface list): the slot of E_IJ of each
+    // face, I this side's aggregate, J the neighbour's
+    std::vector<std::pair<label, std::vector<size_t>>> interfaceSlot;
 
     bool matches(const void* m, label nc, label nf, label cc) const
     {
         return m == mesh && nc == nCells && nf == nFaces && cc == coarseCells;
     }
 };
+
+// v := the sum of v over all ranks, the same bits on every rank (OpenFOAM's reduce: a gather to
+// the master, in a fixed order, and a scatter of its result). Nothing to do in a serial run or
+// on one rank, so that the parallel path on one rank is the serial one bit for bit.
+void sumOverRanks(std::vector<scalar>& v, label comm)
+{
+    if (!Foam::Pstream::parRun() || Foam::Pstream::nProcs(comm) < 2) return;
+    Foam::scalarField f(v.size());
+    std::copy(v.begin(), v.end(), f.begin());
+    Foam::reduce(f, Foam::sumOp<Foam::scalarField>(), Foam::Pstream::msgType(), comm);
+    std::copy(f.begin(), f.end(), v.begin());
+}
 
 } // End anonymous namespace
 
@@ -250,24 +271,30 @@ bool Foam::deflatedPCG::aggregates(labelList& agg, label& nAgg) const
 {
     const GAMGAgglomeration& agglom =
         GAMGAgglomeration::New(matrix_, controlDict_);
+    const label comm = matrix_.mesh().comm();
 
     const label nCells = matrix_.diag().size();
     agg.setSize(nCells);
     forAll(agg, i) agg[i] = i;
     nAgg = nCells;
 
+    // coarseCells bounds the aggregates of all ranks together (the coarse matrix is global);
+    // the agglomeration's levels are the same on every rank (GAMGAgglomeration decides with
+    // reduced counts), so every rank stops at the same level
+    label nTotal = returnReduce(nAgg, sumOp<label>(), Pstream::msgType(), comm);
     for (label level = 0; level < agglom.size(); ++level)
     {
-        if (nAgg <= coarseCells_) break;
+        if (nTotal <= coarseCells_) break;
         if (!agglom.hasMeshLevel(level + 1) && level + 1 < agglom.size())
         {
-            return false;     // processor agglomeration: not for serial use
+            return false;     // processor agglomeration: not supported
         }
         const labelField& restrict = agglom.restrictAddressing(level);
         forAll(agg, i) agg[i] = restrict[agg[i]];
         nAgg = agglom.nCells(level);
+        nTotal = returnReduce(nAgg, sumOp<label>(), Pstream::msgType(), comm);
     }
-    return nAgg <= coarseCells_ && nAgg >= 1;
+    return nTotal <= coarseCells_ && nTotal >= 1;
 }
 
 
@@ -316,51 +343,148 @@ Foam::solverPerformance Foam::deflatedPCG::solve
         return solverPerf;
     }
 
-    // --- The deflation space: serial, uncoupled only (see the header)
-    bool coupled = false;
-    forAll(interfaces_, i)
-    {
-        if (interfaces_.set(i)) coupled = true;
-    }
+    // --- The deflation space, over all ranks (see the header). Every step below that talks
+    // to the other ranks is taken by all of them: the decisions are reduced.
+    const label comm = matrix_.mesh().comm();
+    const label tag = Pstream::msgType();
     static Structure st;
     const clockValue setupStart(true);
     const label nFaces = matrix_.upper().size();
     const void* meshKey = &matrix_.lduAddr();
-    if (!st.matches(meshKey, nCells, nFaces, coarseCells_))
+    bool rebuild = !st.matches(meshKey, nCells, nFaces, coarseCells_);
+    reduce(rebuild, orOp<bool>(), tag, comm);
+    if (rebuild)
     {
         st = Structure();
         st.mesh = meshKey;
         st.nCells = nCells;
         st.nFaces = nFaces;
         st.coarseCells = coarseCells_;
-        st.deflate = !Pstream::parRun() && aggregates(st.agg, st.nAgg);
-        if (st.deflate)
+        st.nRanks = Pstream::parRun() ? Pstream::nProcs(comm) : 1;
+        forAll(interfaces_, i)
         {
-            const labelUList& l = matrix_.lduAddr().lowerAddr();
-            const labelUList& u = matrix_.lduAddr().upperAddr();
-            std::vector<std::pair<label, label>> edges;
-            edges.reserve(nFaces/8);
-            for (label f = 0; f < nFaces; ++f)
+            if
+            (
+                interfaces_.set(i)
+             && !isA<processorLduInterface>(interfaces_[i].interface())
+            )
             {
-                const label I = st.agg[l[f]], J = st.agg[u[f]];
-                if (I != J) edges.emplace_back(std::min(I, J), std::max(I, J));
-            }
-            std::sort(edges.begin(), edges.end());
-            edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
-            st.E.build(st.nAgg, edges);
-            st.cellSlot.resize(nCells);
-            for (label i = 0; i < nCells; ++i)
-            {
-                st.cellSlot[i] = st.E.slot(st.agg[i], st.agg[i]);
-            }
-            st.faceSlot.resize(nFaces);
-            for (label f = 0; f < nFaces; ++f)
-            {
-                st.faceSlot[f] = st.E.slot(st.agg[l[f]], st.agg[u[f]]);
+                st.otherCoupled = true;
             }
         }
+        reduce(st.otherCoupled, orOp<bool>(), tag, comm);
+        // The agglomeration is collective: built on every rank whatever the interfaces
+        const bool haveLevel = aggregates(st.agg, st.nLocal);
+        st.deflate = haveLevel && !st.otherCoupled;
     }
-    const bool deflate = st.deflate && !coupled;
+    if (rebuild && st.deflate)
+    {
+        // Global aggregate numbers: this rank's offset from the gathered counts
+        labelList counts(Pstream::nProcs(comm), 0);
+        counts[Pstream::myProcNo(comm)] = st.nLocal;
+        Pstream::gatherList(counts, tag, comm);
+        Pstream::scatterList(counts, tag, comm);
+        st.offset = 0;
+        for (label k = 0; k < Pstream::myProcNo(comm); ++k) st.offset += counts[k];
+        st.nAgg = sum(counts);
+        forAll(st.agg, i) st.agg[i] += st.offset;
+
+        // The neighbour's aggregate of each processor-interface face (an interface swap of
+        // the global aggregate numbers, as GAMG swaps its restriction maps)
+        List<labelList> nbrAgg(interfaces_.size());
+        forAll(interfaces_, i)
+        {
+            if (interfaces_.set(i))
+            {
+                interfaces_[i].interface().initInternalFieldTransfer
+                (
+                    Pstream::commsTypes::nonBlocking,
+                    st.agg
+                );
+            }
+        }
+        if (Pstream::parRun()) Pstream::waitRequests();
+        forAll(interfaces_, i)
+        {
+            if (interfaces_.set(i))
+            {
+                nbrAgg[i] = interfaces_[i].interface().internalFieldTransfer
+                (
+                    Pstream::commsTypes::nonBlocking,
+                    st.agg
+                );
+            }
+        }
+
+        // The aggregate graph: this rank's edges, then all ranks' (every rank builds the
+        // same coarse matrix structure from the same sorted edge list)
+        const labelUList& l = matrix_.lduAddr().lowerAddr();
+        const labelUList& u = matrix_.lduAddr().upperAddr();
+        std::vector<std::pair<label, label>> edges;
+        edges.reserve(nFaces/8);
+        for (label f = 0; f < nFaces; ++f)
+        {
+            const label I = st.agg[l[f]], J = st.agg[u[f]];
+            if (I != J) edges.emplace_back(std::min(I, J), std::max(I, J));
+        }
+        forAll(interfaces_, i)
+        {
+            if (!interfaces_.set(i)) continue;
+            const labelUList& fc = interfaces_[i].interface().faceCells();
+            forAll(fc, f)
+            {
+                const label I = st.agg[fc[f]], J = nbrAgg[i][f];
+                edges.emplace_back(std::min(I, J), std::max(I, J));
+            }
+        }
+        std::sort(edges.begin(), edges.end());
+        edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+        if (Pstream::parRun() && Pstream::nProcs(comm) > 1)
+        {
+            List<List<labelPair>> all(Pstream::nProcs(comm));
+            List<labelPair>& mine = all[Pstream::myProcNo(comm)];
+            mine.setSize(edges.size());
+            forAll(mine, e) mine[e] = labelPair(edges[e].first, edges[e].second);
+            Pstream::gatherList(all, tag, comm);
+            Pstream::scatterList(all, tag, comm);
+            edges.clear();
+            for (const List<labelPair>& r : all)
+                for (const labelPair& e : r) edges.emplace_back(e.first(), e.second());
+            std::sort(edges.begin(), edges.end());
+            edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+        }
+        st.E.build(st.nAgg, edges);
+        st.cellSlot.resize(nCells);
+        for (label i = 0; i < nCells; ++i)
+        {
+            st.cellSlot[i] = st.E.slot(st.agg[i], st.agg[i]);
+        }
+        st.faceSlot.resize(nFaces);
+        for (label f = 0; f < nFaces; ++f)
+        {
+            st.faceSlot[f] = st.E.slot(st.agg[l[f]], st.agg[u[f]]);
+        }
+        forAll(interfaces_, i)
+        {
+            if (!interfaces_.set(i)) continue;
+            const labelUList& fc = interfaces_[i].interface().faceCells();
+            std::vector<size_t> slots(fc.size());
+            forAll(fc, f) slots[f] = st.E.slot(st.agg[fc[f]], nbrAgg[i][f]);
+            st.interfaceSlot.emplace_back(i, std::move(slots));
+        }
+
+        Info<< "deflatedPCG for " << fieldName_ << ": coarse space of " << st.nAgg
+            << " aggregates";
+        if (Pstream::parRun())
+        {
+            Info<< " over " << Pstream::nProcs(comm) << " ranks (per rank "
+                << counts << ", " << returnReduce(label(st.interfaceSlot.size()),
+                   sumOp<label>(), tag, comm)
+                << " processor interfaces), deflating in parallel";
+        }
+        Info<< "; envelope " << st.E.nonZeros() << endl;
+    }
+    const bool deflate = st.deflate;
     const labelList& agg = st.agg;
     const label nAgg = deflate ? st.nAgg : 0;
     CoarseMatrix& E = st.E;
@@ -368,7 +492,10 @@ Foam::solverPerformance Foam::deflatedPCG::solve
     if (deflate)
     {
         // E = Z^T A Z: each diagonal into its aggregate's diagonal, each face's A_lu and
-        // A_ul (symmetric) into E_IJ and E_JI, i.e. twice into E_II when I == J
+        // A_ul (symmetric) into E_IJ and E_JI, i.e. twice into E_II when I == J; each
+        // processor-interface face's A_IJ = -interfaceBouCoeffs (lduMatrix::Amul subtracts
+        // coeff * neighbour value) half from each side, so that E stays symmetric even where
+        // the two sides' coefficients differ in the last bit; then summed over the ranks
         std::fill(E.a.begin(), E.a.end(), 0.0);
         const scalarField& diag = matrix_.diag();
         const scalarField& upper = matrix_.upper();
@@ -379,6 +506,12 @@ Foam::solverPerformance Foam::deflatedPCG::solve
         {
             E.a[st.faceSlot[f]] += (agg[l[f]] == agg[u[f]] ? 2 : 1)*upper[f];
         }
+        for (const auto& is : st.interfaceSlot)
+        {
+            const scalarField& bou = interfaceBouCoeffs_[is.first];
+            forAll(bou, f) E.a[is.second[f]] -= 0.5*bou[f];
+        }
+        sumOverRanks(E.a, comm);
         if (!E.factorise())
         {
             FatalErrorInFunction
@@ -395,8 +528,8 @@ Foam::solverPerformance Foam::deflatedPCG::solve
             warned = true;
             WarningInFunction
                 << "deflatedPCG for " << fieldName_ << ": no deflation ("
-                << (coupled || Pstream::parRun()
-                    ? "parallel run or coupled interfaces"
+                << (st.otherCoupled
+                    ? "coupled interfaces other than processor ones"
                     : "no agglomeration level with at most coarseCells cells")
                 << "); running as plain PCG" << endl;
         }
@@ -413,10 +546,14 @@ Foam::solverPerformance Foam::deflatedPCG::solve
     std::vector<scalar> mu(deflate ? nAgg : 0), work;
 
     // v += Z E^-1 Z^T y: the coarse-space correction Q y
+    // (Z^T y: each rank fills its own aggregates' entries, then one sum over the ranks gives
+    // every rank the whole coarse right-hand side: each entry is one rank's sum plus zeros, so
+    // exact; every rank then solves with its copy of E and keeps its own aggregates' part)
     auto coarseCorrect = [&](solveScalarField& v, const solveScalarField& y)
     {
         std::fill(mu.begin(), mu.end(), 0.0);
         forAll(y, i) mu[agg[i]] += y[i];
+        sumOverRanks(mu, comm);
         E.solve(mu, work);
         forAll(v, i) v[i] += mu[agg[i]];
     };
