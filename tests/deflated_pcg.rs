@@ -81,10 +81,11 @@ fn deflated_pcg_reaches_pcgs_solution_in_a_fraction_of_the_iterations() {
     }
 }
 
-/// mpirun with the environment OpenMPI needs when the tests run as root (CI containers).
-fn mpirun(case: &Path, args: &[&str]) -> String {
+/// mpirun of `np` ranks with the environment OpenMPI needs when the tests run as root (CI
+/// containers).
+fn mpirun(case: &Path, np: usize, args: &[&str]) -> String {
     let out = Command::new("mpirun")
-        .args(["-np", "2", "--oversubscribe"])
+        .args(["-np", &np.to_string(), "--oversubscribe"])
         .args(args)
         .arg("-parallel")
         .arg("-case")
@@ -100,38 +101,144 @@ fn mpirun(case: &Path, args: &[&str]) -> String {
     log
 }
 
+/// decomposePar with `dict` (the body of system/decomposeParDict after its header), pimpleFoam
+/// on `np` ranks, reconstructPar of the last time; returns pimpleFoam's log.
+fn run_decomposed(foam: &common::OpenFoam, case: &Path, np: usize, dict: &str) -> String {
+    std::fs::write(
+        case.join("system/decomposeParDict"),
+        format!("FoamFile {{ version 2.0; format ascii; class dictionary; object decomposeParDict; }}\n{dict}"),
+    )
+    .unwrap();
+    foam.run(case, "decomposePar", &[]);
+    let log = mpirun(case, np, &["pimpleFoam"]);
+    foam.run(case, "reconstructPar", &["-latestTime"]);
+    log
+}
+
+/// (solver, initial residual, final residual, iterations) of each pressure solve, without the
+/// solver's name.
+fn residuals(v: &[(String, f64, f64, usize)]) -> Vec<(f64, f64, usize)> {
+    v.iter().map(|s| (s.1, s.2, s.3)).collect()
+}
+
+/// The p entry at a normalised residual of 1e-12 (as the serial comparison above).
+fn converged(solver: &str) -> String {
+    let extra = if solver == "deflatedPCG" { "        maxIter         5000;\n        coarseCells     2000;\n" } else { "        maxIter         5000;\n" };
+    p_entry(solver, "1e-12", "0", extra)
+}
+
 #[test]
-fn deflated_pcg_in_parallel_says_it_runs_as_plain_pcg_and_gives_pcgs_answer() {
-    let Some(foam) = common::openfoam("deflated_pcg_in_parallel") else { return };
-    // The coarse matrix would miss the processor interfaces' coefficients (deflatedPCG.H):
-    // in parallel the solver must fall back to PCG, say so, and give PCG's result exactly
-    // (the fallback is PCG's own iteration, operation by operation).
-    let mut runs = Vec::new();
-    for solver in ["PCG", "deflatedPCG"] {
-        let case = pimple_elbow(&foam);
-        set_pressure_solver(case.path(), solver, "1e-7", "0.05", "");
-        std::fs::write(
-            case.path().join("system/decomposeParDict"),
-            "FoamFile { version 2.0; format ascii; class dictionary; object decomposeParDict; }\n\
-             numberOfSubdomains 2;\nmethod simple;\nsimpleCoeffs { n (2 1 1); delta 0.001; }\n",
-        )
-        .unwrap();
-        foam.run(case.path(), "decomposePar", &[]);
-        let log = mpirun(case.path(), &["pimpleFoam"]);
-        foam.run(case.path(), "reconstructPar", &["-latestTime"]);
-        runs.push((case, log));
+fn deflated_pcg_in_parallel_with_all_cells_on_one_rank_is_bitwise_the_serial_solver() {
+    let Some(foam) = common::openfoam("deflated_pcg_in_parallel_on_one_rank") else { return };
+    // OpenFOAM refuses `-parallel` on one process ("attempt to run parallel on 1 processor"),
+    // so the parallel path on one rank is run as two ranks with every cell on processor0 and
+    // none on processor1 (`method manual`): the global numbering, the edge gather, the sums
+    // of E and of the coarse vector over the ranks all run, and must change no bit, since
+    // every sum is one rank's value plus zeros and processor0's mesh is the serial one.
+    let serial = pimple_elbow(&foam);
+    let parallel = pimple_elbow(&foam);
+    for case in [&serial, &parallel] {
+        set_p_entry(case.path(), &converged("deflatedPCG"));
     }
-    let (pcg, dpcg) = (&runs[0], &runs[1]);
-    assert!(dpcg.1.contains("no deflation (parallel run or coupled interfaces); running as plain PCG"), "{}", dpcg.1);
-    let (a, b) = (common::fields::pressure_solves(&pcg.1), common::fields::pressure_solves(&dpcg.1));
-    assert_eq!(a.len(), 2 * STEPS, "{}", pcg.1);
-    let its = |v: &[(String, f64, f64, usize)]| v.iter().map(|s| (s.1, s.2, s.3)).collect::<Vec<_>>();
-    assert_eq!(its(&a), its(&b), "the fallback is not PCG's iteration");
+    let log_serial = foam.run(serial.path(), "pimpleFoam", &[]);
+    let n_cells = 29_920;
+    std::fs::write(
+        parallel.path().join("constant/allOnProcessor0"),
+        format!("FoamFile {{ version 2.0; format ascii; class labelList; object allOnProcessor0; }}\n{n_cells}\n(\n{})\n", "0\n".repeat(n_cells)),
+    )
+    .unwrap();
+    let log_parallel = run_decomposed(
+        &foam,
+        parallel.path(),
+        2,
+        "numberOfSubdomains 2;\nmethod manual;\nmanualCoeffs { dataFile \"allOnProcessor0\"; }\n",
+    );
+    assert!(
+        log_parallel.contains("deflatedPCG for p: coarse space of 1853 aggregates over 2 ranks (per rank 2(1853 0), 0 processor interfaces), deflating in parallel"),
+        "{log_parallel}"
+    );
+    assert!(!log_parallel.contains("no deflation"), "{log_parallel}");
+    let (a, b) = (common::fields::pressure_solves(&log_serial), common::fields::pressure_solves(&log_parallel));
+    assert_eq!(a.len(), 2 * STEPS, "{log_serial}");
+    assert!(b.iter().all(|s| s.0 == "DICdeflatedPCG"), "{b:?}");
+    assert_eq!(residuals(&a), residuals(&b), "the parallel path on one rank is not the serial iteration");
+    eprintln!(
+        "pressure iterations, deflatedPCG serial and on one of two ranks: {} {:?}",
+        a.iter().map(|s| s.3).sum::<usize>(),
+        a.iter().map(|s| s.3).collect::<Vec<_>>()
+    );
     let t = format!("{}", STEPS as f64 * 5e-4);
-    for name in ["p", "U"] {
-        let d = field_difference(&pcg.0.path().join(&t), &dpcg.0.path().join(&t), name);
-        assert_eq!(d, 0.0, "{name}: the fallback differs from PCG by {d:e}");
+    for name in ["p", "U", "phi"] {
+        let d = field_difference(&serial.path().join(&t), &parallel.path().join(&t), name);
+        assert_eq!(d, 0.0, "{name}: the parallel path on one rank differs from the serial one by {d:e}");
     }
+}
+
+#[test]
+fn deflated_pcg_deflates_across_processors_on_2_and_3_ranks_and_reaches_pcgs_solution() {
+    let Some(foam) = common::openfoam("deflated_pcg_deflates_across_processors") else { return };
+    let mut table = Vec::new();
+    for np in [2usize, 3] {
+        let mut runs = Vec::new();
+        for solver in ["PCG", "deflatedPCG"] {
+            let case = pimple_elbow(&foam);
+            set_p_entry(case.path(), &converged(solver));
+            if solver == "deflatedPCG" {
+                // Debug level 2: each solve checks E c against Z^T (A (Z c)) through
+                // lduMatrix::Amul, the processor interfaces included, and prints the difference
+                let cd = case.path().join("system/controlDict");
+                let text = std::fs::read_to_string(&cd).unwrap();
+                std::fs::write(&cd, format!("{text}\nDebugSwitches {{ deflatedPCG 2; }}\n")).unwrap();
+            }
+            let dict = format!("numberOfSubdomains {np};\nmethod simple;\nsimpleCoeffs {{ n ({np} 1 1); delta 0.001; }}\n");
+            let log = run_decomposed(&foam, case.path(), np, &dict);
+            runs.push((case, log));
+        }
+        let (pcg, dpcg) = (&runs[0], &runs[1]);
+        let says = format!("over {np} ranks (per rank {np}(");
+        assert!(dpcg.1.contains(&says) && dpcg.1.contains("deflating in parallel"), "{}", dpcg.1);
+        assert!(!dpcg.1.contains("no deflation"), "fell back to PCG:\n{}", dpcg.1);
+        // The coarse matrix is the Galerkin product, interface coefficients included: E c and
+        // Z^T A Z c agree to round-off (measured 1.0e-15 to 2.0e-15 of max |E c|; 1e-12 leaves
+        // room for summation order; with the interface coefficients left out it was 2.4e-2 to
+        // 5.7e-2, and no solve converged in 5000 iterations)
+        let galerkin: Vec<f64> = dpcg
+            .1
+            .lines()
+            .filter_map(|l| l.split_once("|E c - Z^T A Z c| / |E c| = ")?.1.split_whitespace().next()?.parse().ok())
+            .collect();
+        assert_eq!(galerkin.len(), 2 * STEPS, "{}", dpcg.1);
+        assert!(galerkin.iter().all(|g| *g < 1e-12), "E is not Z^T A Z: {galerkin:?}");
+
+        let (a, b) = (common::fields::pressure_solves(&pcg.1), common::fields::pressure_solves(&dpcg.1));
+        assert_eq!(a.len(), 2 * STEPS, "{}", pcg.1);
+        assert_eq!(b.len(), a.len(), "{}", dpcg.1);
+        assert!(a.iter().all(|s| s.0 == "DICPCG") && b.iter().all(|s| s.0 == "DICdeflatedPCG"), "{a:?} {b:?}");
+        for s in a.iter().chain(&b) {
+            assert!(s.2 <= 1e-12, "a solve stopped above its tolerance: {s:?}");
+        }
+        let (n_pcg, n_dpcg) = (a.iter().map(|s| s.3).sum::<usize>(), b.iter().map(|s| s.3).sum::<usize>());
+        // Measured: PCG 3038 / 3332, deflatedPCG 607 / 882 on 2 / 3 ranks (5.0x, 3.8x: DIC is
+        // block-local across processors in both, and the coarse space does not mend that); a
+        // third is the claim kept here, as in the serial test
+        assert!(3 * n_dpcg < n_pcg, "{np} ranks: deflatedPCG took {n_dpcg} iterations, PCG {n_pcg}");
+        // The same equations solved: at a normalised residual of 1e-12 both stop within about
+        // the residual times the conditioning of the pressure matrix of the same solution, as in
+        // the serial comparison (measured on 2 / 3 ranks: p 4.7e-11 / 5.2e-11, U 3.2e-11 /
+        // 3.6e-11, phi 8.2e-12 / 1.1e-11 of their maxima); 1e-8 as there
+        let t = format!("{}", STEPS as f64 * 5e-4);
+        for name in ["p", "U", "phi"] {
+            let d = field_difference(&pcg.0.path().join(&t), &dpcg.0.path().join(&t), name);
+            eprintln!("{np} ranks, {name}: deflatedPCG - PCG = {d:.2e} of max |{name}|");
+            assert!(d < 1e-8, "{np} ranks: {name} differs by {d:e} (relative)");
+        }
+        table.push(format!(
+            "{np} ranks: PCG {n_pcg} {:?}, deflatedPCG {n_dpcg} {:?}",
+            a.iter().map(|s| s.3).collect::<Vec<_>>(),
+            b.iter().map(|s| s.3).collect::<Vec<_>>()
+        ));
+    }
+    eprintln!("pressure iterations over {STEPS} steps at a normalised residual of 1e-12:\n  {}", table.join("\n  "));
 }
 
 #[test]

@@ -512,6 +512,37 @@ Foam::solverPerformance Foam::deflatedPCG::solve
             forAll(bou, f) E.a[is.second[f]] -= 0.5*bou[f];
         }
         sumOverRanks(E.a, comm);
+        if (debug > 1)
+        {
+            // E c against Z^T A Z c through lduMatrix::Amul (interfaces included), for a
+            // smooth coarse vector c: the Galerkin matrix is what it claims to be
+            std::vector<label> row(nAgg);
+            for (label I = 0; I < nAgg; ++I) row[E.perm[I]] = I;
+            std::vector<scalar> c(nAgg), Ec(nAgg, 0.0), ZAZc(nAgg, 0.0);
+            for (label I = 0; I < nAgg; ++I) c[I] = std::sin(1.0 + 0.37*I);
+            for (label r = 0; r < nAgg; ++r)
+            {
+                for (label k = E.first[r]; k <= r; ++k)
+                {
+                    const scalar e = E.a[E.start[r] + (k - E.first[r])];
+                    Ec[row[r]] += e*c[row[k]];
+                    if (k != r) Ec[row[k]] += e*c[row[r]];
+                }
+            }
+            solveScalarField v(nCells), w(nCells);
+            forAll(v, i) v[i] = c[agg[i]];
+            matrix_.Amul(w, v, interfaceBouCoeffs_, interfaces_, cmpt);
+            forAll(w, i) ZAZc[agg[i]] += w[i];
+            sumOverRanks(ZAZc, comm);
+            scalar dmax = 0, emax = 0;
+            for (label I = 0; I < nAgg; ++I)
+            {
+                dmax = std::max(dmax, std::abs(Ec[I] - ZAZc[I]));
+                emax = std::max(emax, std::abs(Ec[I]));
+            }
+            Info<< "deflatedPCG for " << fieldName_ << ": |E c - Z^T A Z c| / |E c| = "
+                << dmax/emax << " (max norms)" << endl;
+        }
         if (!E.factorise())
         {
             FatalErrorInFunction
