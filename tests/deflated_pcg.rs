@@ -5,7 +5,9 @@
 //! coarse elbow (29,920 cells) from rest, inlet 4 m/s, three steps of 5e-4 s: the first steps
 //! of a start from rest have the largest pressure corrections of the run. Once with PCG+DIC,
 //! once with deflatedPCG+DIC, every pressure solve to the same normalised residual, the rest
-//! of the case as shipped.
+//! of the case as shipped. In parallel (`mpirun`, decomposePar, reconstructPar): on two ranks
+//! with every cell on one, bitwise the serial solver; on 2 and 3 ranks (`method simple`), the
+//! coarse matrix is Z^T A Z across the processor interfaces and the result PCG's.
 
 mod common;
 

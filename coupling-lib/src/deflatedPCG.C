@@ -17,6 +17,13 @@
   normalised residual are PCG's own (lduMatrix::solver::normFactor of the
   incoming psi): tolerances mean what they mean for PCG.
 
+  In parallel Z is block-diagonal over the ranks (aggregates never cross a
+  processor face) and E, its envelope and its factor are the same on every
+  rank: assembled from every rank's contributions (processor-interface faces
+  included) by one sum over the ranks per solve; the coarse correction sums
+  Z^T y over the ranks once per iteration and solves on every rank. With one
+  rank every such sum is a no-op: the serial path.
+
   E is symmetric and definite (negative definite for OpenFOAM's Laplacian),
   so it is factorised as L D L^T without pivoting, in envelope storage after
   a reverse Cuthill-McKee renumbering of the aggregates (the pipe's aggregate

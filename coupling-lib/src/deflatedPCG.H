@@ -24,9 +24,15 @@
   and the GAMG agglomeration controls (agglomerator, nCellsInCoarsestLevel,
   mergeLevels), shared with GAMG: the agglomeration is cached on the mesh.
 
-  Serial only: with coupled interfaces (processor, cyclic) the coarse matrix
-  would miss their coefficients, so the solver then runs as plain PCG and
-  says so once.
+  In parallel the coarse space is global: each rank's aggregates numbered from
+  an offset (the gathered counts), coarseCells bounding their total, and
+  E = Z^T A Z including the processor interfaces' coefficients, replicated and
+  factorised on every rank; one sum of the coarse vector over the ranks per
+  iteration (docs/parallel.md "The pressure solver in parallel"). With other
+  coupled interfaces (cyclic, AMI) or processor agglomeration the solver runs
+  as plain PCG and says so once.
+  Debug switch 2 (DebugSwitches { deflatedPCG 2; }): every solve checks
+  E c against Z^T A Z c through lduMatrix::Amul and prints the difference.
 \*---------------------------------------------------------------------------*/
 
 #ifndef erodemDeflatedPCG_H
@@ -47,8 +53,9 @@ class deflatedPCG
     deflatedPCG(const deflatedPCG&) = delete;
     void operator=(const deflatedPCG&) = delete;
 
-    //- Fine cell -> aggregate map and the number of aggregates; false when
-    //  no agglomeration level is small enough (then: plain PCG)
+    //- Fine cell -> aggregate map (this rank's numbering) and this rank's
+    //  number of aggregates; false when no agglomeration level has at most
+    //  coarseCells aggregates over all ranks (then: plain PCG). Collective.
     bool aggregates(labelList& agg, label& nAgg) const;
 
 public:
