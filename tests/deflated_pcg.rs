@@ -244,6 +244,35 @@ fn deflated_pcg_deflates_across_processors_on_2_and_3_ranks_and_reaches_pcgs_sol
 }
 
 #[test]
+fn deflated_pcg_without_a_coarse_level_in_parallel_says_it_runs_as_plain_pcg_and_gives_pcgs_answer() {
+    let Some(foam) = common::openfoam("deflated_pcg_without_a_coarse_level_in_parallel") else { return };
+    // coarseCells 1: no agglomeration level has a single aggregate over both ranks (GAMG stops
+    // at about 10 per rank), so every rank must take the fallback together, say so, and give
+    // PCG's result exactly (the fallback is PCG's own iteration, operation by operation)
+    let mut runs = Vec::new();
+    for (solver, extra) in [("PCG", ""), ("deflatedPCG", "        coarseCells     1;\n")] {
+        let case = pimple_elbow(&foam);
+        set_pressure_solver(case.path(), solver, "1e-7", "0.05", extra);
+        let log = run_decomposed(&foam, case.path(), 2, "numberOfSubdomains 2;\nmethod simple;\nsimpleCoeffs { n (2 1 1); delta 0.001; }\n");
+        runs.push((case, log));
+    }
+    let (pcg, dpcg) = (&runs[0], &runs[1]);
+    assert!(
+        dpcg.1.contains("no deflation (no agglomeration level with at most coarseCells cells); running as plain PCG"),
+        "{}",
+        dpcg.1
+    );
+    let (a, b) = (common::fields::pressure_solves(&pcg.1), common::fields::pressure_solves(&dpcg.1));
+    assert_eq!(a.len(), 2 * STEPS, "{}", pcg.1);
+    assert_eq!(residuals(&a), residuals(&b), "the fallback is not PCG's iteration");
+    let t = format!("{}", STEPS as f64 * 5e-4);
+    for name in ["p", "U"] {
+        let d = field_difference(&pcg.0.path().join(&t), &dpcg.0.path().join(&t), name);
+        assert_eq!(d, 0.0, "{name}: the fallback differs from PCG by {d:e}");
+    }
+}
+
+#[test]
 fn deflated_pcg_refuses_a_coarse_space_size_out_of_range_naming_the_key() {
     let Some(foam) = common::openfoam("deflated_pcg_refuses_a_bad_coarse_cells") else { return };
     let case = pimple_elbow(&foam);

@@ -484,8 +484,11 @@ Foam::solverPerformance Foam::deflatedPCG::solve
             << " aggregates";
         if (Pstream::parRun())
         {
-            Info<< " over " << Pstream::nProcs(comm) << " ranks (per rank "
-                << counts << ", " << returnReduce(label(st.interfaceSlot.size()),
+            // (the list as OpenFOAM writes it, one line up to 10 ranks; beyond, min and max)
+            Info<< " over " << Pstream::nProcs(comm) << " ranks (per rank ";
+            if (counts.size() <= 10) Info<< counts;
+            else Info<< min(counts) << " to " << max(counts);
+            Info<< ", " << returnReduce(label(st.interfaceSlot.size()),
                    sumOp<label>(), tag, comm)
                 << " processor interfaces), deflating in parallel";
         }
