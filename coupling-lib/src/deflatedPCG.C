@@ -207,7 +207,6 @@ struct Structure
     Foam::labelList agg;            // cell -> global aggregate (this rank's offset added)
     label nAgg = 0;                 // aggregates over all ranks: E's size
     label nLocal = 0, offset = 0;   // this rank's aggregates: offset .. offset + nLocal
-    label nRanks = 1;
     CoarseMatrix E;
     std::vector<size_t> cellSlot, faceSlot;
     // Per processor interface (its index in the interface list): the slot of E_IJ of each
@@ -367,7 +366,6 @@ Foam::solverPerformance Foam::deflatedPCG::solve
         st.nCells = nCells;
         st.nFaces = nFaces;
         st.coarseCells = coarseCells_;
-        st.nRanks = Pstream::parRun() ? Pstream::nProcs(comm) : 1;
         forAll(interfaces_, i)
         {
             if
