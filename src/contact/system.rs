@@ -206,6 +206,9 @@ pub struct ContactSystem {
     /// A [`ContactSystem::will_rebuild`] since the last `compute` found the lists current: the
     /// next `compute` does not check them again.
     checked_current: bool,
+    /// Per body, whether it is a ghost (a copy of a body another rank owns,
+    /// [`ContactSystem::set_ghosts`]); empty: none is.
+    ghost: Vec<bool>,
 }
 
 impl ContactSystem {
@@ -258,7 +261,25 @@ impl ContactSystem {
             updates: 0,
             prebuilt: None,
             checked_current: false,
+            ghost: Vec::new(),
         })
+    }
+
+    /// Marks the ghost bodies of the next [`ContactSystem::compute`] (`mask[i]`, one entry per
+    /// body, or empty for none; `dem::partition`): a ghost takes part in particle-particle
+    /// contacts but has no wall contact (no force, event or history), a pair whose lower body
+    /// is a ghost is not counted in `particle_contacts` and `new_pair_contacts` (the rank that
+    /// owns the lower body counts it), and the caller discards the forces on ghosts.
+    pub fn set_ghosts(&mut self, mask: &[bool]) {
+        self.ghost.clear();
+        if mask.iter().any(|&g| g) {
+            self.ghost.extend_from_slice(mask);
+        }
+    }
+
+    #[inline]
+    fn is_ghost(&self, i: usize) -> bool {
+        self.ghost.get(i).copied().unwrap_or(false)
     }
 
     /// The wall contacts of the last step, ordered by (body, sphere).
@@ -389,7 +410,9 @@ impl ContactSystem {
                     None => 0,
                 };
                 for &i in chunk {
-                    self.body_walls(b, i as usize, dt, &mut cursor, out);
+                    if !self.is_ghost(i as usize) {
+                        self.body_walls(b, i as usize, dt, &mut cursor, out);
+                    }
                 }
             });
         }
@@ -417,7 +440,11 @@ impl ContactSystem {
                 }
             });
         }
-        let n_pair: usize = pair_chunks.iter().map(|c| c.hist.len()).sum();
+        let n_pair: usize = if self.ghost.is_empty() {
+            pair_chunks.iter().map(|c| c.hist.len()).sum()
+        } else {
+            pair_chunks.iter().flat_map(|c| c.hist.iter()).filter(|(k, _)| !self.is_ghost(k.body_i as usize)).count()
+        };
         // Pair results come out in key order (sorted pairs, sub-spheres ascending). Refilled
         // before t4 so that its time counts as particle contacts, not walls.
         if serial {
@@ -484,7 +511,7 @@ impl ContactSystem {
             // effective mass is m* in both damping models.
             let touch = sphere_touch(b, a, bb, 0, 0, rs, d2);
             self.sphere_contact(&ctx, &touch, ctx.m_star, cursor, &mut sum, hist, &mut continued);
-            *new_pairs += usize::from(!continued);
+            *new_pairs += usize::from(!continued && !self.is_ghost(i));
             sums.push(sum);
             return;
         }
@@ -564,7 +591,7 @@ impl ContactSystem {
             };
             self.sphere_contact(&ctx, t, m_star, cursor, &mut sum, hist, &mut continued);
         }
-        *new_pairs += usize::from(!continued);
+        *new_pairs += usize::from(!continued && !self.is_ghost(i));
         sums.push(sum);
     }
 

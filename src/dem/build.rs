@@ -171,6 +171,7 @@ pub fn build_world_from_mesh(mesh: Mesh, config: &DemConfig) -> Result<DemRun, D
         stats: DemStatistics::default(),
         time: 0.0,
         messages: Vec::new(),
+        ghost: Vec::new(),
     };
     if config.particles.shape == ShapeKind::Cylinder && config.particles.clump_spheres.is_none() {
         if let Some(note) = ClumpTemplate::sphere_count_note(config.particles.aspect_ratio) {

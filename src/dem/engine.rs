@@ -94,6 +94,10 @@ pub struct DemWorld {
     /// One line per body removed for leaving the mesh elsewhere than an outlet or for a
     /// non-finite state, since the caller last drained it (the CLI prints them).
     pub messages: Vec<String>,
+    /// Per body, whether it is a ghost: a copy of a body another rank owns, kept up to date by
+    /// `dem::partition`, which takes part in particle-particle contacts only (not integrated
+    /// for good, no wall contact or erosion, not located, not counted); empty: no ghosts.
+    pub ghost: Vec<bool>,
 }
 
 /// Injected bodies at rest for want of a fluid velocity that get a message each; the rest are
@@ -194,6 +198,14 @@ impl DemWorld {
         self.cell = cell;
         self.wall_touch = touch;
         self.bend_state = bend;
+        if !self.ghost.is_empty() {
+            // The attached bodies are owned; the caller marks ghosts among them.
+            let mut ghost = vec![false; n];
+            for (i, &k) in new_index.iter().enumerate() {
+                ghost[k as usize] = self.ghost[i];
+            }
+            self.ghost = ghost;
+        }
         let map: Vec<Option<u32>> = new_index.into_iter().map(Some).collect();
         self.contacts.remap_bodies(&map);
     }
@@ -205,6 +217,9 @@ impl DemWorld {
         self.cell.push(cell);
         self.wall_touch.push(false);
         self.bend_state.push(BEND_UNSEEN);
+        if !self.ghost.is_empty() {
+            self.ghost.push(false);
+        }
         Ok(id)
     }
 
@@ -234,6 +249,9 @@ impl DemWorld {
         retain_marked(&mut self.cell, &keep);
         retain_marked(&mut self.wall_touch, &keep);
         retain_marked(&mut self.bend_state, &keep);
+        if self.ghost.len() == n {
+            retain_marked(&mut self.ghost, &keep);
+        }
         self.contacts.remap_bodies(&map);
     }
 
@@ -253,8 +271,9 @@ impl DemWorld {
         let tangent = side * c - g.start * s;
         let reach = 1.5 * g.pipe_radius;
         let mut passed = 0;
-        for (state, p) in self.bend_state.iter_mut().zip(&self.bodies.position) {
-            if *state == BEND_PASSED {
+        for (i, (state, p)) in self.bend_state.iter_mut().zip(&self.bodies.position).enumerate() {
+            // A ghost's owner counts it.
+            if *state == BEND_PASSED || self.ghost.get(i).copied().unwrap_or(false) {
                 continue;
             }
             let q = p - g.centre;
@@ -272,9 +291,20 @@ impl DemWorld {
         passed
     }
 
-    /// Total kinetic energy of all bodies (J).
+    /// Total kinetic energy of the bodies this world owns (all but ghosts) (J).
     pub fn kinetic_energy(&self) -> f64 {
-        (0..self.bodies.len()).map(|i| self.bodies.kinetic_energy(i)).sum()
+        (0..self.bodies.len()).filter(|&i| !self.is_ghost(i)).map(|i| self.bodies.kinetic_energy(i)).sum()
+    }
+
+    /// Whether body `i` is a ghost ([`DemWorld::ghost`]).
+    #[inline]
+    pub fn is_ghost(&self, i: usize) -> bool {
+        self.ghost.get(i).copied().unwrap_or(false)
+    }
+
+    /// Number of bodies this world owns (all but ghosts).
+    pub fn owned_bodies(&self) -> usize {
+        self.bodies.len() - self.ghost.iter().filter(|&&g| g).count()
     }
 }
 
@@ -489,7 +519,7 @@ impl DemPipeline {
             return Err(DemError::Overlap(msg));
         }
         w.wall_touch.iter_mut().for_each(|t| *t = false);
-        w.stats.particles = w.bodies.len();
+        w.stats.particles = w.owned_bodies();
         Ok(stats)
     }
 
@@ -549,12 +579,13 @@ impl DemPipeline {
         w.track_bend_crossings();
         self.locate_due = locate_next;
         w.time += dt;
+        let owned = w.owned_bodies();
         let s = &mut w.stats;
         s.time = w.time;
         s.steps += 1;
-        s.particles = w.bodies.len();
-        s.fine_body_steps += w.bodies.len() as u64;
-        s.fine_body_time += dt * w.bodies.len() as f64;
+        s.particles = owned;
+        s.fine_body_steps += owned as u64;
+        s.fine_body_time += dt * owned as f64;
         s.particle_contacts_now = contacts.particle_contacts;
         s.wall_contacts_now = contacts.wall_contacts;
         s.particle_particle_collisions += contacts.new_pair_contacts as u64;
@@ -576,6 +607,10 @@ impl DemPipeline {
             .for_each(|(out, (x, &c))| *out = of.locate(x, c).unwrap_or(u32::MAX));
         self.removal.clear();
         for (i, &c) in self.located.iter().enumerate() {
+            // A ghost keeps its owner's cell: its owner locates it.
+            if w.is_ghost(i) {
+                continue;
+            }
             if c != u32::MAX {
                 w.cell[i] = c;
                 continue;
@@ -926,6 +961,7 @@ impl DemPipeline {
                 inverse_inertia: &self.inverse_inertia,
                 rotation: if self.centred_spheres { &[] } else { &self.rotation },
             };
+            w.contacts.set_ghosts(&w.ghost);
             w.contacts.compute(&view, dt, force, torque)?
         };
         if self.centred_spheres && (stats.rebuilt || stats.lists_updated) {

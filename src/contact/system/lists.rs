@@ -347,6 +347,32 @@ impl ContactSystem {
     }
 }
 
+/// Moving bodies between systems (`dem::partition`): the histories that go with them.
+impl ContactSystem {
+    /// The contact histories of the bodies marked in `marked` (one entry per body): the
+    /// particle-particle ones in which either body is marked, and their wall ones, in key order.
+    pub fn histories_of(&self, marked: &[bool]) -> (Vec<(PairKey, Vec3)>, Vec<(WallKey, WallMemory)>) {
+        let m = |b: u32| marked.get(b as usize).copied().unwrap_or(false);
+        let pairs = (0..self.pair_history.len()).map(|k| self.pair_history.at(k)).filter(|(key, _)| m(key.body_i) || m(key.body_j)).map(|(k, d)| (*k, *d)).collect();
+        let walls = (0..self.wall_history.len()).map(|k| self.wall_history.at(k)).filter(|(key, _)| m(key.body)).map(|(k, d)| (*k, *d)).collect();
+        (pairs, walls)
+    }
+
+    /// Replaces every contact history of the bodies marked in `marked` (particle-particle ones
+    /// in which either body is marked, and their wall ones) by `pairs` and `walls`, whose keys
+    /// must name a marked body each (`body_i < body_j`); of equal keys the first is kept. The
+    /// lists are not touched.
+    pub fn replace_histories_of(&mut self, marked: &[bool], pairs: Vec<(PairKey, Vec3)>, walls: Vec<(WallKey, WallMemory)>) {
+        let m = |b: u32| marked.get(b as usize).copied().unwrap_or(false);
+        let mut p: Vec<(PairKey, Vec3)> = (0..self.pair_history.len()).map(|k| self.pair_history.at(k)).filter(|(key, _)| !(m(key.body_i) || m(key.body_j))).map(|(k, d)| (*k, *d)).collect();
+        let mut w: Vec<(WallKey, WallMemory)> = (0..self.wall_history.len()).map(|k| self.wall_history.at(k)).filter(|(key, _)| !m(key.body)).map(|(k, d)| (*k, *d)).collect();
+        p.extend(pairs);
+        w.extend(walls);
+        self.pair_history = HistoryTable::from_pairs(p);
+        self.wall_history = HistoryTable::from_pairs(w);
+    }
+}
+
 /// Restarts: the state that carries over between steps (`super::state`).
 impl ContactSystem {
     /// The histories, the Verlet lists and their build positions, for a restart file.
