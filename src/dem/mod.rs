@@ -16,6 +16,7 @@ pub mod foam_fluid;
 pub mod injection;
 pub mod outflow;
 pub mod output;
+pub mod partition;
 pub mod restart;
 pub mod statistics;
 
