@@ -330,3 +330,35 @@ fn corrupt_buffers_are_errors() {
     let e = p.unpack(&mut run.world, &mut run.pipeline, &recv).unwrap_err().to_string();
     assert!(e.contains(&format!("from rank {from}")) && e.contains("shorter than"), "{e}");
 }
+
+/// Bad set-up and a body too fast for the ghost rule are errors that say what to change.
+#[test]
+fn bad_partitions_and_fast_bodies_are_errors() {
+    let mut run = build();
+    let skin = run.world.contacts.skin();
+    let cells = slab_ranks(2).len();
+    let e = Partition::new(&run.mesh, vec![0; cells - 1], 0, 2, 1e-3, skin).unwrap_err().to_string();
+    assert!(e.contains(&format!("{} cell ranks for a mesh of {cells} cells", cells - 1)), "{e}");
+    let e = Partition::new(&run.mesh, vec![3; cells], 0, 2, 1e-3, skin).unwrap_err().to_string();
+    assert!(e.contains("cell 0 has rank 3, but there are 2 ranks"), "{e}");
+    let e = Partition::new(&run.mesh, slab_ranks(2), 2, 2, 1e-3, skin).unwrap_err().to_string();
+    assert!(e.contains("rank 2 of 2"), "{e}");
+    // Made for smaller bodies than the world's.
+    let mut p = Partition::new(&run.mesh, slab_ranks(2), 0, 2, 1e-4, skin).expect("partition");
+    let e = p.pack(&mut run.world, &run.params).unwrap_err().to_string();
+    assert!(e.contains("bounding radius"), "{e}");
+    // A body that would drift more than skin/2 in one step.
+    let rb = run.world.templates[0].clump.bounding_radius;
+    let mut p = Partition::new(&run.mesh, slab_ranks(2), 0, 2, rb, skin).expect("partition");
+    p.adopt(&mut run.world, &mut run.pipeline);
+    run.world.bodies.velocity[0].x = skin / run.params.dt;
+    let e = p.pack(&mut run.world, &run.params).unwrap_err().to_string();
+    assert!(e.contains(&format!("particle {} will drift", run.world.bodies.ids[0])) && e.contains("skin/2"), "{e}");
+    // Buffers for another number of ranks, and an unpack without a pack.
+    let own = wire::encode(0, 0, &[]);
+    let e = p.unpack(&mut run.world, &mut run.pipeline, &[&own[..]]).unwrap_err().to_string();
+    assert!(e.contains("without a pack") || e.contains("1 received buffers for 2 ranks"), "{e}");
+    let mut q = Partition::new(&run.mesh, slab_ranks(2), 0, 2, rb, skin).expect("partition");
+    let e = q.unpack(&mut run.world, &mut run.pipeline, &[&own[..], &own[..]]).unwrap_err().to_string();
+    assert!(e.contains("without a pack"), "{e}");
+}
