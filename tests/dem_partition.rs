@@ -199,7 +199,8 @@ fn check_sums(n: u32, serial: &DemRun, runs: &[DemRun]) {
     // owner of its body) with the serial values, so the sums agree to the rounding of adding
     // the same terms grouped by rank: 1e-12 relative to the largest face total.
     let e = &serial.world.erosion;
-    let fields: [(&str, fn(&erodem::erosion::WallErosion) -> &Vec<f64>); 4] = [
+    type Field = fn(&erodem::erosion::WallErosion) -> &Vec<f64>;
+    let fields: [(&str, Field); 4] = [
         ("archard_volume", |e| &e.archard_volume),
         ("impact_volume", |e| &e.impact_volume),
         ("normal_energy", |e| &e.normal_energy),
@@ -361,4 +362,21 @@ fn bad_partitions_and_fast_bodies_are_errors() {
     let mut q = Partition::new(&run.mesh, slab_ranks(2), 0, 2, rb, skin).expect("partition");
     let e = q.unpack(&mut run.world, &mut run.pipeline, &[&own[..], &own[..]]).unwrap_err().to_string();
     assert!(e.contains("without a pack"), "{e}");
+}
+
+/// Skipping the exchange after a step is an error: a ghost is exact for one step only.
+#[test]
+fn a_skipped_exchange_is_an_error() {
+    let (mut runs, mut parts) = partitioned(2);
+    exchange(&mut runs, &mut parts).expect("first exchange");
+    for r in runs.iter_mut() {
+        r.step().expect("step");
+    }
+    exchange(&mut runs, &mut parts).expect("exchange after one step");
+    for _ in 0..2 {
+        runs[0].step().expect("step");
+    }
+    let r = &mut runs[0];
+    let e = parts[0].pack(&mut r.world, &r.params).unwrap_err().to_string();
+    assert!(e.contains("2 steps since the last exchange"), "{e}");
 }

@@ -49,6 +49,8 @@ pub enum PartitionError {
     Message { slot: usize, what: String },
     #[error("partition: unpack without a pack before it")]
     NotPacked,
+    #[error("partition: {steps} steps since the last exchange; ghosts hold for one step only (exchange after every step)")]
+    Skipped { steps: u64 },
 }
 
 /// A body this rank owned at the last [`Partition::pack`] whose cell belongs to another rank.
@@ -89,6 +91,8 @@ pub struct Partition {
     skin: f64,
     leaving: Vec<Leaving>,
     packed: bool,
+    /// `DemStatistics::steps` at the last unpack.
+    last_exchange: Option<u64>,
 }
 
 impl Partition {
@@ -153,7 +157,7 @@ impl Partition {
             near.extend((0..n_ranks).filter(|&r| found[r as usize]));
             near_start.push(near.len() as u32);
         }
-        Ok(Self { rank, n_ranks, cell_rank, near_start, near, max_bounding_radius, skin, leaving: Vec::new(), packed: false })
+        Ok(Self { rank, n_ranks, cell_rank, near_start, near, max_bounding_radius, skin, leaving: Vec::new(), packed: false, last_exchange: None })
     }
 
     /// This rank.
@@ -194,6 +198,9 @@ impl Partition {
     /// Step 1 of the module doc: the buffers to send, one per rank (`[rank]` is an empty
     /// message). Records are in ascending id order.
     pub fn pack(&mut self, w: &mut DemWorld, p: &DemParams) -> Result<Vec<Vec<u8>>, PartitionError> {
+        if let Some(s) = self.last_exchange.filter(|&s| w.stats.steps > s + 1) {
+            return Err(PartitionError::Skipped { steps: w.stats.steps - s });
+        }
         let n = w.bodies.len();
         w.ghost.resize(n, false);
         w.bend_state.resize(n, super::engine::BEND_UNSEEN);
@@ -206,6 +213,8 @@ impl Partition {
         let mut sends: Vec<Vec<BodyRecord>> = vec![Vec::new(); self.n_ranks as usize];
         let mut migrant = vec![false; n];
         self.leaving.clear();
+        // Body i's entries of several arrays, some of them written.
+        #[allow(clippy::needless_range_loop)]
         for i in 0..n {
             if w.ghost[i] {
                 continue;
@@ -421,6 +430,7 @@ impl Partition {
         w.stats.particles = w.owned_bodies();
         self.leaving.clear();
         self.packed = false;
+        self.last_exchange = Some(w.stats.steps);
         Ok(report)
     }
 }

@@ -347,11 +347,14 @@ impl ContactSystem {
     }
 }
 
+/// Contact histories of some bodies: particle-particle and wall ones, each in key order.
+pub type BodyHistories = (Vec<(PairKey, Vec3)>, Vec<(WallKey, WallMemory)>);
+
 /// Moving bodies between systems (`dem::partition`): the histories that go with them.
 impl ContactSystem {
     /// The contact histories of the bodies marked in `marked` (one entry per body): the
     /// particle-particle ones in which either body is marked, and their wall ones, in key order.
-    pub fn histories_of(&self, marked: &[bool]) -> (Vec<(PairKey, Vec3)>, Vec<(WallKey, WallMemory)>) {
+    pub fn histories_of(&self, marked: &[bool]) -> BodyHistories {
         let m = |b: u32| marked.get(b as usize).copied().unwrap_or(false);
         let pairs = (0..self.pair_history.len()).map(|k| self.pair_history.at(k)).filter(|(key, _)| m(key.body_i) || m(key.body_j)).map(|(k, d)| (*k, *d)).collect();
         let walls = (0..self.wall_history.len()).map(|k| self.wall_history.at(k)).filter(|(key, _)| m(key.body)).map(|(k, d)| (*k, *d)).collect();
