@@ -76,14 +76,25 @@ fn slab_ranks(n: u32) -> Vec<u32> {
     (0..nx * ny * nz).map(|c| ((c % nx) as u32 * n) / nx as u32).collect()
 }
 
+/// Cells dealt to ranks in a scattered pattern (neighbouring cells mostly of other ranks):
+/// every cell crossing is a migration.
+fn scattered_ranks(n: u32) -> Vec<u32> {
+    let [nx, ny, nz] = CELLS;
+    (0..nx * ny * nz).map(|c| ((c * 7 + c / 5) % n as usize) as u32).collect()
+}
+
 /// The partitioned worlds: each built from the whole case (so the primed forces are the
 /// serial ones), then reduced to its own bodies.
 fn partitioned(n: u32) -> (Vec<DemRun>, Vec<Partition>) {
+    partitioned_by(n, slab_ranks(n))
+}
+
+fn partitioned_by(n: u32, cell_rank: Vec<u32>) -> (Vec<DemRun>, Vec<Partition>) {
     let mut runs: Vec<DemRun> = (0..n).map(|_| build()).collect();
     let mut parts = Vec::new();
     for (k, run) in runs.iter_mut().enumerate() {
         let rb = run.world.templates.iter().map(|t| t.clump.bounding_radius).fold(0.0, f64::max);
-        let p = Partition::new(&run.mesh, slab_ranks(n), k as u32, n, rb, run.world.contacts.skin()).expect("partition");
+        let p = Partition::new(&run.mesh, cell_rank.clone(), k as u32, n, rb, run.world.contacts.skin()).expect("partition");
         p.adopt(&mut run.world, &mut run.pipeline);
         parts.push(p);
     }
@@ -123,9 +134,9 @@ struct Deviation {
 
 /// Runs serial and partitioned side by side for `steps` steps and checks the ownership and
 /// the states at every step; returns the largest deviations and the exchange totals.
-fn compare(n: u32, steps: usize) -> (Deviation, ExchangeReport, DemRun, Vec<DemRun>) {
+fn compare(n: u32, cell_rank: Vec<u32>, steps: usize) -> (Deviation, ExchangeReport, DemRun, Vec<DemRun>) {
     let mut serial = build();
-    let (mut runs, mut parts) = partitioned(n);
+    let (mut runs, mut parts) = partitioned_by(n, cell_rank);
     let mut dev = Deviation::default();
     let mut total = ExchangeReport::default();
     // The first exchange (before the first step) makes the ghosts.
@@ -235,11 +246,13 @@ const TOL_Q: f64 = 1e-12;
 const TOL_V: f64 = 1e-9;
 const TOL_W: f64 = 1e-6;
 
-fn partitioned_equals_serial(n: u32) {
+fn partitioned_equals_serial(n: u32, scattered: bool) {
     let steps = 2000;
-    let (dev, total, serial, runs) = compare(n, steps);
+    let cell_rank = if scattered { scattered_ranks(n) } else { slab_ranks(n) };
+    let (dev, total, serial, runs) = compare(n, cell_rank, steps);
+    let label = if scattered { " (scattered cells)" } else { "" };
     println!(
-        "N = {n}, {steps} steps: largest deviation |dx| {:.3e} m, |dq| {:.3e}, |dv| {:.3e} m/s, |dw| {:.3e} rad/s; {} migrations carrying {} contact histories, {} ghosts added, {} dropped, {} ghost-steps",
+        "N = {n}{label}, {steps} steps: largest deviation |dx| {:.3e} m, |dq| {:.3e}, |dv| {:.3e} m/s, |dw| {:.3e} rad/s; {} migrations carrying {} contact histories, {} ghosts added, {} dropped, {} ghost-steps",
         dev.x, dev.q, dev.v, dev.w, total.migrated_in, total.histories_moved, total.ghosts_added, total.ghosts_dropped, total.ghosts
     );
     assert!(dev.x <= TOL_X && dev.q <= TOL_Q && dev.v <= TOL_V && dev.w <= TOL_W, "N = {n}: {dev:?}");
@@ -247,19 +260,26 @@ fn partitioned_equals_serial(n: u32) {
     // The run exercised what it checks: bodies crossed the cuts, ghosts came and went, and
     // there were collisions.
     assert!(total.migrated_in >= 4 && total.histories_moved >= 1, "N = {n}: {total:?}");
-    assert!(total.ghosts_added >= 4 && total.ghosts_dropped >= 1, "N = {n}: {total:?}");
+    // (Scattered cells put every rank in reach of every cell: ghosts are never dropped there.)
+    assert!(total.ghosts_added >= 4 && (scattered || total.ghosts_dropped >= 1), "N = {n}: {total:?}");
     assert!(serial.world.stats.particle_particle_collisions >= 4, "{} collisions", serial.world.stats.particle_particle_collisions);
     check_sums(n, &serial, &runs);
 }
 
 #[test]
 fn two_slabs_equal_serial() {
-    partitioned_equals_serial(2);
+    partitioned_equals_serial(2, false);
 }
 
 #[test]
 fn three_slabs_equal_serial() {
-    partitioned_equals_serial(3);
+    partitioned_equals_serial(3, false);
+}
+
+/// Cells dealt out scattered among three ranks: most cell crossings change the owner.
+#[test]
+fn three_scattered_partitions_equal_serial() {
+    partitioned_equals_serial(3, true);
 }
 
 /// Every truncation and every single-byte change of a real buffer (a migrant with contact

@@ -90,6 +90,8 @@ pub struct Partition {
     max_bounding_radius: f64,
     skin: f64,
     leaving: Vec<Leaving>,
+    /// 0..n_ranks, the targets of a body in no cell.
+    all_ranks: Vec<u32>,
     packed: bool,
     /// `DemStatistics::steps` at the last unpack.
     last_exchange: Option<u64>,
@@ -157,7 +159,7 @@ impl Partition {
             near.extend((0..n_ranks).filter(|&r| found[r as usize]));
             near_start.push(near.len() as u32);
         }
-        Ok(Self { rank, n_ranks, cell_rank, near_start, near, max_bounding_radius, skin, leaving: Vec::new(), packed: false, last_exchange: None })
+        Ok(Self { rank, n_ranks, cell_rank, near_start, near, max_bounding_radius, skin, leaving: Vec::new(), all_ranks: (0..n_ranks).collect(), packed: false, last_exchange: None })
     }
 
     /// This rank.
@@ -212,7 +214,8 @@ impl Partition {
         let limit = 0.5 * self.skin * (1.0 - 1e-6);
         let mut sends: Vec<Vec<BodyRecord>> = vec![Vec::new(); self.n_ranks as usize];
         let mut migrant = vec![false; n];
-        self.leaving.clear();
+        let mut leaving = std::mem::take(&mut self.leaving);
+        leaving.clear();
         // Body i's entries of several arrays, some of them written.
         #[allow(clippy::needless_range_loop)]
         for i in 0..n {
@@ -230,10 +233,11 @@ impl Partition {
                 return Err(PartitionError::TooFast { id: b.ids[i], drift, limit: 0.5 * self.skin });
             }
             let cell = w.cell[i];
-            let (owner, targets): (u32, Vec<u32>) = match self.owner_of_cell(cell) {
-                Some(o) => (o, self.near_ranks(cell).iter().copied().chain(std::iter::once(o)).collect()),
+            // The owner, and the other ranks in reach (the owner is not among them).
+            let (owner, near): (u32, &[u32]) = match self.owner_of_cell(cell) {
+                Some(o) => (o, self.near_ranks(cell)),
                 // In no cell (it left the mesh; the outflow step removes it): kept, copied to all.
-                None => (self.rank, (0..self.n_ranks).collect()),
+                None => (self.rank, &self.all_ranks),
             };
             let record = |kind| BodyRecord {
                 kind,
@@ -251,17 +255,16 @@ impl Partition {
                 pairs: Vec::new(),
                 walls: Vec::new(),
             };
-            for &r in &targets {
-                if r != self.rank {
-                    let kind = if r == owner { RecordKind::Migrant } else { RecordKind::Ghost };
-                    sends[r as usize].push(record(kind));
-                }
+            for &r in near.iter().filter(|&&r| r != self.rank && r != owner) {
+                sends[r as usize].push(record(RecordKind::Ghost));
             }
             if owner != self.rank {
+                sends[owner as usize].push(record(RecordKind::Migrant));
                 migrant[i] = true;
-                self.leaving.push(Leaving { id: b.ids[i], keep_as_ghost: targets.contains(&self.rank) });
+                leaving.push(Leaving { id: b.ids[i], keep_as_ghost: near.contains(&self.rank) });
             }
         }
+        self.leaving = leaving;
         if !self.leaving.is_empty() {
             // The migrants' histories, by global id (index order is id order).
             let (pairs, walls) = w.contacts.histories_of(&migrant);
@@ -300,6 +303,7 @@ impl Partition {
         w.ghost.resize(w.bodies.len(), false);
         let n_cells = self.cell_rank.len();
         let index_of = |ids: &[u64], id: u64| ids.binary_search(&id).ok();
+        let leaving: HashMap<u64, bool> = self.leaving.iter().map(|l| (l.id, l.keep_as_ghost)).collect();
         let mut incoming: BTreeMap<u64, BodyRecord> = BTreeMap::new();
         for (slot, buf) in recv.iter().enumerate() {
             let m = wire::decode(buf).map_err(|source| PartitionError::Wire { slot, source })?;
@@ -329,8 +333,7 @@ impl Partition {
                     return bad(format!("has a contact history of particle {} naming a sub-sphere beyond its {n_spheres}", r.id));
                 }
                 if let Some(i) = index_of(&w.bodies.ids, r.id) {
-                    let leaving = self.leaving.iter().any(|l| l.id == r.id);
-                    if !w.ghost[i] && !leaving {
+                    if !w.ghost[i] && !leaving.contains_key(&r.id) {
                         return bad(format!("sends particle {}, which this rank owns", r.id));
                     }
                     if w.bodies.template[i] != r.template {
@@ -343,7 +346,6 @@ impl Partition {
                 }
             }
         }
-        let leaving: HashMap<u64, bool> = self.leaving.iter().map(|l| (l.id, l.keep_as_ghost)).collect();
         let mut report = ExchangeReport { migrated_out: self.leaving.len(), ..Default::default() };
         // Removed: stale ghosts, and bodies that left and are out of reach.
         let n = w.bodies.len();
