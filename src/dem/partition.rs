@@ -223,21 +223,25 @@ impl Partition {
                 continue;
             }
             // Located every exchange, so that its cell holds its centre now (the rule's premise).
-            if let Some(c) = of.locate(&b.position[i], w.cell[i]) {
-                w.cell[i] = c;
-            }
+            let located = match of.locate(&b.position[i], w.cell[i]) {
+                Some(c) => {
+                    w.cell[i] = c;
+                    true
+                }
+                None => false,
+            };
             // The next half-kick and drift (`integrator::kick_drift`) move it by dt |v + F dt/(2m)|.
             let inv_m = b.inertia[b.template[i] as usize].inverse_mass();
             let drift = ((b.velocity[i] + b.force[i] * (0.5 * p.dt * inv_m)) * p.dt).norm();
             if drift.is_nan() || drift > limit {
                 return Err(PartitionError::TooFast { id: b.ids[i], drift, limit: 0.5 * self.skin });
             }
-            let cell = w.cell[i];
             // The owner, and the other ranks in reach (the owner is not among them).
-            let (owner, near): (u32, &[u32]) = match self.owner_of_cell(cell) {
-                Some(o) => (o, self.near_ranks(cell)),
-                // In no cell (it left the mesh; the outflow step removes it): kept, copied to all.
-                None => (self.rank, &self.all_ranks),
+            let (cell, owner, near): (u32, u32, &[u32]) = match self.owner_of_cell(w.cell[i]).filter(|_| located) {
+                Some(o) => (w.cell[i], o, self.near_ranks(w.cell[i])),
+                // In no cell (it left the mesh; the outflow step removes it): kept, copied to
+                // all as a body of no cell.
+                None => (u32::MAX, self.rank, &self.all_ranks),
             };
             let record = |kind| BodyRecord {
                 kind,
