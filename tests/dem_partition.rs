@@ -311,6 +311,9 @@ fn corrupt_buffers_are_errors() {
     }
     let (from, good) = buf.expect("a migrant with contact histories within 2000 steps");
     println!("buffer from rank {from}: {} bytes", good.len());
+    // Decoding and encoding again gives the same bytes.
+    let m = wire::decode(&good).expect("decodes");
+    assert_eq!(wire::encode(m.from, m.to, &m.records), good, "round trip");
     for len in 0..good.len() {
         assert!(wire::decode(&good[..len]).is_err(), "a buffer cut to {len} of {} bytes decoded", good.len());
     }
