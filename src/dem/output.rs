@@ -125,7 +125,7 @@ pub fn write_erosion(run: &mut DemRun, case: &Path, time_name: &str, duration: f
     let written = crate::erosion::write_time(case, time_name, &run.mesh, &w.face_index, &w.erosion, duration, run.config.wall.material.density, &options)?;
     if !run.erosion_warned {
         for m in &written.warnings {
-            eprintln!("{prefix}: erosion profiles: {m}");
+            crate::output::log_line(format_args!("{prefix}: erosion profiles: {m}"));
         }
         run.erosion_warned = true;
     }
@@ -134,7 +134,7 @@ pub fn write_erosion(run: &mut DemRun, case: &Path, time_name: &str, duration: f
     stats.stokes = stokes_report(run);
     stats.untracked_wall_samples = w.erosion.untracked_samples;
     if w.erosion.untracked_samples > run.untracked_reported {
-        eprintln!("{prefix}: {}", untracked_note(w.erosion.untracked_samples));
+        crate::output::log_line(format_args!("{prefix}: {}", untracked_note(w.erosion.untracked_samples)));
         run.untracked_reported = w.erosion.untracked_samples;
     }
     crate::erosion::write_summary(case, time_name, &stats, written.profiles.as_ref())?;
