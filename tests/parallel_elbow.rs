@@ -1,0 +1,410 @@
+//! Parallel coupled runs end to end (issue 16 §1-§2): the shipped elbow through
+//! `foam-case/elbow/Allrun --np 2` and `--np 3` against the serial `Allrun` with the same
+//! options, a parallel run restarted from its own first write (on 2 ranks, and re-decomposed
+//! on 3), and the errors of a bad set-up. The in-process, bitwise comparison of the replicated
+//! engine with the serial one is tests/parallel_engine.rs; here the fluid is OpenFOAM's,
+//! decomposed, so the runs agree within the fluid solvers' tolerances, not bitwise.
+//!
+//! The three Allrun runs are made once (serial, then 2 ranks, then 3; never at the same time:
+//! the machine may have 2 cores) and shared by the tests; every test that starts mpirun holds
+//! [`MPI`], and every mpirun has a timeout (a hung rank fails the test instead of hanging it).
+//! The runs get no LD_LIBRARY_PATH: cargo test's (target/release, target/release/deps) would
+//! put whatever liberodem.so lies there before the one Allwmake installed next to
+//! demPimpleFoam (its RUNPATH yields to LD_LIBRARY_PATH): a stale one from an older checkout
+//! failed the runs with "liberodem.so implements erodem ABI version 3".
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::{Mutex, OnceLock};
+use std::time::Instant;
+
+use erodem::foam::{read_field, ScalarField};
+use erodem::math::Vec3;
+
+/// The options of every Allrun here: 8 fluid steps of 5e-4 s (500 DEM sub-steps each) from a
+/// 10-iteration steady start, written at 0.002 and 0.004 s; the default feed (0.05 kg/s of
+/// Ar 2 cylinders) injects about 42 clumps by the end. Short on purpose: the clumps are still
+/// in the inlet leg (no wall contact), which is what makes a tight comparison possible.
+const ALLRUN: &[&str] = &["--end-time", "0.004", "--steady-iterations", "10", "--writes", "2"];
+const WRITES: [&str; 2] = ["0.002", "0.004"];
+const END: &str = "0.004";
+/// Seconds before a hung Allrun or mpirun is killed (each takes well under a minute here).
+const TIMEOUT: &str = "300";
+
+/// The erosion fields the engine writes into a time folder (rank 0 in parallel) and its
+/// restart state: reconstructPar must leave them as they are.
+const ENGINE_FILES: &[&str] =
+    &["erosionRate", "erosionDepth", "En", "Et", "impacts", "impactErosionRate", "uniform/erodem/dem.state", "uniform/erodem/engine"];
+
+/// One test at a time starts MPI runs.
+static MPI: Mutex<()> = Mutex::new(());
+
+struct Runs {
+    _dir: tempfile::TempDir,
+    serial: PathBuf,
+    np2: PathBuf,
+    np3: PathBuf,
+    /// Allrun's standard output of the 2- and 3-rank runs.
+    stdout: BTreeMap<usize, String>,
+    solver: PathBuf,
+}
+
+/// The serial, 2-rank and 3-rank Allrun runs (made by the first test that asks).
+fn runs() -> Option<&'static Runs> {
+    static RUNS: OnceLock<Option<Runs>> = OnceLock::new();
+    RUNS.get_or_init(|| {
+        common::openfoam("parallel elbow runs (Allrun --np)")?;
+        if Command::new("mpirun").arg("--version").output().is_err() {
+            common::missing("parallel elbow runs", "no mpirun on PATH", "run scripts/install (Debian's openfoam depends on Open MPI)");
+            return None;
+        }
+        let _mpi = MPI.lock().unwrap_or_else(|e| e.into_inner());
+        let solver = common::coupling_lib::build_coupling_lib();
+        let dir = tempfile::tempdir().unwrap();
+        // ERODEM_PARALLEL_ELBOW_DIR=FOLDER keeps the three runs there to look at afterwards,
+        // and takes them from there when a previous test run finished them (FOLDER/<name>/done).
+        let keep = std::env::var_os("ERODEM_PARALLEL_ELBOW_DIR").map(PathBuf::from);
+        let base = keep.clone().unwrap_or_else(|| dir.path().to_path_buf());
+        let mut stdout = BTreeMap::new();
+        let mut case = |name: &str, np: usize| {
+            let case = base.join(name);
+            if keep.is_some() && case.join("done").is_file() {
+                eprintln!("{name}: the run kept in {} (ERODEM_PARALLEL_ELBOW_DIR)", case.display());
+                stdout.insert(np, std::fs::read_to_string(case.join("done")).unwrap());
+                return case;
+            }
+            if case.exists() {
+                std::fs::remove_dir_all(&case).unwrap();
+            }
+            common::copy_shipped("foam-case/elbow", &case);
+            let started = Instant::now();
+            let np_args: Vec<String> = if np > 1 { vec!["--np".into(), np.to_string()] } else { vec![] };
+            let out = Command::new("timeout")
+                .arg(TIMEOUT)
+                .arg(case.join("Allrun"))
+                .args(ALLRUN)
+                .args(&np_args)
+                .env("ERODEM_ROOT", common::repo_root())
+                .env("ERODEM_LIB", common::test_profile_cdylib())
+                .env("WM_PROJECT_DIR", common::WM_PROJECT_DIR)
+                .env_remove("LD_LIBRARY_PATH")
+                .output()
+                .expect("run Allrun");
+            let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+            let log = std::fs::read_to_string(case.join("log.demPimpleFoam")).unwrap_or_default();
+            assert!(out.status.success(), "Allrun {ALLRUN:?} {np_args:?} failed ({}):\n{text}\nlog.demPimpleFoam ends:\n{}", out.status, tail(&log, 40));
+            eprintln!("Allrun {np_args:?}: {:.1} s", started.elapsed().as_secs_f64());
+            stdout.insert(np, String::from_utf8_lossy(&out.stdout).into_owned());
+            std::fs::write(case.join("done"), &stdout[&np]).unwrap();
+            case
+        };
+        let serial = case("serial", 1);
+        let np2 = case("np2", 2);
+        let np3 = case("np3", 3);
+        Some(Runs { _dir: dir, serial, np2, np3, stdout, solver })
+    })
+    .as_ref()
+}
+
+fn tail(text: &str, n: usize) -> String {
+    let lines: Vec<&str> = text.lines().collect();
+    lines[lines.len().saturating_sub(n)..].join("\n")
+}
+
+/// `timeout TIMEOUT mpirun -np N demPimpleFoam -parallel -case CASE` with the environment Open
+/// MPI needs as root; (succeeded, stdout + stderr).
+fn mpirun(solver: &Path, case: &Path, np: usize) -> (bool, String) {
+    let started = Instant::now();
+    let out = Command::new("timeout")
+        .args([TIMEOUT, "mpirun", "-np", &np.to_string(), "--oversubscribe"])
+        .arg(solver)
+        .arg("-parallel")
+        .arg("-case")
+        .arg(case)
+        .env("WM_PROJECT_DIR", common::WM_PROJECT_DIR)
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .env("OMPI_MCA_btl_vader_single_copy_mechanism", "none")
+        .env_remove("LD_LIBRARY_PATH")
+        .output()
+        .expect("mpirun");
+    let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    // timeout's status 124: the run hung (the one thing these tests must never see).
+    assert_ne!(out.status.code(), Some(124), "mpirun -np {np} in {} hung (killed after {TIMEOUT} s):\n{}", case.display(), tail(&log, 40));
+    eprintln!("mpirun -np {np} {}: {:.1} s", case.display(), started.elapsed().as_secs_f64());
+    (out.status.success(), log)
+}
+
+/// Copies a finished run (its whole folder) to `to`.
+fn copy_case(from: &Path, to: &Path) {
+    let status = Command::new("cp").arg("-a").arg(from).arg(to).status().unwrap();
+    assert!(status.success(), "cp -a {} {}", from.display(), to.display());
+}
+
+/// A body's state in postProcessing/dem/particles.csv.
+#[derive(Clone, Copy, Debug)]
+struct Body {
+    x: Vec3,
+    v: Vec3,
+}
+
+/// The bodies of postProcessing/dem/particles.csv at time `t`, by id.
+fn particles(case: &Path, t: &str) -> BTreeMap<u64, Body> {
+    let path = case.join("postProcessing/dem/particles.csv");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    assert_eq!(&header[..8], &["time", "id", "x", "y", "z", "vx", "vy", "vz"], "{}: header", path.display());
+    let t: f64 = t.parse().unwrap();
+    let mut out = BTreeMap::new();
+    for line in text.lines().skip(1) {
+        let v: Vec<&str> = line.split(',').collect();
+        let f = |k: usize| v[k].parse::<f64>().unwrap_or_else(|e| panic!("{}: `{line}`: {e}", path.display()));
+        if (f(0) - t).abs() > 1e-9 * t {
+            continue;
+        }
+        let id: u64 = v[1].parse().unwrap();
+        let old = out.insert(id, Body { x: Vec3::new(f(2), f(3), f(4)), v: Vec3::new(f(5), f(6), f(7)) });
+        assert!(old.is_none(), "{}: id {id} twice at t = {t}", path.display());
+    }
+    out
+}
+
+/// Largest |dx| and |dv| between two runs' bodies at one time, after checking they hold the
+/// same ids.
+fn differences(what: &str, a: &BTreeMap<u64, Body>, b: &BTreeMap<u64, Body>) -> (f64, f64) {
+    assert!(!a.is_empty(), "{what}: no particles");
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>(), "{what}: not the same particle ids");
+    let mut d = (0.0f64, 0.0f64);
+    for (id, p) in a {
+        let q = &b[id];
+        d.0 = d.0.max((p.x - q.x).norm());
+        d.1 = d.1.max((p.v - q.v).norm());
+    }
+    d
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()
+}
+
+/// The particle counts of a run at its end: summary.json's and statistics.json's.
+fn counts(case: &Path) -> Vec<(String, serde_json::Value)> {
+    let summary = json(&case.join("postProcessing/erosion").join(END).join("summary.json"));
+    let stats = json(&case.join("postProcessing/dem/statistics.json"));
+    let mut out = Vec::new();
+    for k in ["injected", "particles_through_elbow", "left_through_outlets", "lost", "particle_wall_collisions", "particle_particle_collisions"] {
+        out.push((format!("summary.{k}"), summary[k].clone()));
+    }
+    for k in ["particles", "injected", "left_through_outlets", "lost", "non_finite", "steps"] {
+        out.push((format!("statistics.{k}"), stats[k].clone()));
+    }
+    assert!(out.iter().all(|(_, v)| v.is_u64()), "{}: missing counts {out:?}", case.display());
+    out
+}
+
+/// Largest |U_a - U_b| over the cells and largest |p_a - p_b| of two runs at `t`.
+fn fluid_differences(a: &Path, b: &Path, t: &str, n: usize) -> (f64, f64) {
+    let u = |c: &Path| read_field::<Vec3>(&c.join(t).join("U")).unwrap().internal.values(n).unwrap();
+    let p = |c: &Path| read_field::<f64>(&c.join(t).join("p")).unwrap().internal.values(n).unwrap();
+    let du = u(a).iter().zip(u(b)).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max);
+    let dp = p(a).iter().zip(p(b)).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    (du, dp)
+}
+
+/// Tolerances of a parallel run against the serial one, from the solvers' tolerances (see
+/// [`parallel_runs_match_the_serial_one`]): position (m), velocity (m/s).
+const TOL_DX: f64 = 1e-5;
+const TOL_DV: f64 = 2e-3;
+
+/// 2 and 3 ranks against the serial run. The decomposed fluid is not the serial one bit for
+/// bit: its pressure solve (deflatedPCG, fvSolution.pimple: absolute tolerance 1e-7 on the
+/// normalised residual, relTol 0.05 then 0 in the final corrector) converges to the same
+/// tolerance along another path (the DIC preconditioner and the coarse space are cut at the
+/// processor faces), and U, k, epsilon (smoothSolver symGaussSeidel, tolerance 1e-7, relTol
+/// 0.1) sweep each processor's cells separately. The fluid difference is measured below; the
+/// particles feel it through drag with a response time rho_p d^2 / (18 mu) = 3000 x 1e-6 /
+/// (18 x 1.003e-3) = 0.17 s, far longer than the 4 ms run, so |dv| stays below the fluid's
+/// |dU| and |dx| below |dv| x 4 ms. The tolerances: TOL_DV 2e-3 m/s, 20 times the largest |dv|
+/// measured (8.9e-5 m/s over 10 steps when slice 1 was made, with PCG in parallel; below with
+/// deflatedPCG on both sides) and 0.05 % of the 4 m/s flow; TOL_DX 1e-5 m, 1 % of the clump's
+/// diameter and about TOL_DV x 4 ms. A bug in the gathering of the fluid fields (a rank's cells
+/// in another's place) puts clumps in cells whose velocity differs by O(1 m/s): far above both.
+#[test]
+fn parallel_runs_match_the_serial_one() {
+    let Some(r) = runs() else { return };
+    let mesh = erodem::mesh::Mesh::read(&r.serial).unwrap();
+    let n = mesh.n_cells();
+    let serial_counts = counts(&r.serial);
+    for (np, case) in [(2, &r.np2), (3, &r.np3)] {
+        let log = std::fs::read_to_string(case.join("log.demPimpleFoam")).unwrap();
+        assert!(log.contains(&format!("erodem: parallel run on {np} ranks")), "np {np}: {}", tail(&log, 20));
+        let steps: Vec<&str> = log.lines().filter(|l| l.starts_with("erodem: t = ")).collect();
+        assert_eq!(steps.len(), 8, "np {np}: one progress line per fluid step");
+        assert!(steps.iter().all(|l| l.contains(&format!("ranks {np} (wait "))), "np {np}: {steps:?}");
+        // Allrun's summary of the run found its last progress line in the merged output of
+        // the ranks.
+        let stdout = &r.stdout[&np];
+        assert!(stdout.contains(&format!("demPimpleFoam on {np} ranks: 8 fluid steps")), "{stdout}");
+        assert!(stdout.contains("last step: erodem: t = 4.000000e-03 s"), "np {np}: Allrun missed the last step:\n{stdout}");
+        for f in ["log.decomposePar", "log.reconstructPar", "system/decomposeParDict"] {
+            assert!(case.join(f).is_file(), "np {np}: no {f}");
+        }
+        for k in 0..np {
+            assert!(case.join(format!("processor{k}/{END}/U")).is_file(), "np {np}: processor{k} has no {END}/U");
+        }
+        let run: serde_json::Value = json(&case.join("erodem-run.json"));
+        assert_eq!(run["ranks"], np, "erodem-run.json");
+
+        // What rank 0 wrote and reconstructPar must keep, next to the reconstructed fluid.
+        for t in WRITES {
+            for f in ENGINE_FILES.iter().chain(&["U", "p", "alpha", "Ksl", "Sexp"]) {
+                assert!(case.join(t).join(f).is_file(), "np {np}: {t}/{f} missing after reconstructPar");
+            }
+            assert!(case.join("postProcessing/erosion").join(t).join("summary.json").is_file(), "np {np}: no summary.json at {t}");
+            // The erosion fields hold the same values as the serial run's (none eroded yet).
+            for f in ["erosionRate", "erosionDepth", "En", "Et", "impacts"] {
+                let a: ScalarField = read_field(&case.join(t).join(f)).unwrap();
+                let b: ScalarField = read_field(&r.serial.join(t).join(f)).unwrap();
+                assert_eq!(a.internal, b.internal, "np {np}: {t}/{f} differs from the serial run's");
+                for (pa, pb) in a.boundary.iter().zip(&b.boundary) {
+                    // (name, type, value): the rest of a patch entry names its file
+                    assert_eq!((&pa.name, &pa.kind, &pa.value), (&pb.name, &pb.kind, &pb.value), "np {np}: {t}/{f} differs from the serial run's on {}", pa.name);
+                }
+                assert_eq!(a.boundary.len(), b.boundary.len(), "np {np}: {t}/{f}: patches");
+            }
+        }
+        assert_eq!(counts(case), serial_counts, "np {np}: particle counts differ from the serial run's");
+
+        let (du, dp) = fluid_differences(case, &r.serial, END, n);
+        for t in WRITES {
+            let (a, b) = (particles(case, t), particles(&r.serial, t));
+            let (dx, dv) = differences(&format!("np {np} at {t}"), &a, &b);
+            eprintln!("np {np} vs serial at {t} s: {} particles, max |dx| {dx:.2e} m, max |dv| {dv:.2e} m/s", a.len());
+            assert!(dx < TOL_DX && dv < TOL_DV, "np {np} at {t}: max |dx| {dx:e} m, |dv| {dv:e} m/s against the serial run");
+        }
+        eprintln!("np {np} vs serial at {END} s: fluid max |dU| {du:.2e} m/s, max |dp| {dp:.2e} m2/s2 (kinematic)");
+        // The fluid itself: the same flow within the solvers' tolerances (a mis-mapped field
+        // would differ by O(1 m/s)); 1e-2 m/s is 0.25 % of the 4 m/s inlet.
+        assert!(du < 1e-2, "np {np}: fluid U differs from the serial run's by {du:e} m/s");
+    }
+}
+
+/// A copy of a finished run with its last write removed (root and processor folders) and
+/// `startFrom latestTime`, so that it restarts from its first write.
+fn restart_copy(from: &Path, to: &Path) {
+    copy_case(from, to);
+    for entry in std::fs::read_dir(to).unwrap() {
+        let dir = entry.unwrap().path();
+        if dir.file_name().unwrap().to_string_lossy().starts_with("processor") {
+            std::fs::remove_dir_all(dir.join(END)).unwrap();
+        }
+    }
+    std::fs::remove_dir_all(to.join(END)).unwrap();
+    let control = to.join("system/controlDict");
+    let text = std::fs::read_to_string(&control).unwrap() + "\nstartFrom latestTime;\n";
+    std::fs::write(&control, text).unwrap();
+}
+
+/// Checks a restarted run's log and compares its end with the continuous 2-rank run's;
+/// returns (max |dx|, max |dv|) at the end.
+fn check_restart(what: &str, case: &Path, continuous: &Path, np: usize, log: &str) -> (f64, f64) {
+    let first = WRITES[0];
+    let at_restart = particles(continuous, first).len();
+    // The whole line: the engine writes each log line in one piece (crate::output::log_line),
+    // so under mpirun it is not split around the solver's own lines.
+    let line = format!(
+        "erodem: restarted from {}: {at_restart} particle(s) at t = 2e-3 s, erosion accumulated since 0e0 s",
+        case.join(first).join("uniform/erodem").display()
+    );
+    assert!(log.lines().any(|l| l == line), "{what}: no line `{line}` in the log:\n{}", tail(log, 60));
+    assert!(log.contains(&format!("erodem: parallel run on {np} ranks")), "{what}");
+    let steps: Vec<&str> = log.lines().filter(|l| l.starts_with("erodem: t = ")).collect();
+    assert_eq!(steps.len(), 4, "{what}: the 4 fluid steps after {first} s:\n{steps:?}");
+    assert!(steps[3].starts_with("erodem: t = 4.000000e-03 s"), "{what}: {}", steps[3]);
+    // particles.csv: the rows before the restart are the continuous run's, bit for bit (the
+    // engine keeps them and appends).
+    let (dx, dv) = differences(&format!("{what} at {first}"), &particles(case, first), &particles(continuous, first));
+    assert!(dx == 0.0 && dv == 0.0, "{what}: the rows at {first} changed: {dx:e} {dv:e}");
+    assert_eq!(counts(case), counts(continuous), "{what}: particle counts at the end differ from the continuous run's");
+    differences(&format!("{what} at {END}"), &particles(case, END), &particles(continuous, END))
+}
+
+/// A 2-rank run restarted from its first write (0.002 s) on 2 ranks, and re-decomposed for 3
+/// ranks and restarted on 3: both end with the continuous 2-rank run's particles. Any rank
+/// count can restart a run because the particles are replicated and their state is one file
+/// set in the undecomposed case (`<case>/<time>/uniform/erodem`, written by rank 0); the fluid
+/// is decomposePar's business (its `-latestTime` decomposes the restart time for 3 ranks).
+///
+/// Not bitwise: the fluid restarts from U, p, phi written at writePrecision 10 (each value
+/// rounded by up to 5e-11 relative) and without U's old time level (the first step after the
+/// restart is backward Euler's start-up), and the particles from their state, which is exact.
+/// Tolerances: the same as against the serial run (TOL_DX, TOL_DV), for the same reason: the
+/// fluid differs by about the solvers' tolerances, and the particles' 0.17 s response time
+/// damps it over the 2 ms after the restart.
+#[test]
+fn parallel_run_restarts_from_its_own_write() {
+    let Some(r) = runs() else { return };
+    let _mpi = MPI.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+
+    // The same 2 ranks.
+    let case = dir.path().join("restart2");
+    restart_copy(&r.np2, &case);
+    let (ok, log) = mpirun(&r.solver, &case, 2);
+    assert!(ok, "restart on 2 ranks failed:\n{}", tail(&log, 40));
+    let (dx, dv) = check_restart("restart on 2 ranks", &case, &r.np2, 2, &log);
+    eprintln!("restart on 2 ranks from 0.002 s vs the continuous 2-rank run at {END} s: max |dx| {dx:.2e} m, max |dv| {dv:.2e} m/s");
+    assert!(dx < TOL_DX && dv < TOL_DV, "restart on 2 ranks: |dx| {dx:e} m, |dv| {dv:e} m/s");
+
+    // 3 ranks from the 2-rank run: decompose the restart time again.
+    let case = dir.path().join("restart3");
+    restart_copy(&r.np2, &case);
+    for entry in std::fs::read_dir(&case).unwrap() {
+        let dir = entry.unwrap().path();
+        if dir.file_name().unwrap().to_string_lossy().starts_with("processor") {
+            std::fs::remove_dir_all(dir).unwrap();
+        }
+    }
+    let dict = case.join("system/decomposeParDict");
+    let text = std::fs::read_to_string(&dict).unwrap();
+    assert!(text.contains("numberOfSubdomains 2;") && text.contains("(2 1 1)"), "{text}");
+    std::fs::write(&dict, text.replace("numberOfSubdomains 2;", "numberOfSubdomains 3;").replace("(2 1 1)", "(3 1 1)")).unwrap();
+    let foam = common::openfoam("parallel_run_restarts_from_its_own_write").unwrap();
+    foam.run(&case, "decomposePar", &["-latestTime"]);
+    let (ok, log) = mpirun(&r.solver, &case, 3);
+    assert!(ok, "restart on 3 ranks of a 2-rank run failed:\n{}", tail(&log, 40));
+    let (dx, dv) = check_restart("restart on 3 ranks", &case, &r.np2, 3, &log);
+    eprintln!("restart on 3 ranks from the 2-rank run's 0.002 s vs the continuous 2-rank run at {END} s: max |dx| {dx:.2e} m, max |dv| {dv:.2e} m/s");
+    assert!(dx < TOL_DX && dv < TOL_DV, "restart on 3 ranks: |dx| {dx:e} m, |dv| {dv:e} m/s");
+}
+
+/// A bad set-up fails at once with a message that says what is wrong, on every rank, and
+/// never hangs (every mpirun has a timeout; status 124 fails the test).
+#[test]
+fn bad_parallel_set_ups_fail_clearly() {
+    let Some(r) = runs() else { return };
+    let _mpi = MPI.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+
+    // Decomposed for 2, run on 3: OpenFOAM's own check fires before the engine is made.
+    let case = dir.path().join("ranks");
+    copy_case(&r.np2, &case);
+    let (ok, log) = mpirun(&r.solver, &case, 3);
+    assert!(!ok, "3 ranks on a case decomposed for 2 ran:\n{}", tail(&log, 30));
+    assert!(log.contains("number of processor directories = 2 is not equal to the number of processors = 3"), "{}", tail(&log, 30));
+
+    // No undecomposed mesh at the root: the engine (every rank reads it) names the path.
+    let case = dir.path().join("mesh");
+    copy_case(&r.np2, &case);
+    std::fs::remove_dir_all(case.join("constant/polyMesh")).unwrap();
+    let (ok, log) = mpirun(&r.solver, &case, 2);
+    assert!(!ok, "a parallel run without constant/polyMesh at the root ran:\n{}", tail(&log, 30));
+    let message = format!("{}: no undecomposed mesh", case.join("constant/polyMesh").display());
+    for rank in 0..2 {
+        assert!(log.contains(&format!("[{rank}] erodem_engine_new_parallel failed with ERODEM_ERR_CASE")), "rank {rank}:\n{}", tail(&log, 40));
+    }
+    assert!(log.contains(&message), "no `{message}`:\n{}", tail(&log, 40));
+}
