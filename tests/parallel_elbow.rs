@@ -227,10 +227,11 @@ const TOL_DV: f64 = 2e-3;
 /// 0.1) sweep each processor's cells separately. The fluid difference is measured below; the
 /// particles feel it through drag with a response time rho_p d^2 / (18 mu) = 3000 x 1e-6 /
 /// (18 x 1.003e-3) = 0.17 s, far longer than the 4 ms run, so |dv| stays below the fluid's
-/// |dU| and |dx| below |dv| x 4 ms. The tolerances: TOL_DV 2e-3 m/s, 20 times the largest |dv|
-/// measured (8.9e-5 m/s over 10 steps when slice 1 was made, with PCG in parallel; below with
-/// deflatedPCG on both sides) and 0.05 % of the 4 m/s flow; TOL_DX 1e-5 m, 1 % of the clump's
-/// diameter and about TOL_DV x 4 ms. A bug in the gathering of the fluid fields (a rank's cells
+/// |dU| and |dx| below |dv| x 4 ms. Measured at 0.004 s: fluid max |dU| 1.8e-4 m/s (2 ranks),
+/// 3.0e-4 m/s (3 ranks), max |dp| 7.5e-3 m2/s2 (kinematic, of a 7.6 m2/s2 drop: the solves'
+/// tolerance); particles max |dv| 6.5e-5 and 1.3e-4 m/s, max |dx| 1.9e-7 and 3.9e-7 m. The
+/// tolerances: TOL_DV 2e-3 m/s, 15 times the largest |dv| measured and 0.05 % of the 4 m/s
+/// flow; TOL_DX 1e-5 m, 1 % of the clump's diameter and about TOL_DV x 4 ms. A bug in the gathering of the fluid fields (a rank's cells
 /// in another's place) puts clumps in cells whose velocity differs by O(1 m/s): far above both.
 #[test]
 fn parallel_runs_match_the_serial_one() {
@@ -320,7 +321,9 @@ fn check_restart(what: &str, case: &Path, continuous: &Path, np: usize, log: &st
         case.join(first).join("uniform/erodem").display()
     );
     assert!(log.lines().any(|l| l == line), "{what}: no line `{line}` in the log:\n{}", tail(log, 60));
-    assert!(log.contains(&format!("erodem: parallel run on {np} ranks")), "{what}");
+    if np > 1 {
+        assert!(log.contains(&format!("erodem: parallel run on {np} ranks")), "{what}");
+    }
     let steps: Vec<&str> = log.lines().filter(|l| l.starts_with("erodem: t = ")).collect();
     assert_eq!(steps.len(), 4, "{what}: the 4 fluid steps after {first} s:\n{steps:?}");
     assert!(steps[3].starts_with("erodem: t = 4.000000e-03 s"), "{what}: {}", steps[3]);
@@ -332,37 +335,68 @@ fn check_restart(what: &str, case: &Path, continuous: &Path, np: usize, log: &st
     differences(&format!("{what} at {END}"), &particles(case, END), &particles(continuous, END))
 }
 
+/// Restart tolerances against the continuous run: position (m), velocity (m/s); see
+/// [`parallel_run_restarts_from_its_own_write`].
+const TOL_RESTART_DX: f64 = 5e-5;
+const TOL_RESTART_DV: f64 = 2e-2;
+
 /// A 2-rank run restarted from its first write (0.002 s) on 2 ranks, and re-decomposed for 3
-/// ranks and restarted on 3: both end with the continuous 2-rank run's particles. Any rank
-/// count can restart a run because the particles are replicated and their state is one file
-/// set in the undecomposed case (`<case>/<time>/uniform/erodem`, written by rank 0); the fluid
-/// is decomposePar's business (its `-latestTime` decomposes the restart time for 3 ranks).
+/// ranks and restarted on 3, against the serial run restarted the same way. Any rank count can
+/// restart a run because the particles are replicated and their state is one file set in the
+/// undecomposed case (`<case>/<time>/uniform/erodem`, written by rank 0); the fluid is
+/// decomposePar's business (`-latestTime` decomposes the restart time for 3 ranks). So N = 3
+/// from a 2-rank run works, and is checked here.
 ///
-/// Not bitwise: the fluid restarts from U, p, phi written at writePrecision 10 (each value
-/// rounded by up to 5e-11 relative) and without U's old time level (the first step after the
-/// restart is backward Euler's start-up), and the particles from their state, which is exact.
-/// Tolerances: the same as against the serial run (TOL_DX, TOL_DV), for the same reason: the
-/// fluid differs by about the solvers' tolerances, and the particles' 0.17 s response time
-/// damps it over the 2 ms after the restart.
+/// Not bitwise against the continuous run: the fluid restarts from U, p, phi, alpha, Ksl,
+/// Sexp written at writePrecision 10 and without the old time levels the continuous run keeps
+/// in memory, while the particles restart from their exact state (the rows of particles.csv
+/// up to the restart are the continuous run's, bit for bit). Measured at 0.004 s (2 ms after
+/// the restart): max |dx| 1.4e-5 m, max |dv| 7.8e-3 m/s (0.2 % of the 4 m/s flow, mostly along
+/// the pipe) on 1, 2 and 3 ranks alike: the serial run restarted in the same way differs from
+/// its continuous run by the same amounts to the digits shown, far above the decomposition's
+/// 1e-4 m/s. (With --end-time 0.005, restarted from 0.0025: 1.3e-5 m and 5.7e-3 m/s, serial
+/// and 2 ranks identical.) So the restart is compared with the continuous run within
+/// TOL_RESTART_DV 2e-2 m/s and TOL_RESTART_DX 5e-5 m (2.5 and 3.5 times the measured), and with
+/// the serial restart within the decomposition's TOL_DV, TOL_DX (measured 7.9e-5 m/s, 2.0e-7
+/// m): what a parallel restart adds to a serial one is only the decomposed fluid.
 #[test]
 fn parallel_run_restarts_from_its_own_write() {
     let Some(r) = runs() else { return };
     let _mpi = MPI.lock().unwrap_or_else(|e| e.into_inner());
     let dir = tempfile::tempdir().unwrap();
 
+    // The serial run restarted: the reference for what a restart changes.
+    let serial = dir.path().join("restart1");
+    restart_copy(&r.serial, &serial);
+    let started = Instant::now();
+    let out = Command::new("timeout")
+        .arg(TIMEOUT)
+        .arg(&r.solver)
+        .arg("-case")
+        .arg(&serial)
+        .env("WM_PROJECT_DIR", common::WM_PROJECT_DIR)
+        .env_remove("LD_LIBRARY_PATH")
+        .output()
+        .unwrap();
+    let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "serial restart failed:\n{}", tail(&log, 40));
+    eprintln!("serial restart: {:.1} s", started.elapsed().as_secs_f64());
+    let (dx, dv) = check_restart("serial restart", &serial, &r.serial, 1, &log);
+    eprintln!("serial restart from 0.002 s vs the continuous serial run at {END} s: max |dx| {dx:.2e} m, max |dv| {dv:.2e} m/s");
+    assert!(dx < TOL_RESTART_DX && dv < TOL_RESTART_DV, "serial restart: |dx| {dx:e} m, |dv| {dv:e} m/s");
+
     // The same 2 ranks.
     let case = dir.path().join("restart2");
     restart_copy(&r.np2, &case);
     let (ok, log) = mpirun(&r.solver, &case, 2);
     assert!(ok, "restart on 2 ranks failed:\n{}", tail(&log, 40));
-    let (dx, dv) = check_restart("restart on 2 ranks", &case, &r.np2, 2, &log);
-    eprintln!("restart on 2 ranks from 0.002 s vs the continuous 2-rank run at {END} s: max |dx| {dx:.2e} m, max |dv| {dv:.2e} m/s");
-    assert!(dx < TOL_DX && dv < TOL_DV, "restart on 2 ranks: |dx| {dx:e} m, |dv| {dv:e} m/s");
+    let restarts = [(2, case.clone()), (3, dir.path().join("restart3"))];
+    check_parallel_restart(&restarts[0].1, 2, &log, r, &serial);
 
     // 3 ranks from the 2-rank run: decompose the restart time again.
-    let case = dir.path().join("restart3");
-    restart_copy(&r.np2, &case);
-    for entry in std::fs::read_dir(&case).unwrap() {
+    let case = &restarts[1].1;
+    restart_copy(&r.np2, case);
+    for entry in std::fs::read_dir(case).unwrap() {
         let dir = entry.unwrap().path();
         if dir.file_name().unwrap().to_string_lossy().starts_with("processor") {
             std::fs::remove_dir_all(dir).unwrap();
@@ -373,12 +407,22 @@ fn parallel_run_restarts_from_its_own_write() {
     assert!(text.contains("numberOfSubdomains 2;") && text.contains("(2 1 1)"), "{text}");
     std::fs::write(&dict, text.replace("numberOfSubdomains 2;", "numberOfSubdomains 3;").replace("(2 1 1)", "(3 1 1)")).unwrap();
     let foam = common::openfoam("parallel_run_restarts_from_its_own_write").unwrap();
-    foam.run(&case, "decomposePar", &["-latestTime"]);
-    let (ok, log) = mpirun(&r.solver, &case, 3);
+    foam.run(case, "decomposePar", &["-latestTime"]);
+    let (ok, log) = mpirun(&r.solver, case, 3);
     assert!(ok, "restart on 3 ranks of a 2-rank run failed:\n{}", tail(&log, 40));
-    let (dx, dv) = check_restart("restart on 3 ranks", &case, &r.np2, 3, &log);
-    eprintln!("restart on 3 ranks from the 2-rank run's 0.002 s vs the continuous 2-rank run at {END} s: max |dx| {dx:.2e} m, max |dv| {dv:.2e} m/s");
-    assert!(dx < TOL_DX && dv < TOL_DV, "restart on 3 ranks: |dx| {dx:e} m, |dv| {dv:e} m/s");
+    check_parallel_restart(case, 3, &log, r, &serial);
+}
+
+/// A parallel restart of the 2-rank run on `np` ranks: against the continuous 2-rank run
+/// (TOL_RESTART_*) and the serial restart (TOL_*).
+fn check_parallel_restart(case: &Path, np: usize, log: &str, r: &Runs, serial_restart: &Path) {
+    let what = format!("restart on {np} ranks");
+    let (dx, dv) = check_restart(&what, case, &r.np2, np, log);
+    eprintln!("{what} from the 2-rank run's 0.002 s vs the continuous 2-rank run at {END} s: max |dx| {dx:.2e} m, max |dv| {dv:.2e} m/s");
+    assert!(dx < TOL_RESTART_DX && dv < TOL_RESTART_DV, "{what}: |dx| {dx:e} m, |dv| {dv:e} m/s against the continuous run");
+    let (dx, dv) = differences(&format!("{what} vs the serial restart"), &particles(case, END), &particles(serial_restart, END));
+    eprintln!("{what} vs the serial restart at {END} s: max |dx| {dx:.2e} m, max |dv| {dv:.2e} m/s");
+    assert!(dx < TOL_DX && dv < TOL_DV, "{what}: |dx| {dx:e} m, |dv| {dv:e} m/s against the serial restart");
 }
 
 /// A bad set-up fails at once with a message that says what is wrong, on every rank, and
