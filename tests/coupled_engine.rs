@@ -3,8 +3,8 @@
 //! wall. Checks that it runs, that the engine writes particles, erosion fields and its restart
 //! state, that the bend erodes (finite, above zero) and that no field holds a NaN, and that a
 //! restart from the first write continues the particles and their erosion sums. (The fluid
-//! side of an OpenFOAM restart is not bit-exact: U is read back at writePrecision digits and
-//! DU/Dt restarts at zero, so the restarted run's erosion is compared within 10 %, not bitwise;
+//! side of an OpenFOAM restart is not bit-exact: U, U_0 and p are read back at writePrecision
+//! digits, so the restarted run's erosion is compared within 10 %, not bitwise;
 //! the bit-exact particle restart is tests/dem_engine_restart.rs.)
 
 mod common;

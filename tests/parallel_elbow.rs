@@ -254,14 +254,16 @@ fn parallel_runs_match_the_serial_one() {
             assert!(case.join(f).is_file(), "np {np}: no {f}");
         }
         for k in 0..np {
-            assert!(case.join(format!("processor{k}/{END}/U")).is_file(), "np {np}: processor{k} has no {END}/U");
+            for f in ["U", "U_0"] {
+                assert!(case.join(format!("processor{k}/{END}/{f}")).is_file(), "np {np}: processor{k} has no {END}/{f}");
+            }
         }
         let run: serde_json::Value = json(&case.join("erodem-run.json"));
         assert_eq!(run["ranks"], np, "erodem-run.json");
 
         // What rank 0 wrote and reconstructPar must keep, next to the reconstructed fluid.
         for t in WRITES {
-            for f in ENGINE_FILES.iter().chain(&["U", "p", "alpha", "Ksl", "Sexp"]) {
+            for f in ENGINE_FILES.iter().chain(&["U", "U_0", "p", "alpha", "Ksl", "Sexp"]) {
                 assert!(case.join(t).join(f).is_file(), "np {np}: {t}/{f} missing after reconstructPar");
             }
             assert!(case.join("postProcessing/erosion").join(t).join("summary.json").is_file(), "np {np}: no summary.json at {t}");
@@ -297,6 +299,8 @@ fn parallel_runs_match_the_serial_one() {
 /// `startFrom latestTime`, so that it restarts from its first write.
 fn restart_copy(from: &Path, to: &Path) {
     copy_case(from, to);
+    // The restart's fluid needs U's old time level (demPimpleFoam writes it with U).
+    assert!(to.join(WRITES[0]).join("U_0").is_file(), "{}: no {}/U_0", from.display(), WRITES[0]);
     for entry in std::fs::read_dir(to).unwrap() {
         let dir = entry.unwrap().path();
         if dir.file_name().unwrap().to_string_lossy().starts_with("processor") {
@@ -337,8 +341,8 @@ fn check_restart(what: &str, case: &Path, continuous: &Path, np: usize, log: &st
 
 /// Restart tolerances against the continuous run: position (m), velocity (m/s); see
 /// [`parallel_run_restarts_from_its_own_write`].
-const TOL_RESTART_DX: f64 = 5e-5;
-const TOL_RESTART_DV: f64 = 2e-2;
+const TOL_RESTART_DX: f64 = 1e-9;
+const TOL_RESTART_DV: f64 = 1e-6;
 
 /// A 2-rank run restarted from its first write (0.002 s) on 2 ranks, and re-decomposed for 3
 /// ranks and restarted on 3, against the serial run restarted the same way. Any rank count can
@@ -347,18 +351,20 @@ const TOL_RESTART_DV: f64 = 2e-2;
 /// decomposePar's business (`-latestTime` decomposes the restart time for 3 ranks). So N = 3
 /// from a 2-rank run works, and is checked here.
 ///
-/// Not bitwise against the continuous run: the fluid restarts from U, p, phi, alpha, Ksl,
-/// Sexp written at writePrecision 10 and without the old time levels the continuous run keeps
-/// in memory, while the particles restart from their exact state (the rows of particles.csv
-/// up to the restart are the continuous run's, bit for bit). Measured at 0.004 s (2 ms after
-/// the restart): max |dx| 1.4e-5 m, max |dv| 7.8e-3 m/s (0.2 % of the 4 m/s flow, mostly along
-/// the pipe) on 1, 2 and 3 ranks alike: the serial run restarted in the same way differs from
-/// its continuous run by the same amounts to the digits shown, far above the decomposition's
-/// 1e-4 m/s. (With --end-time 0.005, restarted from 0.0025: 1.3e-5 m and 5.7e-3 m/s, serial
-/// and 2 ranks identical.) So the restart is compared with the continuous run within
-/// TOL_RESTART_DV 2e-2 m/s and TOL_RESTART_DX 5e-5 m (2.5 and 3.5 times the measured), and with
-/// the serial restart within the decomposition's TOL_DV, TOL_DX (measured 7.9e-5 m/s, 2.0e-7
-/// m): what a parallel restart adds to a serial one is only the decomposed fluid.
+/// Not bitwise against the continuous run, but close: the particles restart from their exact
+/// state (the rows of particles.csv up to the restart are the continuous run's, bit for bit),
+/// the fluid from U, p, phi, alpha, Ksl, Sexp and U's old time level U_0 written at
+/// writePrecision 10 (each value rounded by up to 5e-11 relative: 2e-10 m/s of the 4 m/s flow).
+/// Measured at 0.004 s (2 ms after the restart), on the same rank count as the run: max |dx|
+/// 1.4e-12 m, max |dv| 8e-10 m/s, serial and 2 ranks alike; hence TOL_RESTART_DX 1e-9 m and
+/// TOL_RESTART_DV 1e-6 m/s (an iteration more or less of a solve after the perturbed start
+/// stays below them, a step with another fluid state does not). Before demPimpleFoam wrote
+/// U_0, the first step after a restart had DU/Dt without its dU/dt part, so another
+/// virtual-mass force (on by default): 1.4e-5 m and 7.8e-3 m/s, serial and parallel alike.
+/// On 3 ranks from the 2-rank run the fluid is decomposed otherwise after the restart, so that
+/// restart is held to the decomposition's TOL_DX, TOL_DV against the continuous 2-rank run
+/// (measured 3.1e-8 m, 4.8e-5 m/s); and every parallel restart against the serial restart
+/// (measured 2.0e-7 m, 7.8e-5 m/s).
 #[test]
 fn parallel_run_restarts_from_its_own_write() {
     let Some(r) = runs() else { return };
@@ -419,7 +425,8 @@ fn check_parallel_restart(case: &Path, np: usize, log: &str, r: &Runs, serial_re
     let what = format!("restart on {np} ranks");
     let (dx, dv) = check_restart(&what, case, &r.np2, np, log);
     eprintln!("{what} from the 2-rank run's 0.002 s vs the continuous 2-rank run at {END} s: max |dx| {dx:.2e} m, max |dv| {dv:.2e} m/s");
-    assert!(dx < TOL_RESTART_DX && dv < TOL_RESTART_DV, "{what}: |dx| {dx:e} m, |dv| {dv:e} m/s against the continuous run");
+    let (tol_dx, tol_dv) = if np == 2 { (TOL_RESTART_DX, TOL_RESTART_DV) } else { (TOL_DX, TOL_DV) };
+    assert!(dx < tol_dx && dv < tol_dv, "{what}: |dx| {dx:e} m, |dv| {dv:e} m/s against the continuous run");
     let (dx, dv) = differences(&format!("{what} vs the serial restart"), &particles(case, END), &particles(serial_restart, END));
     eprintln!("{what} vs the serial restart at {END} s: max |dx| {dx:.2e} m, max |dv| {dv:.2e} m/s");
     assert!(dx < TOL_DX && dv < TOL_DV, "{what}: |dx| {dx:e} m, |dv| {dv:e} m/s against the serial restart");

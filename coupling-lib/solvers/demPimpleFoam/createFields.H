@@ -25,6 +25,11 @@ volVectorField U
     ),
     mesh
 );
+// erodem: U's old time level is written with U (U_0; read back by U's constructor when
+// present), so that the first step after a restart has the material derivative DU/Dt
+// (erodemEngine::step: (U - U.oldTime())/deltaT0 + U & grad U) the continuous run had; without
+// U_0 its dU/dt part is zero there, and the virtual-mass force of that step is another.
+U.oldTime().writeOpt() = IOobject::AUTO_WRITE;
 
 #include "createPhi.H"
 
