@@ -8,10 +8,11 @@
 //! The three Allrun runs are made once (serial, then 2 ranks, then 3; never at the same time:
 //! the machine may have 2 cores) and shared by the tests; every test that starts mpirun holds
 //! [`MPI`], and every mpirun has a timeout (a hung rank fails the test instead of hanging it).
-//! The runs get no LD_LIBRARY_PATH: cargo test's (target/release, target/release/deps) would
-//! put whatever liberodem.so lies there before the one Allwmake installed next to
-//! demPimpleFoam (its RUNPATH yields to LD_LIBRARY_PATH): a stale one from an older checkout
-//! failed the runs with "liberodem.so implements erodem ABI version 3".
+//! The runs get no LD_LIBRARY_PATH: cargo test's (target/release, target/release/deps) once
+//! put whatever liberodem.so lay there before the one Allwmake installed next to
+//! demPimpleFoam, whose rpath was then a RUNPATH (it yields to LD_LIBRARY_PATH): a stale one
+//! failed the runs with "liberodem.so implements erodem ABI version 3". coupling-lib now links
+//! with a DT_RPATH (--disable-new-dtags, Make/options); the runs here do without it anyway.
 
 mod common;
 
