@@ -8,6 +8,8 @@
 //! The three Allrun runs are made once (serial, then 2 ranks, then 3; never at the same time:
 //! the machine may have 2 cores) and shared by the tests; every test that starts mpirun holds
 //! [`MPI`], and every mpirun has a timeout (a hung rank fails the test instead of hanging it).
+//! The whole file: 45 s on the 2-core machine, 112 s with it loaded by other jobs (after the
+//! build and coupling-lib/Allwmake).
 //! The runs get no LD_LIBRARY_PATH: cargo test's (target/release, target/release/deps) once
 //! put whatever liberodem.so lay there before the one Allwmake installed next to
 //! demPimpleFoam, whose rpath was then a RUNPATH (it yields to LD_LIBRARY_PATH): a stale one

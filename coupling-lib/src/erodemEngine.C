@@ -197,7 +197,8 @@ void Foam::erodemEngine::step
     // curl U = 2 skew(grad U) as a vector (what fvc::curl does, without a second gradient)
     const volVectorField curlU(2.0*(*skew(gradU)));
     // Material derivative over the last step; U.oldTime() is still the previous time level
-    // here (before ++runTime), and deltaT0 is the step that led to U. Zero at the first step.
+    // here (before ++runTime), and deltaT0 is the step that led to U. Zero at the first step;
+    // after a restart, U_0 as demPimpleFoam wrote it (createFields.H), as in the continuous run.
     const volVectorField DUDt((U - U.oldTime())/runTime.deltaT0() + (U & gradU));
     const double fieldsSeconds = seconds(fieldsStart);
 
