@@ -271,3 +271,61 @@ fn figures_study_and_errors_on_real_dem_runs() {
     let bad_json = broken("bad-summary", &|d| std::fs::write(last(d).join("summary.json"), "{\"time\": ").unwrap());
     assert_clear_error(&env, &["table3", &s(&bad_json)], "summary.json: not valid JSON");
 }
+
+/// `erodem_post.oddeven` (docs/validation.md, packedBed's odd-even finding) on fields written
+/// here with a known answer: 3 columns × 8 layers, U_z = c + b z + a (-1)^k and p = linear in z,
+/// so every inner layer's alternating part is a for U_z (the linear part cancels exactly) and 0
+/// for p. Printed to 5 decimals (1e-5 m/s), so a = 2e-3 must read 0.00200. Without the cell
+/// centres it fails naming the file and the command that writes them.
+#[test]
+fn oddeven_finds_a_known_alternating_component() {
+    let Some(python) = venv_python("oddeven_finds_a_known_alternating_component") else { return };
+    let case = tempfile::tempdir().unwrap();
+    let t = case.path().join("0.19");
+    std::fs::create_dir_all(&t).unwrap();
+    let (a, c, b) = (2e-3, 5e-3, 0.1);
+    let mut centres = Vec::new();
+    let (mut u, mut p) = (Vec::new(), Vec::new());
+    for k in 0..8 {
+        for (x, y) in [(0.001, 0.0), (0.0, 0.001), (-0.001, -0.001)] {
+            let z = 0.5e-3 + 1e-3 * k as f64;
+            centres.push(format!("({x} {y} {z})"));
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            u.push(format!("(0 0 {})", c + b * z + a * sign));
+            p.push(format!("{}", 3.0 - 20.0 * z));
+        }
+    }
+    let field = |class: &str, name: &str, values: &[String]| {
+        format!(
+            "FoamFile {{ version 2.0; format ascii; class {class}; object {name}; }}\ndimensions [0 0 0 0 0 0 0];\ninternalField nonuniform List<{}>\n{}\n(\n{}\n)\n;\nboundaryField {{ }}\n",
+            if class == "volVectorField" { "vector" } else { "scalar" },
+            values.len(),
+            values.join("\n")
+        )
+    };
+    std::fs::write(t.join("U"), field("volVectorField", "U", &u)).unwrap();
+    std::fs::write(t.join("p"), field("volScalarField", "p", &p)).unwrap();
+    let run = || {
+        Command::new(&python)
+            .args(["-m", "erodem_post.oddeven"])
+            .arg(case.path())
+            .arg("0.19")
+            .env("PYTHONPATH", common::repo_root().join("scripts"))
+            .output()
+            .unwrap()
+    };
+    let out = run();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("0.19/C: no cell centres") && err.contains("writeCellCentres"), "{err}");
+    std::fs::write(t.join("C"), field("volVectorField", "C", &centres)).unwrap();
+    let out = run();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    let rows: Vec<Vec<&str>> = text.lines().filter(|l| !l.starts_with('#')).map(|l| l.split_whitespace().collect()).collect();
+    assert_eq!(rows.len(), 8, "{text}");
+    for row in &rows[1..7] {
+        // columns: k z alpha U_z alphaU_z a_mean a_rms a_p
+        assert_eq!((row[5], row[6]), ("0.00200", "0.00200"), "layer {}: {text}", row[0]);
+        assert!(row[7].parse::<f64>().unwrap().abs() < 1e-12, "p has no alternating part: {text}");
+    }
+}
