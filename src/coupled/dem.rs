@@ -42,6 +42,35 @@ fn particle(e: DemError) -> EngineError {
     EngineError::Particle(e.to_string())
 }
 
+/// What a decomposed parallel run (`coupled::parallel`, `parallel { particles decomposed; }`)
+/// adds to [`CoupledDem`]'s fluid step; the serial engine runs with [`Serial`], which adds
+/// nothing.
+pub(super) trait StepHook {
+    /// After the forces of the initial state were computed with every body (the first step):
+    /// keep this rank's bodies and fetch the ghosts.
+    fn primed(&mut self, _run: &mut DemRun, _fluid: &mut FoamFluid) -> Result<(), EngineError> {
+        Ok(())
+    }
+    /// After each DEM sub-step's deposits: migrants and ghosts.
+    fn after_sub_step(&mut self, _run: &mut DemRun, _fluid: &mut FoamFluid) -> Result<(), EngineError> {
+        Ok(())
+    }
+    /// After the last sub-step, before the fields are formed: the sources and solid volume of
+    /// this rank's bodies become those of all bodies in this rank's cells.
+    fn combine(&mut self, _sources: &mut SourceAccumulator, _solid: &mut [f64]) -> Result<(), EngineError> {
+        Ok(())
+    }
+    /// Sums `v` over the ranks (the balance line's totals).
+    fn sum(&mut self, v: [f64; 8]) -> Result<[f64; 8], EngineError> {
+        Ok(v)
+    }
+}
+
+/// The serial engine's [`StepHook`]: nothing added.
+pub(super) struct Serial;
+
+impl StepHook for Serial {}
+
 /// The coupled DEM engine (see the module doc).
 pub struct CoupledDem {
     case: PathBuf,
@@ -89,6 +118,18 @@ pub struct CoupledDem {
     shapes: Vec<crate::coupling::ParticleShape>,
     /// No log lines (the ranks other than 0 of a parallel run, which replicate rank 0's).
     quiet: bool,
+    last_balance: Balance,
+}
+
+/// The totals of a fluid step's balance line: the force on the fluid sum_c V_c (S_exp - K_sl
+/// u_c) and the mean coupled force on the bodies (N), whose sum is round-off when the exchange
+/// is right; the solid volume sum_c (1 - alpha_f) V_c and the bodies' volume (m³).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Balance {
+    pub on_fluid: Vec3,
+    pub on_bodies: Vec3,
+    pub solid: f64,
+    pub bodies: f64,
 }
 
 impl CoupledDem {
@@ -142,7 +183,13 @@ impl CoupledDem {
             multi_rate: config.coupling.multi_rate.then(|| MultiRate::new(config.coupling.relaxation_fraction)),
             shapes,
             quiet: false,
+            last_balance: Balance::default(),
         })
+    }
+
+    /// The case directory.
+    pub fn case(&self) -> &Path {
+        &self.case
     }
 
     /// The DEM run (state, pipeline, configuration).
@@ -195,6 +242,128 @@ impl CoupledDem {
     /// `benches/coupled_engine.rs` prints it next to the pipeline's `TimeSplit`.
     pub fn deposit_seconds(&self) -> f64 {
         self.deposit_seconds
+    }
+
+    /// One fluid step ([`CoupledEngine::step`]) with `hook`'s additions.
+    pub(super) fn step_with(&mut self, fluid: &FluidState<'_>, out: &mut CouplingFields, hook: &mut dyn StepHook) -> Result<(), EngineError> {
+        let input = FluidFieldsInput { u: fluid.u, p: fluid.p, grad_p: fluid.grad_p, curl_u: fluid.curl_u, du_dt: fluid.dudt, alpha: fluid.alpha };
+        // The sampler keeps p and grad p kinematic, as OpenFOAM hands them over; mu = rho nu.
+        self.fluid.update(&input, fluid.rho, fluid.rho * fluid.nu).map_err(particle)?;
+        for (c, u) in self.cell_velocity.iter_mut().enumerate() {
+            *u = Vec3::new(fluid.u[3 * c], fluid.u[3 * c + 1], fluid.u[3 * c + 2]);
+        }
+        self.start_time.get_or_insert(fluid.time);
+        let n = self.sub_steps(fluid.dt);
+        let run = &mut self.run;
+        run.params.dt = fluid.dt / n as f64;
+        // The particles' clock follows the fluid's (their own sum of sub-steps drifts by ulps).
+        run.world.time = fluid.time;
+        if !self.primed {
+            // The forces of the initial state, now with the fluid (build_world had none).
+            run.pipeline.prime(&mut run.world, &run.params, &mut self.fluid).map_err(particle)?;
+            self.primed = true;
+            hook.primed(&mut self.run, &mut self.fluid)?;
+        }
+        self.sources.clear();
+        self.coupled_force_sum = Vec3::zeros();
+        self.added_mass_force_sum = Vec3::zeros();
+        if self.coupling.weight_update != ForceUpdate::FluidStep {
+            self.weight_ids.clear();
+            self.weights.clear();
+        } else if self.weights.is_empty() && !self.run.world.bodies.is_empty() {
+            self.prime_weights();
+        }
+        self.last_sub_steps = n;
+        self.solid.iter_mut().for_each(|s| *s = 0.0);
+        if let Some(mr) = &mut self.multi_rate {
+            let run = &mut self.run;
+            if mr.begin(&mut run.world, &mut self.fluid, &self.shapes, run.mesh.cell_centres(), fluid.dt, run.params.dt).map_err(particle)? > 0 {
+                run.pipeline.bodies_changed();
+            }
+        }
+        for k in 0..n {
+            let run = &mut self.run;
+            run.pipeline.step(&mut run.world, &run.params, &mut self.fluid).map_err(particle)?;
+            let t = std::time::Instant::now();
+            self.deposit(k + 1 == n);
+            self.deposit_seconds += t.elapsed().as_secs_f64();
+            self.drain_messages();
+            hook.after_sub_step(&mut self.run, &mut self.fluid)?;
+            if let Some(mr) = &mut self.multi_rate {
+                mr.check(&self.run.world, k as usize);
+            }
+            if k + 1 < n {
+                if let Some(mr) = &mut self.multi_rate {
+                    let woken = mr.wake(&self.run.world, &mut self.fluid, &self.shapes, self.run.params.gravity, k as usize).map_err(particle)?;
+                    for adv in &woken {
+                        self.run.world.stats.woken += adv.bodies.len() as u64;
+                        self.deposit_free(adv, false);
+                        self.attach(adv);
+                    }
+                }
+            }
+        }
+        if let Some(mr) = &mut self.multi_rate {
+            let free = mr.free_bodies();
+            let why = mr.reasons;
+            let ended = mr.end(&mut self.fluid, &self.shapes, self.run.params.gravity, n).map_err(particle)?;
+            let seconds = mr.take_seconds();
+            if let Some(adv) = ended {
+                self.deposit_free(&adv, true);
+                self.attach(&adv);
+            }
+            let w = &mut self.run.world;
+            w.track_bend_crossings();
+            w.stats.particles = w.bodies.len();
+            w.stats.seconds.multi_rate += seconds;
+            // The progress line of the step sizes (issue 14 §6).
+            let w = &self.run.world;
+            let s = &w.stats;
+            let total = s.coarse_body_time + s.fine_body_time;
+            self.log(format_args!(
+                "erodem: multi-rate t = {:.6e} s: {free} of {} particles took the coarse step of {:.3e} s ({:.1} %; on the DEM step for wall contact {}, walls near {}, relaxation time {}, neighbours {}); run: {:.1} % of particle time on the coarse step, {} woken early",
+                fluid.time + fluid.dt,
+                w.bodies.len(),
+                fluid.dt,
+                if w.bodies.is_empty() { 0.0 } else { 100.0 * free as f64 / w.bodies.len() as f64 },
+                why.wall_contact,
+                why.walls,
+                why.relaxation,
+                why.neighbours,
+                if total > 0.0 { 100.0 * s.coarse_body_time / total } else { 0.0 },
+                s.woken
+            ));
+        }
+        let w = &mut self.run.world;
+        w.time = fluid.time + fluid.dt;
+        w.stats.time = w.time;
+        self.steps += 1;
+
+        hook.combine(&mut self.sources, &mut self.solid)?;
+        let mesh = self.run.mesh.clone();
+        let fields = self.sources.finish(&*mesh);
+        if let Some(s) = self.smoother.as_mut() {
+            // Output only: the same solid volume, spread over ~L (coupling::smoothing).
+            s.smooth_solid_volume(&mut self.solid);
+        }
+        for c in 0..self.solid.len() {
+            out.alpha[c] = 1.0 - self.solid[c] / mesh.cell_volume(c);
+            out.ksl[c] = fields.ksl[c];
+            out.sexp[3 * c..3 * c + 3].copy_from_slice(fields.sexp[c].as_slice());
+        }
+        self.log_balances(out, hook)?;
+        let w = &self.run.world;
+        let overfull: Vec<usize> = out.alpha.iter().enumerate().filter(|(_, &a)| a <= 0.0).map(|(c, _)| c).collect();
+        if let Some(&c) = overfull.first() {
+            return Err(EngineError::Particle(format!(
+                "t = {:e} s: {} cell(s) hold more solid than their volume (alpha_f <= 0), first cell {c} (alpha_f {:.4}, volume {:.3e} m3); use `coupling {{ voidFraction divided; }}`, a coarser mesh or fewer particles",
+                w.time,
+                overfull.len(),
+                out.alpha[c],
+                mesh.cell_volume(c)
+            )));
+        }
+        Ok(())
     }
 
     fn mesh(&self) -> &Arc<Mesh> {
@@ -344,7 +513,7 @@ impl CoupledDem {
     /// coupled force on the bodies, relative to the larger magnitude; the solid volume
     /// sum_c (1 - alpha_f) V_c against the bodies' volume. Both are round-off sized when the
     /// exchange is right; `tests/coupled_elbow.rs` reads them from a real run's log.
-    fn log_balances(&self, out: &CouplingFields) {
+    fn log_balances(&mut self, out: &CouplingFields, hook: &mut dyn StepHook) -> Result<(), EngineError> {
         let mesh = &*self.run.mesh;
         let mut on_fluid = Vec3::zeros();
         let mut solid = 0.0;
@@ -355,15 +524,26 @@ impl CoupledDem {
             solid += (1.0 - out.alpha[c]) * v;
         }
         let on_bodies = self.mean_coupled_force();
+        let w = &self.run.world;
+        // The bodies this world owns (a decomposed run's ghosts are another rank's).
+        let bodies: f64 = (0..w.bodies.len()).filter(|&i| !w.is_ghost(i)).map(|i| w.templates[w.bodies.template[i] as usize].shape.volume).sum();
+        // Over the ranks of a decomposed run (serial: as they are).
+        let t = hook.sum([on_fluid.x, on_fluid.y, on_fluid.z, on_bodies.x, on_bodies.y, on_bodies.z, solid, bodies])?;
+        let (on_fluid, on_bodies, solid, bodies) = (Vec3::new(t[0], t[1], t[2]), Vec3::new(t[3], t[4], t[5]), t[6], t[7]);
+        self.last_balance = Balance { on_fluid, on_bodies, solid, bodies };
         let scale = on_fluid.norm().max(on_bodies.norm());
         let momentum = if scale > 0.0 { (on_fluid + on_bodies).norm() / scale } else { 0.0 };
-        let w = &self.run.world;
-        let bodies: f64 = w.bodies.template.iter().map(|&k| w.templates[k as usize].shape.volume).sum();
         let volume = if bodies > 0.0 { (solid - bodies).abs() / bodies } else { solid.abs() };
         self.log(format_args!(
             "erodem: balance t = {:.6e} s: force on fluid ({:.6e} {:.6e} {:.6e}) N, on particles ({:.6e} {:.6e} {:.6e}) N, momentum error {momentum:.2e}; solid volume {solid:.6e} m3, particles {bodies:.6e} m3, volume error {volume:.2e}",
             w.time, on_fluid.x, on_fluid.y, on_fluid.z, on_bodies.x, on_bodies.y, on_bodies.z
         ));
+        Ok(())
+    }
+
+    /// The totals of the last fluid step's balance line (over all ranks in a decomposed run).
+    pub fn balance(&self) -> Balance {
+        self.last_balance
     }
 
     /// Bulk velocity (m/s) through the injection patch (else a patch named `inlet`): the
@@ -512,121 +692,7 @@ impl CoupledEngine for CoupledDem {
     }
 
     fn step(&mut self, fluid: &FluidState<'_>, out: &mut CouplingFields) -> Result<(), EngineError> {
-        let input = FluidFieldsInput { u: fluid.u, p: fluid.p, grad_p: fluid.grad_p, curl_u: fluid.curl_u, du_dt: fluid.dudt, alpha: fluid.alpha };
-        // The sampler keeps p and grad p kinematic, as OpenFOAM hands them over; mu = rho nu.
-        self.fluid.update(&input, fluid.rho, fluid.rho * fluid.nu).map_err(particle)?;
-        for (c, u) in self.cell_velocity.iter_mut().enumerate() {
-            *u = Vec3::new(fluid.u[3 * c], fluid.u[3 * c + 1], fluid.u[3 * c + 2]);
-        }
-        self.start_time.get_or_insert(fluid.time);
-        let n = self.sub_steps(fluid.dt);
-        let run = &mut self.run;
-        run.params.dt = fluid.dt / n as f64;
-        // The particles' clock follows the fluid's (their own sum of sub-steps drifts by ulps).
-        run.world.time = fluid.time;
-        if !self.primed {
-            // The forces of the initial state, now with the fluid (build_world had none).
-            run.pipeline.prime(&mut run.world, &run.params, &mut self.fluid).map_err(particle)?;
-            self.primed = true;
-        }
-        self.sources.clear();
-        self.coupled_force_sum = Vec3::zeros();
-        self.added_mass_force_sum = Vec3::zeros();
-        if self.coupling.weight_update != ForceUpdate::FluidStep {
-            self.weight_ids.clear();
-            self.weights.clear();
-        } else if self.weights.is_empty() && !self.run.world.bodies.is_empty() {
-            self.prime_weights();
-        }
-        self.last_sub_steps = n;
-        self.solid.iter_mut().for_each(|s| *s = 0.0);
-        if let Some(mr) = &mut self.multi_rate {
-            let run = &mut self.run;
-            if mr.begin(&mut run.world, &mut self.fluid, &self.shapes, run.mesh.cell_centres(), fluid.dt, run.params.dt).map_err(particle)? > 0 {
-                run.pipeline.bodies_changed();
-            }
-        }
-        for k in 0..n {
-            let run = &mut self.run;
-            run.pipeline.step(&mut run.world, &run.params, &mut self.fluid).map_err(particle)?;
-            let t = std::time::Instant::now();
-            self.deposit(k + 1 == n);
-            self.deposit_seconds += t.elapsed().as_secs_f64();
-            self.drain_messages();
-            if let Some(mr) = &mut self.multi_rate {
-                mr.check(&self.run.world, k as usize);
-            }
-            if k + 1 < n {
-                if let Some(mr) = &mut self.multi_rate {
-                    let woken = mr.wake(&self.run.world, &mut self.fluid, &self.shapes, self.run.params.gravity, k as usize).map_err(particle)?;
-                    for adv in &woken {
-                        self.run.world.stats.woken += adv.bodies.len() as u64;
-                        self.deposit_free(adv, false);
-                        self.attach(adv);
-                    }
-                }
-            }
-        }
-        if let Some(mr) = &mut self.multi_rate {
-            let free = mr.free_bodies();
-            let why = mr.reasons;
-            let ended = mr.end(&mut self.fluid, &self.shapes, self.run.params.gravity, n).map_err(particle)?;
-            let seconds = mr.take_seconds();
-            if let Some(adv) = ended {
-                self.deposit_free(&adv, true);
-                self.attach(&adv);
-            }
-            let w = &mut self.run.world;
-            w.track_bend_crossings();
-            w.stats.particles = w.bodies.len();
-            w.stats.seconds.multi_rate += seconds;
-            // The progress line of the step sizes (issue 14 §6).
-            let w = &self.run.world;
-            let s = &w.stats;
-            let total = s.coarse_body_time + s.fine_body_time;
-            self.log(format_args!(
-                "erodem: multi-rate t = {:.6e} s: {free} of {} particles took the coarse step of {:.3e} s ({:.1} %; on the DEM step for wall contact {}, walls near {}, relaxation time {}, neighbours {}); run: {:.1} % of particle time on the coarse step, {} woken early",
-                fluid.time + fluid.dt,
-                w.bodies.len(),
-                fluid.dt,
-                if w.bodies.is_empty() { 0.0 } else { 100.0 * free as f64 / w.bodies.len() as f64 },
-                why.wall_contact,
-                why.walls,
-                why.relaxation,
-                why.neighbours,
-                if total > 0.0 { 100.0 * s.coarse_body_time / total } else { 0.0 },
-                s.woken
-            ));
-        }
-        let w = &mut self.run.world;
-        w.time = fluid.time + fluid.dt;
-        w.stats.time = w.time;
-        self.steps += 1;
-
-        let mesh = self.run.mesh.clone();
-        let fields = self.sources.finish(&*mesh);
-        if let Some(s) = self.smoother.as_mut() {
-            // Output only: the same solid volume, spread over ~L (coupling::smoothing).
-            s.smooth_solid_volume(&mut self.solid);
-        }
-        for c in 0..self.solid.len() {
-            out.alpha[c] = 1.0 - self.solid[c] / mesh.cell_volume(c);
-            out.ksl[c] = fields.ksl[c];
-            out.sexp[3 * c..3 * c + 3].copy_from_slice(fields.sexp[c].as_slice());
-        }
-        self.log_balances(out);
-        let w = &self.run.world;
-        let overfull: Vec<usize> = out.alpha.iter().enumerate().filter(|(_, &a)| a <= 0.0).map(|(c, _)| c).collect();
-        if let Some(&c) = overfull.first() {
-            return Err(EngineError::Particle(format!(
-                "t = {:e} s: {} cell(s) hold more solid than their volume (alpha_f <= 0), first cell {c} (alpha_f {:.4}, volume {:.3e} m3); use `coupling {{ voidFraction divided; }}`, a coarser mesh or fewer particles",
-                w.time,
-                overfull.len(),
-                out.alpha[c],
-                mesh.cell_volume(c)
-            )));
-        }
-        Ok(())
+        self.step_with(fluid, out, &mut Serial)
     }
 
     fn write(&mut self, time_name: &str) -> Result<(), EngineError> {

@@ -10,13 +10,16 @@
 //! - [`particle_free`]: [`ParticleFree`] (`engine particleFree;`), no particles (alpha 1, no
 //!   source), for the fluid alone through the same solver;
 //! - [`parallel`]: [`parallel::ReplicatedEngine`], the engine of one rank of a parallel run
-//!   (the serial engine on the all-gathered fluid fields; docs/parallel.md);
+//!   (the serial engine on the all-gathered fluid fields; docs/parallel.md), and
+//!   [`parallel::engine_for_rank`], which picks it or [`decomposed::DecomposedEngine`]
+//!   (`parallel { particles decomposed; }`: each rank owns its cells' bodies);
 //! - [`case`]: what the engines read of the case (the `engine` entry, mesh size).
 //!
 //! `crate::ffi` only translates: handles, the panic boundary, length checks, result codes.
 //! Reference for users: `docs/coupling.md`.
 
 pub mod case;
+pub mod decomposed;
 pub mod dem;
 pub mod engine;
 pub mod multi_rate;

@@ -99,112 +99,89 @@ const PER_CELL: usize = 14;
 /// Doubles of the header of a rank's fluid message: time, dt, rho, nu.
 const HEADER: usize = 4;
 
-/// The engine of one rank (module doc): the serial engine on the undecomposed case, fed with
-/// the all-gathered fluid fields.
-pub struct ReplicatedEngine {
-    inner: Box<dyn CoupledEngine>,
-    decomposition: Decomposition,
-    rank: usize,
+/// One rank's side of the collective exchanges: the caller's all-to-all, timed.
+pub(super) struct Comm {
+    pub(super) rank: usize,
+    pub(super) n_ranks: usize,
     exchange: Box<dyn Exchange>,
-    /// The gathered fields, undecomposed numbering, reused every step.
+    /// Seconds inside the exchange since the last reset.
+    pub(super) seconds: f64,
+}
+
+impl Comm {
+    pub(super) fn new(rank: usize, n_ranks: usize, exchange: Box<dyn Exchange>) -> Self {
+        Self { rank, n_ranks, exchange, seconds: 0.0 }
+    }
+
+    pub(super) fn all_to_all(&mut self, send: &[Vec<u8>]) -> Result<Vec<Vec<u8>>, EngineError> {
+        let start = Instant::now();
+        let recv = self.exchange.all_to_all(send).map_err(|e| EngineError::Particle(format!("rank {}: the exchange between ranks failed: {e}", self.rank)));
+        self.seconds += start.elapsed().as_secs_f64();
+        let recv = recv?;
+        if recv.len() != self.n_ranks {
+            return Err(EngineError::Particle(format!("rank {}: the exchange returned {} buffers for {} ranks", self.rank, recv.len(), self.n_ranks)));
+        }
+        Ok(recv)
+    }
+
+    /// The same message to every rank, and what each sent.
+    pub(super) fn all_gather(&mut self, message: Vec<u8>) -> Result<Vec<Vec<u8>>, EngineError> {
+        let send = vec![message; self.n_ranks];
+        self.all_to_all(&send)
+    }
+}
+
+/// The all-gathered fluid fields in the undecomposed numbering, reused every step.
+pub(super) struct Gathered {
     u: Vec<f64>,
     p: Vec<f64>,
     grad_p: Vec<f64>,
     curl_u: Vec<f64>,
     dudt: Vec<f64>,
     alpha: Vec<f64>,
-    /// The inner engine's output, undecomposed numbering.
-    global_out: CouplingFields,
-    /// Seconds inside the exchange in the last call.
-    comm_seconds: f64,
 }
 
-impl ReplicatedEngine {
-    /// Builds rank `rank`'s engine for the processor directory `processor_dir` of a case
-    /// decomposed into `n_ranks` subdomains (module doc).
-    pub fn new(processor_dir: &Path, rank: usize, n_ranks: usize, exchange: Box<dyn Exchange>) -> Result<Self, EngineError> {
-        if n_ranks == 0 || rank >= n_ranks {
-            return Err(EngineError::Config(format!("rank {rank} of {n_ranks} ranks: need rank < n_ranks")));
+impl Gathered {
+    pub(super) fn new(n_cells: usize) -> Self {
+        Self { u: vec![0.0; 3 * n_cells], p: vec![0.0; n_cells], grad_p: vec![0.0; 3 * n_cells], curl_u: vec![0.0; 3 * n_cells], dudt: vec![0.0; 3 * n_cells], alpha: vec![1.0; n_cells] }
+    }
+
+    /// All-gathers every rank's `fluid` (one collective) and returns the whole fluid state;
+    /// an error when the ranks' headers (time, dt, rho, nu) differ.
+    pub(super) fn gather<'a>(&'a mut self, comm: &mut Comm, decomposition: &Decomposition, fluid: &FluidState<'_>) -> Result<FluidState<'a>, EngineError> {
+        let recv = comm.all_gather(pack(fluid))?;
+        let mine = [fluid.time, fluid.dt, fluid.rho, fluid.nu];
+        for (r, bytes) in recv.iter().enumerate() {
+            let header = self.unpack(comm.rank, &decomposition.cells[r], r, bytes)?;
+            if header.iter().zip(&mine).any(|(a, b)| a.to_bits() != b.to_bits()) {
+                return Err(EngineError::Particle(format!(
+                    "rank {}: rank {r} steps from t = {:e} s by {:e} s with rho {}, nu {}, this rank from t = {:e} s by {:e} s with rho {}, nu {}: the ranks are out of step",
+                    comm.rank, header[0], header[1], header[2], header[3], mine[0], mine[1], mine[2], mine[3]
+                )));
+            }
         }
-        let case = undecomposed_case(processor_dir, rank)?;
-        let decomposition = Decomposition::read(&case, n_ranks, super::case::cell_count(&case)?)?;
-        let mut inner = select_engine(&case)?;
-        inner.set_quiet(rank != 0);
-        let n_cells = inner.n_cells();
-        Ok(Self {
-            inner,
-            decomposition,
-            rank,
-            exchange,
-            u: vec![0.0; 3 * n_cells],
-            p: vec![0.0; n_cells],
-            grad_p: vec![0.0; 3 * n_cells],
-            curl_u: vec![0.0; 3 * n_cells],
-            dudt: vec![0.0; 3 * n_cells],
-            alpha: vec![1.0; n_cells],
-            global_out: CouplingFields::new(n_cells),
-            comm_seconds: 0.0,
+        Ok(FluidState {
+            time: fluid.time,
+            dt: fluid.dt,
+            n_cells: decomposition.n_cells,
+            u: &self.u,
+            p: &self.p,
+            grad_p: &self.grad_p,
+            curl_u: &self.curl_u,
+            dudt: &self.dudt,
+            alpha: &self.alpha,
+            rho: fluid.rho,
+            nu: fluid.nu,
         })
     }
 
-    /// The serial engine every rank runs.
-    pub fn inner(&self) -> &dyn CoupledEngine {
-        self.inner.as_ref()
-    }
-
-    fn all_to_all(&mut self, send: &[Vec<u8>]) -> Result<Vec<Vec<u8>>, EngineError> {
-        let start = Instant::now();
-        let recv = self.exchange.all_to_all(send).map_err(|e| EngineError::Particle(format!("rank {}: the exchange between ranks failed: {e}", self.rank)));
-        self.comm_seconds += start.elapsed().as_secs_f64();
-        let recv = recv?;
-        if recv.len() != self.decomposition.n_ranks() {
-            return Err(EngineError::Particle(format!(
-                "rank {}: the exchange returned {} buffers for {} ranks",
-                self.rank,
-                recv.len(),
-                self.decomposition.n_ranks()
-            )));
-        }
-        Ok(recv)
-    }
-
-    /// The same message to every rank, and what each sent.
-    fn all_gather(&mut self, message: Vec<u8>) -> Result<Vec<Vec<u8>>, EngineError> {
-        let send = vec![message; self.decomposition.n_ranks()];
-        self.all_to_all(&send)
-    }
-
-    /// Packs this rank's fluid state (header, then [`PER_CELL`] doubles per cell).
-    fn pack(fluid: &FluidState<'_>) -> Vec<u8> {
-        let n = fluid.n_cells;
-        let mut bytes = Vec::with_capacity(8 * (HEADER + PER_CELL * n));
-        let mut put = |v: f64| bytes.extend_from_slice(&v.to_le_bytes());
-        for v in [fluid.time, fluid.dt, fluid.rho, fluid.nu] {
-            put(v);
-        }
-        for i in 0..n {
-            for &v in &fluid.u[3 * i..3 * i + 3] {
-                put(v);
-            }
-            put(fluid.p[i]);
-            for field in [fluid.grad_p, fluid.curl_u, fluid.dudt] {
-                for &v in &field[3 * i..3 * i + 3] {
-                    put(v);
-                }
-            }
-            put(fluid.alpha[i]);
-        }
-        bytes
-    }
-
-    /// Unpacks rank `r`'s message into the gathered fields; returns its header.
-    fn unpack(&mut self, r: usize, bytes: &[u8]) -> Result<[f64; HEADER], EngineError> {
-        let cells = &self.decomposition.cells[r];
+    /// Unpacks rank `r`'s message (its cells `cells`) into the gathered fields; returns its
+    /// header.
+    fn unpack(&mut self, me: usize, cells: &[u32], r: usize, bytes: &[u8]) -> Result<[f64; HEADER], EngineError> {
         let expected = 8 * (HEADER + PER_CELL * cells.len());
         if bytes.len() != expected {
             return Err(EngineError::Particle(format!(
-                "rank {}: the fluid fields of rank {r} are {} bytes, expected {expected} ({} cells of processor{r}/constant/polyMesh/cellProcAddressing): the ranks disagree about the decomposition",
-                self.rank,
+                "rank {me}: the fluid fields of rank {r} are {} bytes, expected {expected} ({} cells of processor{r}/constant/polyMesh/cellProcAddressing): the ranks disagree about the decomposition",
                 bytes.len(),
                 cells.len()
             )));
@@ -233,9 +210,81 @@ impl ReplicatedEngine {
     }
 }
 
+/// Packs this rank's fluid state (header, then [`PER_CELL`] doubles per cell).
+fn pack(fluid: &FluidState<'_>) -> Vec<u8> {
+    let n = fluid.n_cells;
+    let mut bytes = Vec::with_capacity(8 * (HEADER + PER_CELL * n));
+    let mut put = |v: f64| bytes.extend_from_slice(&v.to_le_bytes());
+    for v in [fluid.time, fluid.dt, fluid.rho, fluid.nu] {
+        put(v);
+    }
+    for i in 0..n {
+        for &v in &fluid.u[3 * i..3 * i + 3] {
+            put(v);
+        }
+        put(fluid.p[i]);
+        for field in [fluid.grad_p, fluid.curl_u, fluid.dudt] {
+            for &v in &field[3 * i..3 * i + 3] {
+                put(v);
+            }
+        }
+        put(fluid.alpha[i]);
+    }
+    bytes
+}
+
+/// The engine of one rank (module doc): the serial engine on the undecomposed case, fed with
+/// the all-gathered fluid fields.
+pub struct ReplicatedEngine {
+    inner: Box<dyn CoupledEngine>,
+    decomposition: Decomposition,
+    comm: Comm,
+    gathered: Gathered,
+    /// The inner engine's output, undecomposed numbering.
+    global_out: CouplingFields,
+}
+
+impl ReplicatedEngine {
+    /// Builds rank `rank`'s engine for the processor directory `processor_dir` of a case
+    /// decomposed into `n_ranks` subdomains (module doc).
+    pub fn new(processor_dir: &Path, rank: usize, n_ranks: usize, exchange: Box<dyn Exchange>) -> Result<Self, EngineError> {
+        if n_ranks == 0 || rank >= n_ranks {
+            return Err(EngineError::Config(format!("rank {rank} of {n_ranks} ranks: need rank < n_ranks")));
+        }
+        let case = undecomposed_case(processor_dir, rank)?;
+        let decomposition = Decomposition::read(&case, n_ranks, super::case::cell_count(&case)?)?;
+        let mut inner = select_engine(&case)?;
+        inner.set_quiet(rank != 0);
+        let n_cells = inner.n_cells();
+        Ok(Self { inner, decomposition, comm: Comm::new(rank, n_ranks, exchange), gathered: Gathered::new(n_cells), global_out: CouplingFields::new(n_cells) })
+    }
+
+    /// The serial engine every rank runs.
+    pub fn inner(&self) -> &dyn CoupledEngine {
+        self.inner.as_ref()
+    }
+}
+
+/// The engine of rank `rank` of `n_ranks` for `processor_dir`: [`ReplicatedEngine`], or with
+/// `engine dem;` and `parallel { particles decomposed; }` in the undecomposed case's
+/// `constant/demProperties`, [`super::decomposed::DecomposedEngine`].
+pub fn engine_for_rank(processor_dir: &Path, rank: usize, n_ranks: usize, exchange: Box<dyn Exchange>) -> Result<Box<dyn CoupledEngine>, EngineError> {
+    if n_ranks == 0 || rank >= n_ranks {
+        return Err(EngineError::Config(format!("rank {rank} of {n_ranks} ranks: need rank < n_ranks")));
+    }
+    let case = undecomposed_case(processor_dir, rank)?;
+    if super::case::engine_name(&case, super::engine::ENGINE_NAMES)? == "dem" {
+        let config = crate::dem::DemConfig::read(&case).map_err(|e| EngineError::Config(e.to_string()))?;
+        if config.parallel_particles == crate::dem::ParallelParticles::Decomposed {
+            return Ok(Box::new(super::decomposed::DecomposedEngine::new(processor_dir, rank, n_ranks, exchange)?));
+        }
+    }
+    Ok(Box::new(ReplicatedEngine::new(processor_dir, rank, n_ranks, exchange)?))
+}
+
 /// `<case>` of `<case>/processor<rank>`, checked: the folder's name must be the rank's processor
 /// folder and the case above it must have its undecomposed mesh.
-fn undecomposed_case(processor_dir: &Path, rank: usize) -> Result<PathBuf, EngineError> {
+pub(super) fn undecomposed_case(processor_dir: &Path, rank: usize) -> Result<PathBuf, EngineError> {
     let want = format!("processor{rank}");
     let name = processor_dir.file_name().and_then(|n| n.to_str()).unwrap_or("");
     if name != want {
@@ -257,7 +306,7 @@ fn undecomposed_case(processor_dir: &Path, rank: usize) -> Result<PathBuf, Engin
 
 impl CoupledEngine for ReplicatedEngine {
     fn n_cells(&self) -> usize {
-        self.decomposition.cells[self.rank].len()
+        self.decomposition.cells[self.comm.rank].len()
     }
 
     fn n_particles(&self) -> usize {
@@ -273,11 +322,11 @@ impl CoupledEngine for ReplicatedEngine {
     }
 
     fn comm_seconds(&self) -> f64 {
-        self.comm_seconds
+        self.comm.seconds
     }
 
     fn ranks(&self) -> (usize, usize) {
-        (self.rank, self.decomposition.n_ranks())
+        (self.comm.rank, self.comm.n_ranks)
     }
 
     fn state_checksum(&self) -> u64 {
@@ -285,34 +334,11 @@ impl CoupledEngine for ReplicatedEngine {
     }
 
     fn step(&mut self, fluid: &FluidState<'_>, out: &mut CouplingFields) -> Result<(), EngineError> {
-        self.comm_seconds = 0.0;
-        let recv = self.all_gather(Self::pack(fluid))?;
-        let mine = [fluid.time, fluid.dt, fluid.rho, fluid.nu];
-        for (r, bytes) in recv.iter().enumerate() {
-            let header = self.unpack(r, bytes)?;
-            if header.iter().zip(&mine).any(|(a, b)| a.to_bits() != b.to_bits()) {
-                return Err(EngineError::Particle(format!(
-                    "rank {}: rank {r} steps from t = {:e} s by {:e} s with rho {}, nu {}, this rank from t = {:e} s by {:e} s with rho {}, nu {}: the ranks are out of step",
-                    self.rank, header[0], header[1], header[2], header[3], mine[0], mine[1], mine[2], mine[3]
-                )));
-            }
-        }
-        let global = FluidState {
-            time: fluid.time,
-            dt: fluid.dt,
-            n_cells: self.decomposition.n_cells,
-            u: &self.u,
-            p: &self.p,
-            grad_p: &self.grad_p,
-            curl_u: &self.curl_u,
-            dudt: &self.dudt,
-            alpha: &self.alpha,
-            rho: fluid.rho,
-            nu: fluid.nu,
-        };
+        self.comm.seconds = 0.0;
+        let global = self.gathered.gather(&mut self.comm, &self.decomposition, fluid)?;
         self.inner.step(&global, &mut self.global_out)?;
         let g = &self.global_out;
-        for (i, &c) in self.decomposition.cells[self.rank].iter().enumerate() {
+        for (i, &c) in self.decomposition.cells[self.comm.rank].iter().enumerate() {
             let c = c as usize;
             out.alpha[i] = g.alpha[c];
             out.ksl[i] = g.ksl[c];
@@ -322,21 +348,21 @@ impl CoupledEngine for ReplicatedEngine {
     }
 
     fn write(&mut self, time_name: &str) -> Result<(), EngineError> {
-        self.comm_seconds = 0.0;
+        self.comm.seconds = 0.0;
         let mine = self.inner.state_checksum();
-        let recv = self.all_gather(mine.to_le_bytes().to_vec())?;
+        let recv = self.comm.all_gather(mine.to_le_bytes().to_vec())?;
+        let rank = self.comm.rank;
         for (r, bytes) in recv.iter().enumerate() {
             let theirs = <[u8; 8]>::try_from(bytes.as_slice()).map(u64::from_le_bytes).map_err(|_| {
-                EngineError::Particle(format!("rank {}: rank {r} sent a state checksum of {} bytes, expected 8", self.rank, bytes.len()))
+                EngineError::Particle(format!("rank {rank}: rank {r} sent a state checksum of {} bytes, expected 8", bytes.len()))
             })?;
             if theirs != mine {
                 return Err(EngineError::Particle(format!(
-                    "rank {}: at write time {time_name} the particle state of rank {r} (checksum {theirs:016x}) differs from this rank's ({mine:016x}): the replicated engines diverged (docs/parallel.md)",
-                    self.rank
+                    "rank {rank}: at write time {time_name} the particle state of rank {r} (checksum {theirs:016x}) differs from this rank's ({mine:016x}): the replicated engines diverged (docs/parallel.md)"
                 )));
             }
         }
-        if self.rank == 0 {
+        if rank == 0 {
             self.inner.write(time_name)?;
         }
         Ok(())

@@ -114,6 +114,17 @@ impl SourceAccumulator {
         }
     }
 
+    /// Cell `c`'s sums so far: solid volume (m³), sum of w K (kg/s), explicit sum (N).
+    pub fn cell_sums(&self, c: usize) -> (f64, f64, Vec3) {
+        (self.solid[c], self.k[c], self.explicit[c])
+    }
+
+    /// Replaces cell `c`'s sums (a decomposed parallel run's totals over the ranks,
+    /// `coupled::parallel`).
+    pub fn set_cell_sums(&mut self, c: usize, solid: f64, k: f64, explicit: Vec3) {
+        (self.solid[c], self.k[c], self.explicit[c]) = (solid, k, explicit);
+    }
+
     /// Total solid volume deposited per sub-step (m³).
     pub fn solid_volume(&self) -> f64 {
         self.solid.iter().sum::<f64>() / self.samples.max(1) as f64

@@ -204,10 +204,28 @@ pub struct DemConfig {
     /// How clump contacts are damped (`interactions.clumpDamping`: `group`, the default, or
     /// `perSphere`, the paper's multi-sphere model).
     pub clump_damping: ClumpDamping,
+    /// `parallel { particles replicated|decomposed; }` (read with `engine dem;`): how a
+    /// parallel run's ranks share the particles (docs/parallel.md); ignored by a serial run.
+    pub parallel_particles: ParallelParticles,
+}
+
+/// `parallel.particles`: every rank advances every body (`replicated`, the default), or each
+/// rank owns the bodies of its cells and exchanges migrants and ghosts after every DEM step
+/// (`decomposed`; docs/parallel.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ParallelParticles {
+    #[default]
+    Replicated,
+    Decomposed,
+}
+
+impl ParallelParticles {
+    /// Names accepted by `parallel.particles`.
+    pub const NAMES: [&'static str; 2] = ["replicated", "decomposed"];
 }
 
 const TOP_KEYS: &[&str] =
-    &["timeStep", "endTime", "gravity", "particles", "wall", "interactions", "initialParticles", "output", "erosion", "injection", "outlets", "fluid", "engine", "coupling", "neighbourSkin"];
+    &["timeStep", "endTime", "gravity", "particles", "wall", "interactions", "initialParticles", "output", "erosion", "injection", "outlets", "fluid", "engine", "coupling", "neighbourSkin", "parallel"];
 
 /// A positive finite number from an optional entry, else the default.
 fn positive(d: &Dictionary, key: &str, default: Option<f64>, unit: &str) -> Result<f64, FoamError> {
@@ -427,6 +445,18 @@ impl DemConfig {
             Some(_) => return Err(d.entry("coupling")?.error("`coupling` is read only with `engine dem;` (the coupled solver's DEM engine); remove it or set the engine").into()),
             None => CouplingSpec::default(),
         };
+        let parallel_particles = match d.opt_sub_dict("parallel")? {
+            Some(p) if coupled => {
+                p.reject_unknown(&["particles"])?;
+                match p.opt_word("particles")? {
+                    None | Some("replicated") => ParallelParticles::Replicated,
+                    Some("decomposed") => ParallelParticles::Decomposed,
+                    Some(w) => return Err(p.entry("particles")?.error(format!("unknown `{w}`; valid: {}", ParallelParticles::NAMES.join(", "))).into()),
+                }
+            }
+            Some(_) => return Err(d.entry("parallel")?.error("`parallel` is read only with `engine dem;` (a parallel run of the coupled solver); remove it or set the engine").into()),
+            None => ParallelParticles::default(),
+        };
         // With `engine dem;` the fluid solver's controlDict decides the end, and subSteps may
         // replace timeStep (docs/coupling.md, "The DEM engine").
         let time_step = if coupled && coupling.sub_steps.is_some() && d.get("timeStep").is_none() { 0.0 } else { positive(d, "timeStep", None, "s")? };
@@ -600,6 +630,7 @@ impl DemConfig {
             neighbour_skin,
             clump_damping,
             fluid,
+            parallel_particles,
         })
     }
 }

@@ -831,7 +831,8 @@ impl DemPipeline {
                 // In body order, as the whole mean: independent of the thread count.
                 let wedge = g.wedge();
                 for (i, p) in w.bodies.position.iter().enumerate() {
-                    if wedge.contains(p) {
+                    // A ghost's owner samples it.
+                    if wedge.contains(p) && !w.is_ghost(i) {
                         w.stats.bend_drag_sum += fluid.body_drag(i);
                         w.stats.bend_drag_samples += 1;
                     }

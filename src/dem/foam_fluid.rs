@@ -79,6 +79,10 @@ pub struct FoamFluid {
     /// Whether the records of the current fluid step may be held (FluidStep mode).
     holding: bool,
     updated: bool,
+    /// Ids of the ghost bodies (ascending; `dem::partition`): another rank owns them and
+    /// computes their fluid force, so here they get none, no record of an exchange (cell
+    /// `u32::MAX`: nothing deposited) and no drag sample. Empty: no ghosts.
+    ghost_ids: Vec<u64>,
 }
 
 /// A body outside the mesh: no force, no exchange.
@@ -93,7 +97,7 @@ impl FoamFluid {
         let fields = FluidFields::new(&mesh).map_err(|e| DemError::Case(format!("fluid sampling: {e}")))?;
         let models = ForceModels { gravity: false, ..models };
         models.check()?;
-        Ok(Self { mesh, fields, models, rho: 998.2, mu: 1.003e-3, force_update, records: Vec::new(), prepared: PreparedShapes::default(), spare: Vec::new(), previous: Vec::new(), holding: false, updated: false })
+        Ok(Self { mesh, fields, models, rho: 998.2, mu: 1.003e-3, force_update, records: Vec::new(), prepared: PreparedShapes::default(), spare: Vec::new(), previous: Vec::new(), holding: false, updated: false, ghost_ids: Vec::new() })
     }
 
     /// Takes the fields of a new fluid step (kinematic p and grad p, as OpenFOAM's
@@ -112,6 +116,17 @@ impl FoamFluid {
     /// of that call (ascending id).
     pub fn records(&self) -> &[BodyRecord] {
         &self.records
+    }
+
+    /// Sets the ghost bodies of the next calls (`mask[i]` for the body of id `ids[i]`; empty:
+    /// none): see the field `ghost_ids`.
+    pub fn set_ghosts(&mut self, ids: &[u64], mask: &[bool]) {
+        self.ghost_ids.clear();
+        self.ghost_ids.extend(ids.iter().zip(mask).filter(|(_, &g)| g).map(|(&id, _)| id));
+    }
+
+    fn is_ghost(&self, id: u64) -> bool {
+        !self.ghost_ids.is_empty() && self.ghost_ids.binary_search(&id).is_ok()
     }
 
     /// Forgets the per-body records (after a restart: the cell hints are searched afresh).
@@ -245,6 +260,10 @@ impl BodyForces for FoamFluid {
         next.resize(n, outside(0, 0.0, Vec3::zeros()));
         let this = &*self;
         next.par_iter_mut().enumerate().with_min_len(64).try_for_each(|(i, slot)| {
+            if this.is_ghost(bodies.ids[i]) {
+                *slot = outside(bodies.ids[i], 0.0, bodies.velocity[i]);
+                return Ok(());
+            }
             let prev = if by_index { this.records.get(i) } else { this.previous[i].map(|j| &this.records[j]) };
             let x = bodies.position[i];
             let hint = prev.map_or(u32::MAX, |r| r.cell);
@@ -264,8 +283,9 @@ impl BodyForces for FoamFluid {
             added_mass[i] = r.added_mass;
             drag += r.drag;
         }
-        // Summed in body order: independent of the thread count.
-        Ok(FluidStepSums { drag_magnitude: drag, bodies: n })
+        // Summed in body order: independent of the thread count. Ghosts are not samples.
+        let ghosts = if self.ghost_ids.is_empty() { 0 } else { bodies.ids.iter().filter(|&&id| self.is_ghost(id)).count() };
+        Ok(FluidStepSums { drag_magnitude: drag, bodies: n - ghosts })
     }
 
     fn velocity_at(&self, p: &Vec3) -> Option<Vec3> {

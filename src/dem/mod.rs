@@ -21,7 +21,7 @@ pub mod restart;
 pub mod statistics;
 
 pub use build::{build_world, build_world_from_mesh, particle_template, DemRun};
-pub use config::{CouplingSpec, DemConfig, FluidSpec, ForceUpdate, InitialParticle, InjectionSpec, InjectionVelocity, ShapeKind};
+pub use config::{CouplingSpec, DemConfig, FluidSpec, ForceUpdate, InitialParticle, InjectionSpec, InjectionVelocity, ParallelParticles, ShapeKind};
 pub use engine::{BodyTemplate, DemParams, DemPipeline, DemWorld, StepReport};
 pub use fluid::{BodyForces, FluidStepSums, NoFluid, UniformFluid};
 pub use foam_fluid::{BodyRecord, FoamFluid};

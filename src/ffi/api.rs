@@ -7,7 +7,7 @@ use std::path::Path;
 use std::sync::Mutex;
 use std::time::Instant;
 
-use crate::coupled::parallel::{Exchange, ReplicatedEngine};
+use crate::coupled::parallel::{engine_for_rank, Exchange};
 use crate::coupled::{select_engine, CoupledEngine, CouplingFields, FluidState};
 use super::error::FfiError;
 use super::fields::{check, finite, input, write_output};
@@ -225,9 +225,9 @@ pub unsafe extern "C" fn erodem_engine_new_parallel(
         let _ = rayon::current_num_threads();
         let n_ranks = par.n_ranks as usize;
         let comm = CallbackExchange { exchange, ctx: par.ctx, n_ranks };
-        let engine = ReplicatedEngine::new(dir, par.rank as usize, n_ranks, Box::new(comm))?;
+        let engine = engine_for_rank(dir, par.rank as usize, n_ranks, Box::new(comm))?;
         // SAFETY: `out` is non-NULL and writable by the contract.
-        unsafe { *out = into_handle(Box::new(engine)) };
+        unsafe { *out = into_handle(engine) };
         Ok(())
     })
 }

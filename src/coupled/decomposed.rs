@@ -1,0 +1,325 @@
+//! The engine of one rank of a parallel run with `parallel { particles decomposed; }` in
+//! `constant/demProperties` (docs/parallel.md, "The decomposed particles"): each rank owns the
+//! bodies whose centre lies in its cells and exchanges migrants and ghosts with the others
+//! after every DEM sub-step (`dem::partition`).
+//!
+//! Per fluid step, on every rank:
+//! 1. the fluid fields are all-gathered as in the replicated mode (`parallel::Gathered`): every
+//!    rank has the whole fluid, so a body's stencil and sample points never lack a cell;
+//! 2. the serial engine's step ([`CoupledDem::step_with`]) on this rank's bodies and its
+//!    ghosts, with one exchange (pack, all-to-all, unpack) after each DEM sub-step; at the
+//!    first step the forces of the initial state are computed with every body, then the world
+//!    keeps its own (`Partition::adopt`) and the first exchange brings the ghosts. Ghosts get no
+//!    fluid force, record, drag sample or deposit (`FoamFluid::set_ghosts`): their owners'
+//!    count;
+//! 3. the deposits of this rank's bodies (solid volume, sum of w K and explicit sums, in the
+//!    undecomposed numbering) fall in any rank's cells: each rank sends every other rank its
+//!    non-zero sums in that rank's cells, and each rank adds, per own cell, the ranks'
+//!    contributions in rank order (its own in its place). alpha_f, K_sl and S_exp follow from
+//!    the summed solid and sums as in the serial engine; they differ from it only by the
+//!    grouping of the sum over bodies (round-off);
+//! 4. the balance line's totals are summed over the ranks (one all-gather of 8 doubles).
+//!
+//! Refused (each names its key): `injection`, `outlets`, `coupling.multiRate on`,
+//! `coupling.forceUpdate fluidStep`, `coupling.weightUpdate fluidStep`,
+//! `coupling.voidFractionSmoothing` > 0, a restart from a written state, and writing (the
+//! particle output of a decomposed run is not gathered yet).
+
+use std::path::Path;
+
+use super::dem::{Balance, CoupledDem, StepHook};
+use super::engine::{CoupledEngine, CouplingFields, EngineError, FluidState};
+use super::parallel::{undecomposed_case, Comm, Decomposition, Exchange, Gathered};
+use crate::coupling::source::SourceAccumulator;
+use crate::dem::partition::{ExchangeReport, Partition};
+use crate::dem::{DemConfig, DemRun, ForceUpdate, FoamFluid};
+use crate::math::Vec3;
+
+/// 8-byte words per cell in a deposit message: the cell (u64), its solid volume, sum of w K
+/// and explicit sum (3 doubles).
+const DEPOSIT: usize = 6;
+
+/// Exchange totals of a run on this rank (sums of [`ExchangeReport`]s).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ExchangeTotals {
+    pub exchanges: u64,
+    pub migrated_out: u64,
+    pub migrated_in: u64,
+    pub ghosts_added: u64,
+    pub ghosts_dropped: u64,
+    pub histories_moved: u64,
+}
+
+impl ExchangeTotals {
+    fn add(&mut self, r: &ExchangeReport) {
+        self.exchanges += 1;
+        self.migrated_out += r.migrated_out as u64;
+        self.migrated_in += r.migrated_in as u64;
+        self.ghosts_added += r.ghosts_added as u64;
+        self.ghosts_dropped += r.ghosts_dropped as u64;
+        self.histories_moved += r.histories_moved as u64;
+    }
+}
+
+/// The engine of one rank (module doc).
+pub struct DecomposedEngine {
+    dem: CoupledDem,
+    decomposition: Decomposition,
+    comm: Comm,
+    gathered: Gathered,
+    partition: Partition,
+    /// The engine's output, undecomposed numbering (this rank's cells valid).
+    global_out: CouplingFields,
+    totals: ExchangeTotals,
+}
+
+/// What the decomposed mode does not do yet, as an error naming the key.
+fn refuse(path: &Path, key: &str, why: &str) -> EngineError {
+    EngineError::Config(format!("{}: `{key}` with `parallel {{ particles decomposed; }}`: {why}; use `particles replicated;` (docs/parallel.md)", path.display()))
+}
+
+impl DecomposedEngine {
+    /// Builds rank `rank`'s engine for the processor directory `processor_dir` of a case
+    /// decomposed into `n_ranks` subdomains.
+    pub fn new(processor_dir: &Path, rank: usize, n_ranks: usize, exchange: Box<dyn Exchange>) -> Result<Self, EngineError> {
+        if n_ranks == 0 || rank >= n_ranks {
+            return Err(EngineError::Config(format!("rank {rank} of {n_ranks} ranks: need rank < n_ranks")));
+        }
+        let case = undecomposed_case(processor_dir, rank)?;
+        let n_cells = super::case::cell_count(&case)?;
+        let decomposition = Decomposition::read(&case, n_ranks, n_cells)?;
+        let config = DemConfig::read(&case).map_err(|e| EngineError::Config(e.to_string()))?;
+        let path = case.join("constant/demProperties");
+        let c = &config.coupling;
+        if config.injection.is_some() {
+            return Err(refuse(&path, "injection", "not built yet (one rank must inject, or the injector be partitioned); give the bodies as initialParticles"));
+        }
+        if !config.outlets.is_empty() {
+            return Err(refuse(&path, "outlets", "not built yet (each rank's outflow schedule would remove bodies at other steps than the serial run)"));
+        }
+        if c.multi_rate {
+            return Err(refuse(&path, "coupling.multiRate", "not built yet; set `multiRate off;`"));
+        }
+        if c.force_update == ForceUpdate::FluidStep {
+            return Err(refuse(&path, "coupling.forceUpdate fluidStep", "not built yet (the held forces do not migrate); use subStep"));
+        }
+        if c.weight_update == ForceUpdate::FluidStep {
+            return Err(refuse(&path, "coupling.weightUpdate fluidStep", "not built yet (the held weights do not migrate); use subStep"));
+        }
+        if c.void_fraction_smoothing > 0.0 {
+            return Err(refuse(&path, "coupling.voidFractionSmoothing", "not built yet (the smoothing spreads solid across the subdomains); set it to 0"));
+        }
+        let mut dem = CoupledDem::new(&case, n_cells)?;
+        dem.set_quiet(rank != 0);
+        let mut cell_rank = vec![0u32; n_cells];
+        for (k, cells) in decomposition.cells.iter().enumerate() {
+            for &c in cells {
+                cell_rank[c as usize] = k as u32;
+            }
+        }
+        let run = dem.run();
+        let max_bounding_radius = run.world.templates.iter().map(|t| t.clump.bounding_radius).fold(0.0, f64::max);
+        let partition = Partition::new(&run.mesh, cell_rank, rank as u32, n_ranks as u32, max_bounding_radius, run.world.contacts.skin()).map_err(|e| EngineError::Config(format!("{}: {e}", case.display())))?;
+        Ok(Self {
+            dem,
+            decomposition,
+            comm: Comm::new(rank, n_ranks, exchange),
+            gathered: Gathered::new(n_cells),
+            partition,
+            global_out: CouplingFields::new(n_cells),
+            totals: ExchangeTotals::default(),
+        })
+    }
+
+    /// The engine of this rank's bodies and ghosts (undecomposed numbering).
+    pub fn dem(&self) -> &CoupledDem {
+        &self.dem
+    }
+
+    /// The decomposition of the bodies.
+    pub fn partition(&self) -> &Partition {
+        &self.partition
+    }
+
+    /// The exchanges of migrants and ghosts so far.
+    pub fn exchange_totals(&self) -> ExchangeTotals {
+        self.totals
+    }
+
+    /// The totals of the last fluid step's balance, over all ranks.
+    pub fn balance(&self) -> Balance {
+        self.dem.balance()
+    }
+}
+
+/// The decomposed mode's additions to the serial fluid step.
+struct Hook<'a> {
+    comm: &'a mut Comm,
+    partition: &'a mut Partition,
+    totals: &'a mut ExchangeTotals,
+}
+
+impl Hook<'_> {
+    fn particle(&self, e: impl std::fmt::Display) -> EngineError {
+        EngineError::Particle(format!("rank {}: {e}", self.comm.rank))
+    }
+
+    /// One exchange of migrants and ghosts (pack, all-to-all, unpack); the fluid hook learns
+    /// the new ghosts.
+    fn exchange(&mut self, run: &mut DemRun, fluid: &mut FoamFluid) -> Result<(), EngineError> {
+        let send = self.partition.pack(&mut run.world, &run.params).map_err(|e| self.particle(e))?;
+        let recv = self.comm.all_to_all(&send)?;
+        let recv: Vec<&[u8]> = recv.iter().map(Vec::as_slice).collect();
+        let report = self.partition.unpack(&mut run.world, &mut run.pipeline, &recv).map_err(|e| self.particle(e))?;
+        self.totals.add(&report);
+        fluid.set_ghosts(&run.world.bodies.ids, &run.world.ghost);
+        Ok(())
+    }
+}
+
+impl StepHook for Hook<'_> {
+    fn primed(&mut self, run: &mut DemRun, fluid: &mut FoamFluid) -> Result<(), EngineError> {
+        self.partition.adopt(&mut run.world, &mut run.pipeline);
+        self.exchange(run, fluid)
+    }
+
+    fn after_sub_step(&mut self, run: &mut DemRun, fluid: &mut FoamFluid) -> Result<(), EngineError> {
+        self.exchange(run, fluid)
+    }
+
+    fn combine(&mut self, sources: &mut SourceAccumulator, solid: &mut [f64]) -> Result<(), EngineError> {
+        let (me, n) = (self.comm.rank as u32, self.comm.n_ranks);
+        let owner = |c: usize| self.partition.owner_of_cell(c as u32).unwrap_or(0);
+        // This rank's non-zero sums in the other ranks' cells, in cell order.
+        let mut send: Vec<Vec<u8>> = vec![Vec::new(); n];
+        for (c, &s) in solid.iter().enumerate() {
+            let r = owner(c);
+            if r == me {
+                continue;
+            }
+            let (_, k, e) = sources.cell_sums(c);
+            if s == 0.0 && k == 0.0 && e == Vec3::zeros() {
+                continue;
+            }
+            let buf = &mut send[r as usize];
+            buf.extend_from_slice(&(c as u64).to_le_bytes());
+            for v in [s, k, e.x, e.y, e.z] {
+                buf.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        let recv = self.comm.all_to_all(&send)?;
+        // Per own cell, the ranks' contributions in rank order (this rank's in its place).
+        let mut total: Vec<Option<(f64, f64, Vec3)>> = vec![None; solid.len()];
+        for (r, bytes) in recv.iter().enumerate() {
+            if r as u32 == me {
+                for (c, t) in total.iter_mut().enumerate() {
+                    if owner(c) == me {
+                        let (_, k, e) = sources.cell_sums(c);
+                        let (s0, k0, e0) = t.unwrap_or((0.0, 0.0, Vec3::zeros()));
+                        *t = Some((s0 + solid[c], k0 + k, e0 + e));
+                    }
+                }
+                continue;
+            }
+            if bytes.len() % (8 * DEPOSIT) != 0 {
+                return Err(self.particle(format!("the deposits from rank {r} are {} bytes, not a multiple of {}", bytes.len(), 8 * DEPOSIT)));
+            }
+            for rec in bytes.chunks_exact(8 * DEPOSIT) {
+                let word = |k: usize| <[u8; 8]>::try_from(&rec[8 * k..8 * k + 8]).expect("8 bytes");
+                let c = u64::from_le_bytes(word(0)) as usize;
+                if c >= solid.len() || owner(c) != me {
+                    return Err(self.particle(format!("rank {r} sent deposits for cell {c}, which is not this rank's")));
+                }
+                let v = |k: usize| f64::from_le_bytes(word(k));
+                let (s0, k0, e0) = total[c].unwrap_or((0.0, 0.0, Vec3::zeros()));
+                total[c] = Some((s0 + v(1), k0 + v(2), e0 + Vec3::new(v(3), v(4), v(5))));
+            }
+        }
+        // Other ranks' cells: nothing here (their owners hold the totals).
+        for (c, t) in total.iter().enumerate() {
+            let (s, k, e) = t.unwrap_or((0.0, 0.0, Vec3::zeros()));
+            let (s_sub, _, _) = sources.cell_sums(c);
+            // The accumulator's own solid (summed over sub-steps) is not what alpha_f uses;
+            // kept for this rank's cells, zero elsewhere.
+            let s_sub = if owner(c) == me { s_sub } else { 0.0 };
+            sources.set_cell_sums(c, s_sub, k, e);
+            solid[c] = s;
+        }
+        Ok(())
+    }
+
+    fn sum(&mut self, v: [f64; 8]) -> Result<[f64; 8], EngineError> {
+        let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+        let recv = self.comm.all_gather(bytes)?;
+        let mut t = [0.0; 8];
+        for (r, b) in recv.iter().enumerate() {
+            if b.len() != 64 {
+                return Err(self.particle(format!("rank {r} sent {} bytes of balance totals, expected 64", b.len())));
+            }
+            for (k, x) in t.iter_mut().enumerate() {
+                *x += f64::from_le_bytes(b[8 * k..8 * k + 8].try_into().expect("8 bytes"));
+            }
+        }
+        Ok(t)
+    }
+}
+
+impl CoupledEngine for DecomposedEngine {
+    fn n_cells(&self) -> usize {
+        self.decomposition.cells[self.comm.rank].len()
+    }
+
+    /// The bodies this rank owns.
+    fn n_particles(&self) -> usize {
+        self.dem.run().world.owned_bodies()
+    }
+
+    fn time(&self) -> f64 {
+        self.dem.time()
+    }
+
+    fn alpha_pressure(&self) -> bool {
+        self.dem.alpha_pressure()
+    }
+
+    fn comm_seconds(&self) -> f64 {
+        self.comm.seconds
+    }
+
+    fn ranks(&self) -> (usize, usize) {
+        (self.comm.rank, self.comm.n_ranks)
+    }
+
+    fn step(&mut self, fluid: &FluidState<'_>, out: &mut CouplingFields) -> Result<(), EngineError> {
+        self.comm.seconds = 0.0;
+        let global = self.gathered.gather(&mut self.comm, &self.decomposition, fluid)?;
+        let mut hook = Hook { comm: &mut self.comm, partition: &mut self.partition, totals: &mut self.totals };
+        self.dem.step_with(&global, &mut self.global_out, &mut hook)?;
+        let g = &self.global_out;
+        for (i, &c) in self.decomposition.cells[self.comm.rank].iter().enumerate() {
+            let c = c as usize;
+            out.alpha[i] = g.alpha[c];
+            out.ksl[i] = g.ksl[c];
+            out.sexp[3 * i..3 * i + 3].copy_from_slice(&g.sexp[3 * c..3 * c + 3]);
+        }
+        Ok(())
+    }
+
+    fn write(&mut self, time_name: &str) -> Result<(), EngineError> {
+        Err(EngineError::Config(format!(
+            "write time {time_name}: `parallel {{ particles decomposed; }}` does not write the particle output and restart state yet (they are not gathered to rank 0); use `particles replicated;` for runs with write times (docs/parallel.md)"
+        )))
+    }
+
+    fn restart(&mut self, time_name: &str) -> Result<(), EngineError> {
+        let case = self.dem.case();
+        let dir = case.join(time_name).join(super::dem::RESTART_DIR);
+        if dir.is_dir() {
+            return Err(EngineError::Config(format!(
+                "{}: restart with `parallel {{ particles decomposed; }}` is not built yet (the state is that of all bodies, not this rank's); use `particles replicated;` (docs/parallel.md)",
+                dir.display()
+            )));
+        }
+        self.dem.restart(time_name)
+    }
+}
