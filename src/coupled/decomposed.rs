@@ -179,6 +179,18 @@ impl Hook<'_> {
 
 impl StepHook for Hook<'_> {
     fn primed(&mut self, run: &mut DemRun, fluid: &mut FoamFluid) -> Result<(), EngineError> {
+        // The priming sampled every body's drag; the statistics keep this rank's bodies' only
+        // (the records are in body order).
+        let w = &mut run.world;
+        let records = fluid.records();
+        if records.len() == w.bodies.len() {
+            for (i, r) in records.iter().enumerate() {
+                if self.partition.owner_of_cell(w.cell[i]).unwrap_or(0) != self.partition.rank() {
+                    w.stats.drag_sum -= r.drag;
+                    w.stats.drag_samples -= 1;
+                }
+            }
+        }
         self.partition.adopt(&mut run.world, &mut run.pipeline);
         self.exchange(run, fluid)
     }

@@ -1,0 +1,367 @@
+//! The decomposed particles of a parallel run (`parallel { particles decomposed; }`,
+//! `coupled::decomposed`, docs/parallel.md): N ranks on threads of this process, each a
+//! `DecomposedEngine` on its processor folder, with an in-process all-to-all (the harness of
+//! tests/parallel_engine.rs, here behind the Rust `Exchange` trait so that the test can read
+//! each rank's world). The reference is the serial engine (`CoupledDem`) on the undecomposed
+//! case with the same frozen, non-uniform fluid.
+//!
+//! The decomposition is decomposePar's own (method simple on the corpus cavity, 20 × 20 × 1
+//! cells of 5 mm), so OpenFOAM is needed.
+
+mod common;
+
+use std::path::Path;
+use std::sync::{Arc, Barrier, Mutex};
+
+use erodem::coupled::decomposed::DecomposedEngine;
+use erodem::coupled::parallel::{engine_for_rank, Exchange};
+use erodem::coupled::{CoupledDem, CoupledEngine, CouplingFields, FluidState};
+use erodem::dem::DemRun;
+
+const DT: f64 = 1e-4;
+/// Angular velocity of the vortex about the cavity's centre (rad/s).
+const OMEGA: f64 = 200.0;
+const CENTRE: [f64; 2] = [0.05, 0.05];
+
+/// The in-process all-to-all of N threads: `mail[from][to]`.
+struct Hub {
+    n: usize,
+    barrier: Barrier,
+    mail: Mutex<Vec<Vec<Vec<u8>>>>,
+}
+
+struct HubExchange {
+    hub: Arc<Hub>,
+    rank: usize,
+}
+
+impl Exchange for HubExchange {
+    fn all_to_all(&mut self, send: &[Vec<u8>]) -> Result<Vec<Vec<u8>>, String> {
+        if send.len() != self.hub.n {
+            return Err(format!("{} buffers for {} ranks", send.len(), self.hub.n));
+        }
+        self.hub.mail.lock().unwrap()[self.rank] = send.to_vec();
+        self.hub.barrier.wait();
+        let recv = (0..self.hub.n).map(|r| self.hub.mail.lock().unwrap()[r][self.rank].clone()).collect();
+        self.hub.barrier.wait();
+        Ok(recv)
+    }
+}
+
+/// The frozen fluid in the undecomposed numbering: inside 12 mm of the centre a solid-body
+/// vortex (u = Omega × r, DU/Dt = -Omega² r, grad p = Omega² r, curl U = 2 Omega), outside a
+/// weak shear; a per-cell ripple in U so that a wrongly mapped cell would change the forces.
+struct Fluid {
+    u: Vec<f64>,
+    p: Vec<f64>,
+    grad_p: Vec<f64>,
+    curl_u: Vec<f64>,
+    dudt: Vec<f64>,
+    alpha: Vec<f64>,
+}
+
+fn fluid(centres: &[[f64; 3]]) -> Fluid {
+    let mut f = Fluid { u: vec![], p: vec![], grad_p: vec![], curl_u: vec![], dudt: vec![], alpha: vec![] };
+    for (c, x) in centres.iter().enumerate() {
+        let (dx, dy) = (x[0] - CENTRE[0], x[1] - CENTRE[1]);
+        let ripple = 1e-3 * (c % 7) as f64;
+        if dx.hypot(dy) < 0.012 {
+            f.u.extend([-OMEGA * dy + ripple, OMEGA * dx, 0.0]);
+            f.p.push(0.5 * OMEGA * OMEGA * (dx * dx + dy * dy));
+            f.grad_p.extend([OMEGA * OMEGA * dx, OMEGA * OMEGA * dy, 0.0]);
+            f.curl_u.extend([0.0, 0.0, 2.0 * OMEGA]);
+            f.dudt.extend([-OMEGA * OMEGA * dx, -OMEGA * OMEGA * dy, 0.0]);
+        } else {
+            f.u.extend([0.05 * (x[1] / 0.1 - 0.5) + ripple, 0.0, 0.0]);
+            f.p.push(0.0);
+            f.grad_p.extend([0.0, 0.0, 0.0]);
+            f.curl_u.extend([0.0, 0.0, -0.5]);
+            f.dudt.extend([0.0, 0.0, 0.0]);
+        }
+        f.alpha.push(1.0);
+    }
+    f
+}
+
+/// One step of `engine` with the fluid restricted to `cells` (undecomposed ids).
+fn step(engine: &mut dyn CoupledEngine, k: usize, f: &Fluid, cells: &[usize]) -> CouplingFields {
+    let pick = |v: &[f64], per: usize| -> Vec<f64> { cells.iter().flat_map(|&c| v[per * c..per * c + per].to_vec()).collect() };
+    let (u, p, gp, cu, dd, al) = (pick(&f.u, 3), pick(&f.p, 1), pick(&f.grad_p, 3), pick(&f.curl_u, 3), pick(&f.dudt, 3), pick(&f.alpha, 1));
+    let state = FluidState { time: k as f64 * DT, dt: DT, n_cells: cells.len(), u: &u, p: &p, grad_p: &gp, curl_u: &cu, dudt: &dd, alpha: &al, rho: 998.2, nu: 1e-6 };
+    let mut out = CouplingFields::new(cells.len());
+    engine.step(&state, &mut out).unwrap_or_else(|e| panic!("step {k}: {e}"));
+    out
+}
+
+/// The owned bodies of a world: id and the bits of position, velocity, orientation, angular
+/// velocity.
+type Snapshot = Vec<(u64, [u64; 13])>;
+
+fn snapshot(run: &DemRun) -> Snapshot {
+    let w = &run.world;
+    let b = &w.bodies;
+    (0..b.len())
+        .filter(|&i| !w.is_ghost(i))
+        .map(|i| {
+            let (x, v, o, q) = (b.position[i], b.velocity[i], b.omega_body[i], b.orientation[i]);
+            (b.ids[i], [x.x, x.y, x.z, v.x, v.y, v.z, o.x, o.y, o.z, q.w, q.i, q.j, q.k].map(f64::to_bits))
+        })
+        .collect()
+}
+
+fn write_case(dir: &Path, bodies: &str, extra: &str, split: [usize; 2]) {
+    std::fs::write(
+        dir.join("constant/demProperties"),
+        format!(
+            "FoamFile {{ version 2.0; format ascii; class dictionary; object demProperties; }}
+engine dem;
+gravity (0 0 0);
+particles {{ shape cylinder; diameter 1e-3; aspectRatio 2; clumpSpheres 8; density 1000; }}
+fluid {{ type openfoam; forces {{ drag SchillerNaumann; virtualMass yes; lift RubinowKeller; pressureGradient yes; buoyancy explicit; }} }}
+coupling {{ subSteps 20; voidFraction divided; }}
+parallel {{ particles decomposed; }}
+{extra}
+initialParticles
+(
+{bodies}
+);
+"
+        ),
+    )
+    .unwrap();
+    let n = split[0] * split[1];
+    std::fs::write(
+        dir.join("system/decomposeParDict"),
+        format!(
+            "FoamFile {{ version 2.0; format ascii; class dictionary; object decomposeParDict; }}
+numberOfSubdomains {n};
+method simple;
+simpleCoeffs {{ n ({} {} 1); delta 0.001; }}
+",
+            split[0], split[1]
+        ),
+    )
+    .unwrap();
+}
+
+fn cell_proc_addressing(case: &Path, rank: usize) -> Vec<usize> {
+    erodem::foam::read_labels(&case.join(format!("processor{rank}/constant/polyMesh/cellProcAddressing"))).unwrap().into_iter().map(|c| c as usize).collect()
+}
+
+/// What one rank recorded at every fluid step.
+struct RankRun {
+    cells: Vec<usize>,
+    outs: Vec<CouplingFields>,
+    snapshots: Vec<Snapshot>,
+    /// (on_fluid + on_bodies) and the scale, solid and body volume of the global balance.
+    balances: Vec<(f64, f64, f64, f64)>,
+    engine: DecomposedEngine,
+}
+
+/// The serial reference and the N ranks over `steps` fluid steps of `case`.
+fn run(case: &Path, n: usize, steps: usize) -> ((Vec<CouplingFields>, Vec<Snapshot>, CoupledDem), Vec<RankRun>) {
+    let mesh = erodem::mesh::Mesh::read(case).unwrap();
+    let centres: Vec<[f64; 3]> = mesh.cell_centres().iter().map(|x| [x.x, x.y, x.z]).collect();
+    let f = fluid(&centres);
+    let mut serial = CoupledDem::new(case, mesh.n_cells()).unwrap();
+    let all: Vec<usize> = (0..mesh.n_cells()).collect();
+    let mut outs = Vec::new();
+    let mut snaps = Vec::new();
+    for k in 0..steps {
+        outs.push(step(&mut serial, k, &f, &all));
+        snaps.push(snapshot(serial.run()));
+    }
+    let hub = Arc::new(Hub { n, barrier: Barrier::new(n), mail: Mutex::new(vec![Vec::new(); n]) });
+    let ranks: Vec<RankRun> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..n)
+            .map(|rank| {
+                let (hub, f) = (hub.clone(), &f);
+                s.spawn(move || {
+                    let cells = cell_proc_addressing(case, rank);
+                    let mut engine = DecomposedEngine::new(&case.join(format!("processor{rank}")), rank, n, Box::new(HubExchange { hub, rank })).unwrap_or_else(|e| panic!("rank {rank}: {e}"));
+                    let (mut outs, mut snapshots, mut balances) = (Vec::new(), Vec::new(), Vec::new());
+                    for k in 0..steps {
+                        outs.push(step(&mut engine, k, f, &cells));
+                        snapshots.push(snapshot(engine.dem().run()));
+                        let b = engine.balance();
+                        balances.push(((b.on_fluid + b.on_bodies).norm(), b.on_fluid.norm().max(b.on_bodies.norm()), b.solid, b.bodies));
+                    }
+                    RankRun { cells, outs, snapshots, balances, engine }
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    ((outs, snaps, serial), ranks)
+}
+
+/// Checks, at every fluid step: every serial body owned by exactly one rank, with the serial
+/// state bit for bit; every rank's fields in its cells equal to the serial ones to 1e-12 of
+/// the field's largest magnitude; the global balances. Returns the migrations.
+fn check(n: usize, steps: usize, serial: &(Vec<CouplingFields>, Vec<Snapshot>, CoupledDem), ranks: &[RankRun]) -> u64 {
+    let (outs, snaps, _) = serial;
+    for k in 0..steps {
+        // Ids unique over the ranks and the bodies conserved: the union is the serial set.
+        let mut owned: Vec<(u64, [u64; 13])> = ranks.iter().flat_map(|r| r.snapshots[k].iter().cloned()).collect();
+        owned.sort_by_key(|b| b.0);
+        let ids: Vec<u64> = owned.iter().map(|b| b.0).collect();
+        let mut unique = ids.clone();
+        unique.dedup();
+        assert_eq!(unique.len(), ids.len(), "N = {n}, step {k}: a body is owned by two ranks: {ids:?}");
+        assert_eq!(ids, snaps[k].iter().map(|b| b.0).collect::<Vec<_>>(), "N = {n}, step {k}: the owned ids summed over the ranks");
+        // Each owned body's force is the serial terms in the serial order (gravity, fluid force
+        // from the same gathered fields, its pairs in ascending order, its walls), and the
+        // ghosts' state at contact time is the owner's: equal bits, tolerance 0.
+        for (got, want) in owned.iter().zip(&snaps[k]) {
+            assert!(got == want, "N = {n}, step {k}: particle {} differs from the serial one", got.0);
+        }
+        // The fields: the same deposits summed grouped by rank, so round-off: 1e-12 of the
+        // field's largest magnitude over the mesh.
+        let want = &outs[k];
+        let scale = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(f64::MIN_POSITIVE);
+        let (s_a, s_k, s_s) = (scale(&want.alpha.iter().map(|a| 1.0 - a).collect::<Vec<_>>()), scale(&want.ksl), scale(&want.sexp));
+        for (rank, r) in ranks.iter().enumerate() {
+            let got = &r.outs[k];
+            for (i, &c) in r.cells.iter().enumerate() {
+                assert!((got.alpha[i] - want.alpha[c]).abs() <= 1e-12 * s_a, "N = {n}, rank {rank}, step {k}, cell {c}: alpha {} vs serial {}", got.alpha[i], want.alpha[c]);
+                assert!((got.ksl[i] - want.ksl[c]).abs() <= 1e-12 * s_k, "N = {n}, rank {rank}, step {k}, cell {c}: Ksl {} vs serial {}", got.ksl[i], want.ksl[c]);
+                for d in 0..3 {
+                    assert!((got.sexp[3 * i + d] - want.sexp[3 * c + d]).abs() <= 1e-12 * s_s, "N = {n}, rank {rank}, step {k}, cell {c}: Sexp {} vs serial {}", got.sexp[3 * i + d], want.sexp[3 * c + d]);
+                }
+            }
+            // The balances over all ranks: the force on the fluid is minus that on the bodies and
+            // the solid volume is the bodies' (round-off: 1e-12).
+            let (err, scale, solid, bodies) = r.balances[k];
+            assert!(err <= 1e-12 * scale, "N = {n}, rank {rank}, step {k}: momentum balance {err:e} of {scale:e}");
+            assert!((solid - bodies).abs() <= 1e-12 * bodies, "N = {n}, rank {rank}, step {k}: solid volume {solid:e} vs bodies {bodies:e}");
+            assert!(bodies > 0.0);
+        }
+        assert!(want.ksl.iter().any(|&x| x > 0.0), "step {k}: the bodies reach the fields");
+    }
+    let migrations: u64 = ranks.iter().map(|r| r.engine.exchange_totals().migrated_in).sum();
+    let out: u64 = ranks.iter().map(|r| r.engine.exchange_totals().migrated_out).sum();
+    assert_eq!(migrations, out, "N = {n}: migrants sent and received");
+    migrations
+}
+
+#[test]
+fn a_clump_circling_where_four_subdomains_meet_follows_the_serial_trajectory() {
+    let Some(foam) = common::openfoam("a_clump_circling_where_four_subdomains_meet_follows_the_serial_trajectory") else { return };
+    let dir = common::corpus_cavity();
+    // On the vortex's circle of radius 3 mm about the corner of the four subdomains of
+    // simple (2 2 1), moving with the fluid (0.6 m/s): a lap in 31 ms crosses the four
+    // processor faces.
+    let v = OMEGA * 3e-3;
+    write_case(dir.path(), &format!("  {{ position (0.053 0.05 0.005); velocity (0 {v} 0); axis (1 1 0); }}"), "", [2, 2]);
+    foam.run(dir.path(), "decomposePar", &["-force"]);
+    let steps = 400;
+    let (serial, ranks) = run(dir.path(), 4, steps);
+    let migrations = check(4, steps, &serial, &ranks);
+    // Where it went: the quadrants it visited.
+    let quadrant = |s: &Snapshot| s.first().map(|b| (f64::from_bits(b.1[0]) > 0.05, f64::from_bits(b.1[1]) > 0.05));
+    let mut visited: Vec<(bool, bool)> = serial.1.iter().filter_map(quadrant).collect();
+    visited.dedup();
+    eprintln!("one clump, 4 ranks, {steps} fluid steps of 20 sub-steps: {migrations} migrations, quadrants in turn {visited:?}; every step bit for bit the serial state");
+    assert!(migrations >= 4, "the clump crosses processor faces several times: {migrations} migrations");
+}
+
+#[test]
+fn clumps_colliding_across_a_processor_face_give_the_serial_contacts_and_erosion() {
+    let Some(foam) = common::openfoam("clumps_colliding_across_a_processor_face_give_the_serial_contacts_and_erosion") else { return };
+    let dir = common::corpus_cavity();
+    // Head-on across x = 0.05 (the face of simple (2 1 1)) at 1 m/s each, in the weak shear; a
+    // third hits the bottom wall across the same face, sliding along it.
+    let bodies = "  { position (0.0488 0.03 0.005); velocity (1 0 0); axis (0 1 0); }
+  { position (0.0512 0.03 0.005); velocity (-1 0 0); axis (0 1 0); }
+  { position (0.0497 0.0016 0.005); velocity (0.3 -1 0); axis (1 0 0); }";
+    write_case(dir.path(), bodies, "", [2, 1]);
+    foam.run(dir.path(), "decomposePar", &["-force"]);
+    let steps = 40;
+    let (serial, ranks) = run(dir.path(), 2, steps);
+    let migrations = check(2, steps, &serial, &ranks);
+    let s = &serial.2.run().world;
+    let runs: Vec<&DemRun> = ranks.iter().map(|r| r.engine.dem().run()).collect();
+    let pp: u64 = runs.iter().map(|r| r.world.stats.particle_particle_collisions).sum();
+    let pw: u64 = runs.iter().map(|r| r.world.stats.particle_wall_collisions).sum();
+    eprintln!("collisions: particle-particle {pp} (serial {}), particle-wall {pw} (serial {}); {migrations} migrations", s.stats.particle_particle_collisions, s.stats.particle_wall_collisions);
+    assert!(s.stats.particle_particle_collisions >= 1 && s.stats.particle_wall_collisions >= 1, "the case has both kinds of collision");
+    assert_eq!(pp, s.stats.particle_particle_collisions);
+    assert_eq!(pw, s.stats.particle_wall_collisions);
+    assert_eq!(runs.iter().map(|r| r.world.stats.fine_body_steps).sum::<u64>(), s.stats.fine_body_steps, "body steps");
+    assert_eq!(runs.iter().map(|r| r.world.stats.drag_samples).sum::<u64>(), s.stats.drag_samples, "drag samples (ghosts are not sampled)");
+    let drag: f64 = runs.iter().map(|r| r.world.stats.drag_sum).sum();
+    assert!((drag - s.stats.drag_sum).abs() <= 1e-12 * s.stats.drag_sum, "drag sum {drag:e} vs serial {:e}", s.stats.drag_sum);
+    // Per wall face, each contact is recorded by the owner of its body with the serial values:
+    // the rank sums agree to the rounding of adding the same terms grouped by rank, 1e-12 of
+    // the largest face total.
+    type Field = fn(&erodem::erosion::WallErosion) -> &Vec<f64>;
+    let fields: [(&str, Field); 4] =
+        [("archard_volume", |e| &e.archard_volume), ("impact_volume", |e| &e.impact_volume), ("normal_energy", |e| &e.normal_energy), ("tangential_energy", |e| &e.tangential_energy)];
+    for (name, get) in fields {
+        let reference = get(&s.erosion);
+        let scale = reference.iter().cloned().fold(0.0, f64::max);
+        let worst = (0..reference.len()).map(|f| (runs.iter().map(|r| get(&r.world.erosion)[f]).sum::<f64>() - reference[f]).abs()).fold(0.0, f64::max);
+        eprintln!("{name}: largest face total {scale:.6e}, largest difference of the rank sum {worst:.3e}");
+        assert!(scale > 0.0, "{name}: the wall contact erodes");
+        assert!(worst <= 1e-12 * scale, "{name} differs by {worst:e} (largest {scale:e})");
+    }
+    for f in 0..s.erosion.impacts.len() {
+        assert_eq!(runs.iter().map(|r| r.world.erosion.impacts[f]).sum::<u64>(), s.erosion.impacts[f], "impacts on face {f}");
+    }
+}
+
+#[test]
+fn what_the_decomposed_mode_does_not_do_is_refused_naming_the_key() {
+    let Some(foam) = common::openfoam("what_the_decomposed_mode_does_not_do_is_refused_naming_the_key") else { return };
+    let dir = common::corpus_cavity();
+    let body = "  { position (0.03 0.03 0.005); }";
+    write_case(dir.path(), body, "", [2, 1]);
+    foam.run(dir.path(), "decomposePar", &["-force"]);
+    let hub = Arc::new(Hub { n: 1, barrier: Barrier::new(1), mail: Mutex::new(vec![Vec::new()]) });
+    let p0 = dir.path().join("processor0");
+    let new = |extra: &str, coupling: &str| -> String {
+        let text = std::fs::read_to_string(dir.path().join("constant/demProperties")).unwrap();
+        write_case(dir.path(), body, extra, [2, 1]);
+        if !coupling.is_empty() {
+            let t = std::fs::read_to_string(dir.path().join("constant/demProperties")).unwrap();
+            std::fs::write(dir.path().join("constant/demProperties"), t.replace("voidFraction divided;", &format!("voidFraction divided; {coupling}"))).unwrap();
+        }
+        let r = engine_for_rank(&p0, 0, 2, Box::new(HubExchange { hub: hub.clone(), rank: 0 }));
+        std::fs::write(dir.path().join("constant/demProperties"), text).unwrap();
+        match r {
+            Ok(_) => "built".to_string(),
+            Err(e) => e.to_string(),
+        }
+    };
+    let cases = [
+        ("injection", new("injection { patch movingWall; massFlowRate 1e-3; velocity (0 -1 0); }", ""), "`injection` with `parallel { particles decomposed; }`"),
+        ("outlets", new("outlets (movingWall);", ""), "`outlets` with"),
+        ("multiRate", new("", "multiRate on;"), "`coupling.multiRate` with"),
+        ("forceUpdate", new("", "forceUpdate fluidStep;"), "`coupling.forceUpdate fluidStep` with"),
+        ("weightUpdate", new("", "weightUpdate fluidStep;"), "`coupling.weightUpdate fluidStep` with"),
+        ("smoothing", new("", "voidFractionSmoothing 2e-3;"), "`coupling.voidFractionSmoothing` with"),
+    ];
+    for (what, message, says) in &cases {
+        eprintln!("{what}: {message}");
+        assert!(message.contains(says) && message.contains("constant/demProperties"), "{what}: the message should name the file and say `{says}`: {message}");
+    }
+    // An unknown mode names the key and the valid ones.
+    let text = std::fs::read_to_string(dir.path().join("constant/demProperties")).unwrap();
+    std::fs::write(dir.path().join("constant/demProperties"), text.replace("particles decomposed;", "particles scattered;")).unwrap();
+    let e = engine_for_rank(&p0, 0, 2, Box::new(HubExchange { hub: hub.clone(), rank: 0 })).err().expect("refused").to_string();
+    eprintln!("unknown mode: {e}");
+    assert!(e.contains("particles") && e.contains("replicated, decomposed"), "{e}");
+    std::fs::write(dir.path().join("constant/demProperties"), text).unwrap();
+    // Restart from a written state and writing are refused with their reason (one rank of a
+    // one-rank hub suffices: neither exchanges).
+    let mut engine = DecomposedEngine::new(&p0, 0, 2, Box::new(HubExchange { hub: hub.clone(), rank: 0 })).unwrap();
+    let e = engine.write("0.001").unwrap_err().to_string();
+    eprintln!("write: {e}");
+    assert!(e.contains("does not write the particle output") && e.contains("particles replicated"), "{e}");
+    std::fs::create_dir_all(dir.path().join("0.001/uniform/erodem")).unwrap();
+    let e = engine.restart("0.001").unwrap_err().to_string();
+    eprintln!("restart: {e}");
+    assert!(e.contains("restart with `parallel { particles decomposed; }` is not built yet"), "{e}");
+    // No state written: a fresh start is fine.
+    engine.restart("0").unwrap();
+}
