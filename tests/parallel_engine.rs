@@ -30,27 +30,35 @@ const DT: f64 = 1e-4;
 /// on the slab boundaries x = 0.05 (N = 2) and x = 0.0333, 0.0667 (N = 3), two of them
 /// colliding head-on across x = 0.05, and a fluid that sweeps them across.
 fn case(n: usize) -> tempfile::TempDir {
+    case_with(n, "")
+}
+
+/// [`case`] with `extra` added to demProperties.
+fn case_with(n: usize, extra: &str) -> tempfile::TempDir {
     let dir = common::corpus_cavity();
     std::fs::write(
         dir.path().join("constant/demProperties"),
-        "FoamFile { version 2.0; format ascii; class dictionary; object demProperties; }
+        format!(
+            "FoamFile {{ version 2.0; format ascii; class dictionary; object demProperties; }}
 engine dem;
 gravity (0 -9.81 0);
-particles { shape sphere; diameter 1e-3; density 3000; }
-fluid { type openfoam; forces { drag SchillerNaumann; virtualMass yes; lift RubinowKeller; pressureGradient yes; buoyancy explicit; } }
-coupling { subSteps 20; voidFraction divided; }
+particles {{ shape sphere; diameter 1e-3; density 3000; }}
+fluid {{ type openfoam; forces {{ drag SchillerNaumann; virtualMass yes; lift RubinowKeller; pressureGradient yes; buoyancy explicit; }} }}
+coupling {{ subSteps 20; voidFraction divided; }}
+{extra}
 initialParticles
 (
-    { position (0.05 0.05 0.005); velocity (0.2 0 0); }
-    { position (0.0511 0.05 0.005); velocity (-0.2 0 0); }
-    { position (0.0333 0.02 0.005); }
-    { position (0.0667 0.08 0.005); velocity (0 0.1 0); }
-    { position (0.0501 0.0249 0.0052); }
-    { position (0.02 0.07 0.005); }
-    { position (0.08 0.03 0.005); }
-    { position (0.0668 0.0451 0.0049); velocity (0.3 0 0); }
+    {{ position (0.05 0.05 0.005); velocity (0.2 0 0); }}
+    {{ position (0.0511 0.05 0.005); velocity (-0.2 0 0); }}
+    {{ position (0.0333 0.02 0.005); }}
+    {{ position (0.0667 0.08 0.005); velocity (0 0.1 0); }}
+    {{ position (0.0501 0.0249 0.0052); }}
+    {{ position (0.02 0.07 0.005); }}
+    {{ position (0.08 0.03 0.005); }}
+    {{ position (0.0668 0.0451 0.0049); velocity (0.3 0 0); }}
 );
-",
+"
+        ),
     )
     .unwrap();
     std::fs::write(
@@ -300,4 +308,62 @@ fn bad_parallel_set_ups_are_refused_with_their_reason() {
         assert_eq!(got, want, "{what}: {message}");
         assert!(message.contains(says), "{what}: the message should say `{says}`: {message}");
     }
+}
+
+#[test]
+fn the_decomposed_mode_through_the_c_abi_returns_the_serial_fields_in_each_ranks_cells() {
+    let Some(foam) = common::openfoam("the_decomposed_mode_through_the_c_abi_returns_the_serial_fields_in_each_ranks_cells") else { return };
+    let mesh_case = common::corpus_cavity();
+    let mesh = erodem::mesh::Mesh::read(mesh_case.path()).unwrap();
+    let centres: Vec<[f64; 3]> = mesh.cell_centres().iter().map(|x| [x.x, x.y, x.z]).collect();
+    let serial_case = case(1);
+    let dir = CString::new(serial_case.path().to_str().unwrap()).unwrap();
+    let mut serial = std::ptr::null_mut();
+    assert_eq!(unsafe { erodem_engine_new(dir.as_ptr(), &mut serial) }, erodem_result::ERODEM_OK, "{}", last_error(std::ptr::null()));
+    let all: Vec<usize> = (0..mesh.n_cells()).collect();
+    let reference: Vec<Out> = (0..STEPS).map(|k| step(serial, k, &fluid(&centres, k), &all)).collect();
+    unsafe { erodem_engine_free(serial) };
+    let n = 3;
+    let dcase = case_with(n, "parallel { particles decomposed; }");
+    foam.run(dcase.path(), "decomposePar", &["-force"]);
+    let hub = Hub { n, barrier: Barrier::new(n), mail: Mutex::new(vec![Vec::new(); n]) };
+    let results: Vec<(Vec<usize>, Vec<Out>, erodem_info)> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..n)
+            .map(|rank| {
+                let (hub, path, centres) = (&hub, dcase.path(), &centres);
+                s.spawn(move || {
+                    let cells = cell_proc_addressing(path, rank);
+                    let mut me = Rank { hub, rank, received: Vec::new() };
+                    let par = erodem_parallel { rank: rank as u32, n_ranks: n as u32, exchange: Some(exchange), ctx: (&mut me as *mut Rank).cast() };
+                    let dir = CString::new(path.join(format!("processor{rank}")).to_str().unwrap()).unwrap();
+                    let mut e = std::ptr::null_mut();
+                    let r = unsafe { erodem_engine_new_parallel(dir.as_ptr(), &par, &mut e) };
+                    assert_eq!(r, erodem_result::ERODEM_OK, "rank {rank}: {}", last_error(std::ptr::null()));
+                    let outs: Vec<Out> = (0..STEPS).map(|k| step(e, k, &fluid(centres, k), &cells)).collect();
+                    let i = info(e);
+                    unsafe { erodem_engine_free(e) };
+                    (cells, outs, i)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    // Each rank reports its own bodies: together the serial 8.
+    assert_eq!(results.iter().map(|r| r.2.n_particles).sum::<usize>(), 8, "particles over the ranks");
+    for (rank, (cells, outs, _)) in results.iter().enumerate() {
+        for (k, (got, want)) in outs.iter().zip(&reference).enumerate() {
+            // The deposits of several bodies in a cell are summed grouped by rank: round-off,
+            // 1e-12 of the field's largest magnitude.
+            let scale = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(f64::MIN_POSITIVE);
+            let (s_a, s_k, s_s) = (scale(&want.alpha.iter().map(|a| 1.0 - a).collect::<Vec<_>>()), scale(&want.ksl), scale(&want.sexp));
+            for (i, &c) in cells.iter().enumerate() {
+                assert!((got.alpha[i] - want.alpha[c]).abs() <= 1e-12 * s_a, "rank {rank}, step {k}, cell {c}: alpha");
+                assert!((got.ksl[i] - want.ksl[c]).abs() <= 1e-12 * s_k, "rank {rank}, step {k}, cell {c}: Ksl");
+                for d in 0..3 {
+                    assert!((got.sexp[3 * i + d] - want.sexp[3 * c + d]).abs() <= 1e-12 * s_s, "rank {rank}, step {k}, cell {c}: Sexp");
+                }
+            }
+        }
+    }
+    eprintln!("decomposed, N = {n} through the C ABI: {STEPS} fluid steps, every rank's fields within 1e-12 of the serial engine's");
 }

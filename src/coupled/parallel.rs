@@ -8,9 +8,10 @@
 //! (each rank's `constant/polyMesh/cellProcAddressing` maps its cells to it), every rank
 //! advances the same particles on the same fields, and each returns its own cells' alpha_f,
 //! K_sl and S_exp. The particles therefore follow exactly the serial engine on the gathered
-//! fields; the fluid runs decomposed. Particle work is not divided yet: ownership by subdomain,
-//! migration and ghosts (docs/parallel.md) replace the replication inside this module without
-//! changing the ABI.
+//! fields; the fluid runs decomposed. With `parallel { particles decomposed; }` in
+//! demProperties, [`engine_for_rank`] builds `coupled::decomposed::DecomposedEngine` instead,
+//! which divides the particles by subdomain (ownership, migration, ghosts; docs/parallel.md)
+//! through the same exchange; both share [`Comm`] and the fluid all-gather [`Gathered`].
 //!
 //! - Rank 0 writes every output and the log lines (time folders of the undecomposed case, `postProcessing/`);
 //!   the others write nothing. The restart state is the undecomposed case's
