@@ -365,3 +365,15 @@ fn what_the_decomposed_mode_does_not_do_is_refused_naming_the_key() {
     // No state written: a fresh start is fine.
     engine.restart("0").unwrap();
 }
+
+#[test]
+fn the_parallel_key_is_read_only_with_the_dem_engine_and_defaults_to_replicated() {
+    use erodem::dem::{DemConfig, ParallelParticles};
+    let parse = |text: &str| DemConfig::from_dictionary(&erodem::foam::parse_dictionary(text.as_bytes(), Path::new("constant/demProperties")).unwrap());
+    let e = parse("timeStep 1e-6; endTime 1; parallel { particles decomposed; }").unwrap_err().to_string();
+    assert!(e.contains("`parallel` is read only with `engine dem;`"), "{e}");
+    assert_eq!(parse("engine dem; coupling { subSteps 2; }").unwrap().parallel_particles, ParallelParticles::Replicated);
+    assert_eq!(parse("engine dem; coupling { subSteps 2; } parallel { particles decomposed; }").unwrap().parallel_particles, ParallelParticles::Decomposed);
+    let e = parse("engine dem; coupling { subSteps 2; } parallel { particle decomposed; }").unwrap_err().to_string();
+    assert!(e.contains("particle"), "an unknown key is refused: {e}");
+}
