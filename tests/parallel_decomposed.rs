@@ -310,6 +310,164 @@ fn clumps_colliding_across_a_processor_face_give_the_serial_contacts_and_erosion
     }
 }
 
+/// Text files `name` of `a` and `b` equal field by field: integers (and words) exactly, other
+/// numbers to `tol` of the largest magnitude of their column.
+fn same_csv(a: &Path, b: &Path, tol: f64) -> usize {
+    let read = |p: &Path| std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let (ta, tb) = (read(a), read(b));
+    let rows = |t: &str| -> Vec<Vec<String>> { t.lines().map(|l| l.split(',').map(|f| f.trim().to_string()).collect()).collect() };
+    let (ra, rb) = (rows(&ta), rows(&tb));
+    assert_eq!(ra.len(), rb.len(), "{} and {}: row counts", a.display(), b.display());
+    let cols = ra.first().map_or(0, Vec::len);
+    let mut scale = vec![0.0f64; cols];
+    for r in &ra {
+        for (k, f) in r.iter().enumerate() {
+            if let Ok(x) = f.parse::<f64>() {
+                scale[k.min(cols - 1)] = scale[k.min(cols - 1)].max(x.abs());
+            }
+        }
+    }
+    for (i, (x, y)) in ra.iter().zip(&rb).enumerate() {
+        assert_eq!(x.len(), y.len(), "{}: row {i}: field counts", b.display());
+        for (k, (f, g)) in x.iter().zip(y).enumerate() {
+            if f == g {
+                continue;
+            }
+            let integer = |s: &str| s.parse::<i64>().is_ok();
+            assert!(!integer(f) && !integer(g), "{}: row {i}, field {k}: {g}, serial {f} (counts are exact)", b.display());
+            let (p, q): (f64, f64) = (f.parse().unwrap_or_else(|_| panic!("{}: row {i} field {k}: `{g}` vs serial `{f}`", b.display())), g.parse().unwrap());
+            assert!((p - q).abs() <= tol * scale[k], "{}: row {i}, field {k}: {q:e}, serial {p:e} (column largest {:e})", b.display(), scale[k]);
+        }
+    }
+    ra.len()
+}
+
+/// JSON values equal: integers, strings and booleans exactly, other numbers to `tol` relative.
+fn same_json(path: &str, a: &serde_json::Value, b: &serde_json::Value, tol: f64) {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            assert_eq!(x.keys().collect::<Vec<_>>(), y.keys().collect::<Vec<_>>(), "{path}: keys");
+            for (k, v) in x {
+                same_json(&format!("{path}.{k}"), v, &y[k], tol);
+            }
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{path}: lengths");
+            for (i, (v, w)) in x.iter().zip(y).enumerate() {
+                same_json(&format!("{path}[{i}]"), v, w, tol);
+            }
+        }
+        (Value::Number(x), Value::Number(y)) if x.is_f64() || y.is_f64() => {
+            let (p, q) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!((p - q).abs() <= tol * p.abs().max(q.abs()), "{path}: {q:e}, serial {p:e}");
+        }
+        _ => assert_eq!(a, b, "{path}"),
+    }
+}
+
+#[test]
+fn a_decomposed_run_writes_on_rank_0_the_serial_output() {
+    let Some(foam) = common::openfoam("a_decomposed_run_writes_on_rank_0_the_serial_output") else { return };
+    // The collision case above (head-on pair across the processor face, a wall hit), written
+    // at two times; the serial engine in its own copy of the case.
+    let bodies = "  { position (0.0488 0.03 0.005); velocity (1 0 0); axis (0 1 0); }
+  { position (0.0512 0.03 0.005); velocity (-1 0 0); axis (0 1 0); }
+  { position (0.0497 0.0016 0.005); velocity (0.3 -1 0); axis (1 0 0); }";
+    let (serial_dir, dir) = (common::corpus_cavity(), common::corpus_cavity());
+    write_case(serial_dir.path(), bodies, "", [2, 1]);
+    write_case(dir.path(), bodies, "", [2, 1]);
+    foam.run(dir.path(), "decomposePar", &["-force"]);
+    let (steps, n) = (40, 2);
+    let writes = [20usize, 40];
+    let name = |k: usize| format!("{}", k as f64 * DT);
+    let case = serial_dir.path();
+    let mesh = erodem::mesh::Mesh::read(case).unwrap();
+    let centres: Vec<[f64; 3]> = mesh.cell_centres().iter().map(|x| [x.x, x.y, x.z]).collect();
+    let f = fluid(&centres);
+    let mut serial = CoupledDem::new(case, mesh.n_cells()).unwrap();
+    let all: Vec<usize> = (0..mesh.n_cells()).collect();
+    for k in 0..steps {
+        step(&mut serial, k, &f, &all);
+        if writes.contains(&(k + 1)) {
+            serial.write(&name(k + 1)).unwrap();
+        }
+    }
+    let hub = Arc::new(Hub { n, barrier: Barrier::new(n), mail: Mutex::new(vec![Vec::new(); n]) });
+    let case = dir.path();
+    let owned: Vec<usize> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..n)
+            .map(|rank| {
+                let (hub, f) = (hub.clone(), &f);
+                s.spawn(move || {
+                    let cells = cell_proc_addressing(case, rank);
+                    let mut engine = DecomposedEngine::new(&case.join(format!("processor{rank}")), rank, n, Box::new(HubExchange { hub, rank })).unwrap();
+                    let mut owned = 0;
+                    for k in 0..steps {
+                        step(&mut engine, k, f, &cells);
+                        if writes.contains(&(k + 1)) {
+                            engine.write(&name(k + 1)).unwrap_or_else(|e| panic!("rank {rank}: {e}"));
+                            owned = engine.n_particles();
+                        }
+                    }
+                    owned
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    eprintln!("bodies owned at the last write: {owned:?}");
+    assert_eq!(owned.iter().sum::<usize>(), 3);
+    assert!(owned.iter().all(|&k| k > 0), "both ranks own bodies at the write: {owned:?}");
+    let (a, b) = (serial_dir.path(), dir.path());
+    // The bodies' states are the serial ones bit for bit (the test above): the particle files
+    // are byte for byte the serial ones.
+    for file in ["particles.csv", "particles.pvd", "particles_0.vtp", "particles_1.vtp"] {
+        let p = |c: &Path| c.join("postProcessing/dem").join(file);
+        assert_eq!(std::fs::read(p(b)).unwrap(), std::fs::read(p(a)).unwrap(), "{file}");
+    }
+    for t in writes.map(name) {
+        // Per face, the rank sums of the serial terms grouped by rank: 1e-12 of the column's
+        // largest value; impacts are counts, exact.
+        let p = |c: &Path| c.join("postProcessing/erosion").join(&t).join("faces.csv");
+        let rows = same_csv(&p(a), &p(b), 1e-12);
+        // The summary: collision counts exact, the mean drag (a sum over ranks of per-rank sums
+        // of the serial samples) to 1e-12 relative.
+        let p = |c: &Path| c.join("postProcessing/erosion").join(&t).join("summary.json");
+        let json = |p: &Path| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap() };
+        let (sa, sb) = (json(&p(a)), json(&p(b)));
+        same_json("summary", &sa, &sb, 1e-12);
+        eprintln!("time {t}: faces.csv {rows} rows, summary {sb}");
+        // The statistics but the wall-clock split and the rank-local list counters.
+        let p = |c: &Path| c.join("postProcessing/dem/statistics.json");
+        let strip = |mut v: serde_json::Value| {
+            for k in ["seconds", "rebuilds", "list_updates"] {
+                v.as_object_mut().unwrap().remove(k);
+            }
+            v
+        };
+        if t == name(40) {
+            same_json("statistics", &strip(json(&p(a))), &strip(json(&p(b))), 1e-12);
+        }
+        // No restart state, but a note that makes a restart from here refused.
+        assert!(b.join(&t).join("uniform/erodem").join(erodem::coupled::decomposed::NOT_WRITTEN).is_file());
+    }
+    assert!(sb_has_collisions(&b.join("postProcessing/erosion").join(name(40)).join("summary.json")), "the case collides");
+    // A restart from a written time is refused on every rank, naming the folder.
+    let hub = Arc::new(Hub { n: 1, barrier: Barrier::new(1), mail: Mutex::new(vec![Vec::new()]) });
+    let mut engine = DecomposedEngine::new(&b.join("processor0"), 0, 2, Box::new(HubExchange { hub, rank: 0 })).unwrap();
+    let e = engine.restart(&name(40)).unwrap_err().to_string();
+    eprintln!("restart: {e}");
+    assert!(e.contains("restart with `parallel { particles decomposed; }` is not built yet") && e.contains("without a restart state") && e.contains("uniform/erodem"), "{e}");
+}
+
+fn sb_has_collisions(p: &Path) -> bool {
+    let t = std::fs::read_to_string(p).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&t).unwrap();
+    let find = |v: &serde_json::Value, k: &str| -> u64 { v.pointer(&format!("/statistics/{k}")).or_else(|| v.get(k)).and_then(|x| x.as_u64()).unwrap_or(0) };
+    find(&v, "particle_particle_collisions") >= 1 && find(&v, "particle_wall_collisions") >= 1
+}
+
 #[test]
 fn what_the_decomposed_mode_does_not_do_is_refused_naming_the_key() {
     let Some(foam) = common::openfoam("what_the_decomposed_mode_does_not_do_is_refused_naming_the_key") else { return };
@@ -352,12 +510,9 @@ fn what_the_decomposed_mode_does_not_do_is_refused_naming_the_key() {
     eprintln!("unknown mode: {e}");
     assert!(e.contains("particles") && e.contains("replicated, decomposed"), "{e}");
     std::fs::write(dir.path().join("constant/demProperties"), text).unwrap();
-    // Restart from a written state and writing are refused with their reason (one rank of a
-    // one-rank hub suffices: neither exchanges).
+    // Restart from a written state is refused with its reason (one rank of a one-rank hub
+    // suffices: it does not exchange).
     let mut engine = DecomposedEngine::new(&p0, 0, 2, Box::new(HubExchange { hub: hub.clone(), rank: 0 })).unwrap();
-    let e = engine.write("0.001").unwrap_err().to_string();
-    eprintln!("write: {e}");
-    assert!(e.contains("does not write the particle output") && e.contains("particles replicated"), "{e}");
     std::fs::create_dir_all(dir.path().join("0.001/uniform/erodem")).unwrap();
     let e = engine.restart("0.001").unwrap_err().to_string();
     eprintln!("restart: {e}");

@@ -22,18 +22,24 @@
 //!
 //! Refused (each names its key): `injection`, `outlets`, `coupling.multiRate on`,
 //! `coupling.forceUpdate fluidStep`, `coupling.weightUpdate fluidStep`,
-//! `coupling.voidFractionSmoothing` > 0, a restart from a written state, and writing (the
-//! particle output of a decomposed run is not gathered yet).
+//! `coupling.voidFractionSmoothing` > 0, and a restart from a written state (a decomposed run
+//! writes none: its write times gather the output to rank 0, [`DecomposedEngine`]'s `write`).
 
 use std::path::Path;
 
-use super::dem::{Balance, CoupledDem, StepHook};
+use super::dem::{Balance, CoupledDem, GatheredOutput, StepHook};
 use super::engine::{CoupledEngine, CouplingFields, EngineError, FluidState};
 use super::parallel::{undecomposed_case, Comm, Decomposition, Exchange, Gathered};
 use crate::coupling::source::SourceAccumulator;
-use crate::dem::partition::{ExchangeReport, Partition};
+use crate::dem::partition::{wire, BodyRecord, ExchangeReport, Partition, RecordKind};
 use crate::dem::{DemConfig, DemRun, ForceUpdate, FoamFluid};
 use crate::math::Vec3;
+
+mod totals;
+
+/// The file a decomposed run's write time leaves in `<case>/<time>/uniform/erodem/` in place of
+/// the restart state.
+pub const NOT_WRITTEN: &str = "decomposedRunNoRestartState";
 
 /// 8-byte words per cell in a deposit message: the cell (u64), its solid volume, sum of w K
 /// and explicit sum (3 doubles).
@@ -317,15 +323,84 @@ impl CoupledEngine for DecomposedEngine {
         Ok(())
     }
 
+    /// A write time (docs/parallel.md, "Write times"): every rank sends rank 0 its owned
+    /// bodies and its statistics and erosion totals (two all-to-alls); rank 0 writes the serial
+    /// engine's output of them ([`CoupledDem::write_gathered`]) and, in place of the restart
+    /// state, a note that a decomposed run writes none, so that a restart from this time is
+    /// refused rather than started afresh.
     fn write(&mut self, time_name: &str) -> Result<(), EngineError> {
-        Err(EngineError::Config(format!(
-            "write time {time_name}: `parallel {{ particles decomposed; }}` does not write the particle output and restart state yet (they are not gathered to rank 0); use `particles replicated;` for runs with write times (docs/parallel.md)"
-        )))
+        self.comm.seconds = 0.0;
+        let (rank, n) = (self.comm.rank, self.comm.n_ranks);
+        let w = &self.dem.run().world;
+        let b = &w.bodies;
+        let records: Vec<BodyRecord> = (0..b.len())
+            .filter(|&i| !w.is_ghost(i))
+            .map(|i| BodyRecord {
+                kind: RecordKind::Migrant,
+                id: b.ids[i],
+                template: b.template[i],
+                cell: w.cell[i],
+                bend_state: w.bend_state.get(i).copied().unwrap_or(0),
+                wall_touch: w.wall_touch.get(i).copied().unwrap_or(false),
+                position: b.position[i],
+                orientation: b.orientation[i],
+                velocity: b.velocity[i],
+                omega_body: b.omega_body[i],
+                force: b.force[i],
+                torque: b.torque[i],
+                pairs: Vec::new(),
+                walls: Vec::new(),
+            })
+            .collect();
+        let mut send = vec![Vec::new(); n];
+        send[0] = wire::encode(rank as u32, 0, &records);
+        let bodies = self.comm.all_to_all(&send)?;
+        send[0] = totals::pack(&w.stats, &w.erosion);
+        let counters = self.comm.all_to_all(&send)?;
+        if rank != 0 {
+            return Ok(());
+        }
+        let particle = |e: String| EngineError::Particle(format!("rank 0, write time {time_name}: {e}"));
+        let mut all = b.empty_like();
+        let mut gathered: Vec<BodyRecord> = Vec::new();
+        for (r, buf) in bodies.iter().enumerate() {
+            let m = wire::decode(buf).map_err(|e| particle(format!("the bodies of rank {r}: {e}")))?;
+            gathered.extend(m.records);
+        }
+        gathered.sort_by_key(|r| r.id);
+        if let Some(d) = gathered.windows(2).find(|p| p[0].id == p[1].id) {
+            return Err(particle(format!("particle {} is owned by two ranks", d[0].id)));
+        }
+        for r in &gathered {
+            all.ids.push(r.id);
+            all.template.push(r.template);
+            all.position.push(r.position);
+            all.orientation.push(r.orientation);
+            all.velocity.push(r.velocity);
+            all.omega_body.push(r.omega_body);
+            all.force.push(r.force);
+            all.torque.push(r.torque);
+        }
+        let (stats, erosion) = totals::combine(&w.stats, &w.erosion, &counters, all.len()).map_err(particle)?;
+        let mut out = GatheredOutput { bodies: all, stats, erosion };
+        self.dem.write_gathered(time_name, &mut out)?;
+        let dir = self.dem.case().join(time_name).join(super::dem::RESTART_DIR);
+        std::fs::create_dir_all(&dir).map_err(|source| EngineError::Io { path: dir.clone(), source })?;
+        let note = dir.join(NOT_WRITTEN);
+        std::fs::write(&note, "The restart state of a run with `parallel { particles decomposed; }` is not written (docs/parallel.md); this file marks a time such a run wrote, so that a restart from it is refused.\n")
+            .map_err(|source| EngineError::Io { path: note.clone(), source })?;
+        Ok(())
     }
 
     fn restart(&mut self, time_name: &str) -> Result<(), EngineError> {
         let case = self.dem.case();
         let dir = case.join(time_name).join(super::dem::RESTART_DIR);
+        if dir.join(NOT_WRITTEN).is_file() {
+            return Err(EngineError::Config(format!(
+                "{}: restart with `parallel {{ particles decomposed; }}` is not built yet: a decomposed run wrote this time without a restart state ({NOT_WRITTEN}); restart from a time written with `particles replicated;` or start afresh (docs/parallel.md)",
+                dir.display()
+            )));
+        }
         if dir.is_dir() {
             return Err(EngineError::Config(format!(
                 "{}: restart with `parallel {{ particles decomposed; }}` is not built yet (the state is that of all bodies, not this rank's); use `particles replicated;` (docs/parallel.md)",

@@ -30,6 +30,14 @@ use crate::dem::{build_world, read_state, write_state, ForceUpdate, CouplingSpec
 use crate::math::Vec3;
 use crate::mesh::Mesh;
 
+/// The bodies (in id order), statistics and erosion totals of all ranks of a decomposed run,
+/// gathered on rank 0 for a write time (`coupled::decomposed`).
+pub(super) struct GatheredOutput {
+    pub bodies: crate::particles::BodySet,
+    pub stats: crate::dem::DemStatistics,
+    pub erosion: crate::erosion::WallErosion,
+}
+
 /// Where the engine keeps its restart state inside a time directory: `dem.state`
 /// (`dem::restart`) and [`ENGINE_FILE`].
 pub const RESTART_DIR: &str = "uniform/erodem";
@@ -541,6 +549,43 @@ impl CoupledDem {
         Ok(())
     }
 
+    /// The output of a write time but the restart state: the particle files (`DemOutput`)
+    /// and the erosion fields, `faces.csv` and `summary.json` (`write_erosion`). Returns the
+    /// time the erosion accumulation started (s).
+    fn write_output(&mut self, time_name: &str) -> Result<f64, EngineError> {
+        if self.output.is_none() {
+            let out = match self.restarted {
+                Some(t) => DemOutput::resume(&self.case, t),
+                None => DemOutput::create(&self.case),
+            };
+            self.output = Some(out.map_err(particle)?);
+        }
+        if let Some(out) = &mut self.output {
+            out.write(&self.run.world).map_err(particle)?;
+        }
+        let start = self.start_time.unwrap_or(self.run.world.time);
+        let duration = self.run.world.time - start;
+        self.run.stokes_flow = self.inlet_bulk_velocity().map(|u| (u, self.fluid.mu));
+        write_erosion(&mut self.run, &self.case, time_name, duration, "erodem").map_err(particle)?;
+        Ok(start)
+    }
+
+    /// [`Self::write_output`] of the bodies, statistics and erosion totals `all` gathered from
+    /// the ranks of a decomposed run, in place of this world's own (which are back when it
+    /// returns, also on error).
+    pub(super) fn write_gathered(&mut self, time_name: &str, all: &mut GatheredOutput) -> Result<(), EngineError> {
+        let w = &mut self.run.world;
+        std::mem::swap(&mut w.bodies, &mut all.bodies);
+        std::mem::swap(&mut w.stats, &mut all.stats);
+        std::mem::swap(&mut w.erosion, &mut all.erosion);
+        let r = self.write_output(time_name);
+        let w = &mut self.run.world;
+        std::mem::swap(&mut w.bodies, &mut all.bodies);
+        std::mem::swap(&mut w.stats, &mut all.stats);
+        std::mem::swap(&mut w.erosion, &mut all.erosion);
+        r.map(|_| ())
+    }
+
     /// The totals of the last fluid step's balance line (over all ranks in a decomposed run).
     pub fn balance(&self) -> Balance {
         self.last_balance
@@ -700,20 +745,7 @@ impl CoupledEngine for CoupledDem {
             let path = path.to_path_buf();
             move |source| EngineError::Io { path: path.clone(), source }
         };
-        if self.output.is_none() {
-            let out = match self.restarted {
-                Some(t) => DemOutput::resume(&self.case, t),
-                None => DemOutput::create(&self.case),
-            };
-            self.output = Some(out.map_err(particle)?);
-        }
-        if let Some(out) = &mut self.output {
-            out.write(&self.run.world).map_err(particle)?;
-        }
-        let start = self.start_time.unwrap_or(self.run.world.time);
-        let duration = self.run.world.time - start;
-        self.run.stokes_flow = self.inlet_bulk_velocity().map(|u| (u, self.fluid.mu));
-        write_erosion(&mut self.run, &self.case, time_name, duration, "erodem").map_err(particle)?;
+        let start = self.write_output(time_name)?;
         let dir = self.case.join(time_name).join(RESTART_DIR);
         write_state(&self.run, &dir).map_err(particle)?;
         let engine = dir.join(ENGINE_FILE);
