@@ -31,7 +31,7 @@ use super::dem::{Balance, CoupledDem, GatheredOutput, StepHook};
 use super::engine::{CoupledEngine, CouplingFields, EngineError, FluidState};
 use super::parallel::{undecomposed_case, Comm, Decomposition, Exchange, Gathered};
 use crate::coupling::source::SourceAccumulator;
-use crate::dem::partition::{wire, BodyRecord, ExchangeReport, Partition, RecordKind};
+use crate::dem::partition::{body_record, wire, BodyRecord, ExchangeReport, Partition, RecordKind};
 use crate::dem::{DemConfig, DemRun, ForceUpdate, FoamFluid};
 use crate::math::Vec3;
 
@@ -313,13 +313,7 @@ impl CoupledEngine for DecomposedEngine {
         let global = self.gathered.gather(&mut self.comm, &self.decomposition, fluid)?;
         let mut hook = Hook { comm: &mut self.comm, partition: &mut self.partition, totals: &mut self.totals };
         self.dem.step_with(&global, &mut self.global_out, &mut hook)?;
-        let g = &self.global_out;
-        for (i, &c) in self.decomposition.cells[self.comm.rank].iter().enumerate() {
-            let c = c as usize;
-            out.alpha[i] = g.alpha[c];
-            out.ksl[i] = g.ksl[c];
-            out.sexp[3 * i..3 * i + 3].copy_from_slice(&g.sexp[3 * c..3 * c + 3]);
-        }
+        self.decomposition.scatter(self.comm.rank, &self.global_out, out);
         Ok(())
     }
 
@@ -332,26 +326,8 @@ impl CoupledEngine for DecomposedEngine {
         self.comm.seconds = 0.0;
         let (rank, n) = (self.comm.rank, self.comm.n_ranks);
         let w = &self.dem.run().world;
-        let b = &w.bodies;
-        let records: Vec<BodyRecord> = (0..b.len())
-            .filter(|&i| !w.is_ghost(i))
-            .map(|i| BodyRecord {
-                kind: RecordKind::Migrant,
-                id: b.ids[i],
-                template: b.template[i],
-                cell: w.cell[i],
-                bend_state: w.bend_state.get(i).copied().unwrap_or(0),
-                wall_touch: w.wall_touch.get(i).copied().unwrap_or(false),
-                position: b.position[i],
-                orientation: b.orientation[i],
-                velocity: b.velocity[i],
-                omega_body: b.omega_body[i],
-                force: b.force[i],
-                torque: b.torque[i],
-                pairs: Vec::new(),
-                walls: Vec::new(),
-            })
-            .collect();
+        let records: Vec<BodyRecord> =
+            (0..w.bodies.len()).filter(|&i| !w.is_ghost(i)).map(|i| body_record(w, i, RecordKind::Migrant, w.cell[i])).collect();
         let mut send = vec![Vec::new(); n];
         send[0] = wire::encode(rank as u32, 0, &records);
         let bodies = self.comm.all_to_all(&send)?;
@@ -361,7 +337,7 @@ impl CoupledEngine for DecomposedEngine {
             return Ok(());
         }
         let particle = |e: String| EngineError::Particle(format!("rank 0, write time {time_name}: {e}"));
-        let mut all = b.empty_like();
+        let mut all = w.bodies.empty_like();
         let mut gathered: Vec<BodyRecord> = Vec::new();
         for (r, buf) in bodies.iter().enumerate() {
             let m = wire::decode(buf).map_err(|e| particle(format!("the bodies of rank {r}: {e}")))?;

@@ -30,7 +30,7 @@ use super::engine::{select_engine, CoupledEngine, CouplingFields, EngineError, F
 /// The caller's collective all-to-all of byte buffers: `send[k]` goes to rank `k`; the result's
 /// entry `r` is what rank `r` sent to this rank. Every rank calls it at the same point.
 pub trait Exchange: Send {
-    fn all_to_all(&mut self, send: &[Vec<u8>]) -> Result<Vec<Vec<u8>>, String>;
+    fn all_to_all(&mut self, send: &[&[u8]]) -> Result<Vec<Vec<u8>>, String>;
 }
 
 /// The decomposition as the particle side needs it: for every rank, the undecomposed cell of
@@ -92,6 +92,17 @@ impl Decomposition {
     pub fn n_ranks(&self) -> usize {
         self.cells.len()
     }
+
+    /// Copies the coupling fields of rank `rank`'s cells out of `global` (undecomposed
+    /// numbering) into `out` (the rank's numbering).
+    pub fn scatter(&self, rank: usize, global: &CouplingFields, out: &mut CouplingFields) {
+        for (i, &c) in self.cells[rank].iter().enumerate() {
+            let c = c as usize;
+            out.alpha[i] = global.alpha[c];
+            out.ksl[i] = global.ksl[c];
+            out.sexp[3 * i..3 * i + 3].copy_from_slice(&global.sexp[3 * c..3 * c + 3]);
+        }
+    }
 }
 
 /// Doubles per cell in the gathered fluid state: U (3), p, grad p (3), curl U (3), DU/Dt (3),
@@ -115,6 +126,11 @@ impl Comm {
     }
 
     pub(super) fn all_to_all(&mut self, send: &[Vec<u8>]) -> Result<Vec<Vec<u8>>, EngineError> {
+        let send: Vec<&[u8]> = send.iter().map(Vec::as_slice).collect();
+        self.exchange_slices(&send)
+    }
+
+    fn exchange_slices(&mut self, send: &[&[u8]]) -> Result<Vec<Vec<u8>>, EngineError> {
         let start = Instant::now();
         let recv = self.exchange.all_to_all(send).map_err(|e| EngineError::Particle(format!("rank {}: the exchange between ranks failed: {e}", self.rank)));
         self.seconds += start.elapsed().as_secs_f64();
@@ -126,9 +142,10 @@ impl Comm {
     }
 
     /// The same message to every rank, and what each sent.
+    /// The same buffer goes to every rank without a copy per rank.
     pub(super) fn all_gather(&mut self, message: Vec<u8>) -> Result<Vec<Vec<u8>>, EngineError> {
-        let send = vec![message; self.n_ranks];
-        self.all_to_all(&send)
+        let send = vec![message.as_slice(); self.n_ranks];
+        self.exchange_slices(&send)
     }
 }
 
@@ -338,13 +355,7 @@ impl CoupledEngine for ReplicatedEngine {
         self.comm.seconds = 0.0;
         let global = self.gathered.gather(&mut self.comm, &self.decomposition, fluid)?;
         self.inner.step(&global, &mut self.global_out)?;
-        let g = &self.global_out;
-        for (i, &c) in self.decomposition.cells[self.comm.rank].iter().enumerate() {
-            let c = c as usize;
-            out.alpha[i] = g.alpha[c];
-            out.ksl[i] = g.ksl[c];
-            out.sexp[3 * i..3 * i + 3].copy_from_slice(&g.sexp[3 * c..3 * c + 3]);
-        }
+        self.decomposition.scatter(self.comm.rank, &self.global_out, out);
         Ok(())
     }
 

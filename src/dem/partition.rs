@@ -24,6 +24,28 @@ use crate::math::Vec3;
 use crate::mesh::Mesh;
 pub use wire::{BodyRecord, Message, PairRecord, RecordKind, WallRecord, WireError};
 
+/// Body `i` of `w` as a record of `kind` in cell `cell`: its whole rigid-body state, without
+/// contact histories (a migrant's are added by the caller).
+pub fn body_record(w: &DemWorld, i: usize, kind: RecordKind, cell: u32) -> BodyRecord {
+    let b = &w.bodies;
+    BodyRecord {
+        kind,
+        id: b.ids[i],
+        template: b.template[i],
+        cell,
+        bend_state: w.bend_state[i],
+        wall_touch: w.wall_touch[i],
+        position: b.position[i],
+        orientation: b.orientation[i],
+        velocity: b.velocity[i],
+        omega_body: b.omega_body[i],
+        force: b.force[i],
+        torque: b.torque[i],
+        pairs: Vec::new(),
+        walls: Vec::new(),
+    }
+}
+
 /// What went wrong in setting up a partition or in an exchange.
 #[derive(Debug, thiserror::Error)]
 pub enum PartitionError {
@@ -243,22 +265,7 @@ impl Partition {
                 // all as a body of no cell.
                 None => (u32::MAX, self.rank, &self.all_ranks),
             };
-            let record = |kind| BodyRecord {
-                kind,
-                id: b.ids[i],
-                template: b.template[i],
-                cell,
-                bend_state: w.bend_state[i],
-                wall_touch: w.wall_touch[i],
-                position: b.position[i],
-                orientation: b.orientation[i],
-                velocity: b.velocity[i],
-                omega_body: b.omega_body[i],
-                force: b.force[i],
-                torque: b.torque[i],
-                pairs: Vec::new(),
-                walls: Vec::new(),
-            };
+            let record = |kind| body_record(w, i, kind, cell);
             for &r in near.iter().filter(|&&r| r != self.rank && r != owner) {
                 sends[r as usize].push(record(RecordKind::Ghost));
             }
