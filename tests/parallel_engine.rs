@@ -206,6 +206,38 @@ fn cell_proc_addressing(case: &Path, rank: usize) -> Vec<usize> {
         .collect()
 }
 
+/// Runs the `n` ranks of the decomposed case at `path` on threads through the C ABI, STEPS fluid
+/// steps each (then a collective write at `write`, when given); per rank: its cells
+/// (undecomposed ids), the fields it returned at each step, its last info.
+fn run_ranks(n: usize, path: &Path, centres: &[[f64; 3]], write: Option<&str>) -> Vec<(Vec<usize>, Vec<Out>, erodem_info)> {
+    let hub = Hub { n, barrier: Barrier::new(n), mail: Mutex::new(vec![Vec::new(); n]) };
+    std::thread::scope(|s| {
+        let handles: Vec<_> = (0..n)
+            .map(|rank| {
+                let hub = &hub;
+                s.spawn(move || {
+                    let cells = cell_proc_addressing(path, rank);
+                    let mut me = Rank { hub, rank, received: Vec::new() };
+                    let par = erodem_parallel { rank: rank as u32, n_ranks: n as u32, exchange: Some(exchange), ctx: (&mut me as *mut Rank).cast() };
+                    let dir = CString::new(path.join(format!("processor{rank}")).to_str().unwrap()).unwrap();
+                    let mut e = std::ptr::null_mut();
+                    let r = unsafe { erodem_engine_new_parallel(dir.as_ptr(), &par, &mut e) };
+                    assert_eq!(r, erodem_result::ERODEM_OK, "rank {rank}: {}", last_error(std::ptr::null()));
+                    let outs: Vec<Out> = (0..STEPS).map(|k| step(e, k, &fluid(centres, k), &cells)).collect();
+                    if let Some(t) = write {
+                        let t = CString::new(t).unwrap();
+                        assert_eq!(unsafe { erodem_engine_write(e, t.as_ptr()) }, erodem_result::ERODEM_OK, "rank {rank}: {}", last_error(e));
+                    }
+                    let i = info(e);
+                    unsafe { erodem_engine_free(e) };
+                    (cells, outs, i)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    })
+}
+
 #[test]
 fn every_rank_returns_the_serial_engines_fields_in_its_cells() {
     let Some(foam) = common::openfoam("every_rank_returns_the_serial_engines_fields_in_its_cells") else { return };
@@ -227,31 +259,8 @@ fn every_rank_returns_the_serial_engines_fields_in_its_cells() {
     for n in [2usize, 3] {
         let dcase = case(n);
         foam.run(dcase.path(), "decomposePar", &["-force"]);
-        let hub = Hub { n, barrier: Barrier::new(n), mail: Mutex::new(vec![Vec::new(); n]) };
-        let results: Vec<(Vec<usize>, Vec<Out>, erodem_info)> = std::thread::scope(|s| {
-            let handles: Vec<_> = (0..n)
-                .map(|rank| {
-                    let (hub, path, centres) = (&hub, dcase.path(), &centres);
-                    s.spawn(move || {
-                        let cells = cell_proc_addressing(path, rank);
-                        let mut me = Rank { hub, rank, received: Vec::new() };
-                        let par = erodem_parallel { rank: rank as u32, n_ranks: n as u32, exchange: Some(exchange), ctx: (&mut me as *mut Rank).cast() };
-                        let dir = CString::new(path.join(format!("processor{rank}")).to_str().unwrap()).unwrap();
-                        let mut e = std::ptr::null_mut();
-                        let r = unsafe { erodem_engine_new_parallel(dir.as_ptr(), &par, &mut e) };
-                        assert_eq!(r, erodem_result::ERODEM_OK, "rank {rank}: {}", last_error(std::ptr::null()));
-                        let outs: Vec<Out> = (0..STEPS).map(|k| step(e, k, &fluid(centres, k), &cells)).collect();
-                        // The write is collective: the ranks compare their state checksums.
-                        let t = CString::new("0.0006").unwrap();
-                        assert_eq!(unsafe { erodem_engine_write(e, t.as_ptr()) }, erodem_result::ERODEM_OK, "rank {rank}: {}", last_error(e));
-                        let i = info(e);
-                        unsafe { erodem_engine_free(e) };
-                        (cells, outs, i)
-                    })
-                })
-                .collect();
-            handles.into_iter().map(|h| h.join().unwrap()).collect()
-        });
+        // The write is collective: the ranks compare their state checksums.
+        let results = run_ranks(n, dcase.path(), &centres, Some("0.0006"));
         let mut covered = 0;
         for (rank, (cells, outs, i)) in results.iter().enumerate() {
             assert_eq!((i.rank, i.n_ranks), (rank as u32, n as u32));
@@ -326,28 +335,7 @@ fn the_decomposed_mode_through_the_c_abi_returns_the_serial_fields_in_each_ranks
     let n = 3;
     let dcase = case_with(n, "parallel { particles decomposed; }");
     foam.run(dcase.path(), "decomposePar", &["-force"]);
-    let hub = Hub { n, barrier: Barrier::new(n), mail: Mutex::new(vec![Vec::new(); n]) };
-    let results: Vec<(Vec<usize>, Vec<Out>, erodem_info)> = std::thread::scope(|s| {
-        let handles: Vec<_> = (0..n)
-            .map(|rank| {
-                let (hub, path, centres) = (&hub, dcase.path(), &centres);
-                s.spawn(move || {
-                    let cells = cell_proc_addressing(path, rank);
-                    let mut me = Rank { hub, rank, received: Vec::new() };
-                    let par = erodem_parallel { rank: rank as u32, n_ranks: n as u32, exchange: Some(exchange), ctx: (&mut me as *mut Rank).cast() };
-                    let dir = CString::new(path.join(format!("processor{rank}")).to_str().unwrap()).unwrap();
-                    let mut e = std::ptr::null_mut();
-                    let r = unsafe { erodem_engine_new_parallel(dir.as_ptr(), &par, &mut e) };
-                    assert_eq!(r, erodem_result::ERODEM_OK, "rank {rank}: {}", last_error(std::ptr::null()));
-                    let outs: Vec<Out> = (0..STEPS).map(|k| step(e, k, &fluid(centres, k), &cells)).collect();
-                    let i = info(e);
-                    unsafe { erodem_engine_free(e) };
-                    (cells, outs, i)
-                })
-            })
-            .collect();
-        handles.into_iter().map(|h| h.join().unwrap()).collect()
-    });
+    let results = run_ranks(n, dcase.path(), &centres, None);
     // Each rank reports its own bodies: together the serial 8.
     assert_eq!(results.iter().map(|r| r.2.n_particles).sum::<usize>(), 8, "particles over the ranks");
     for (rank, (cells, outs, _)) in results.iter().enumerate() {
