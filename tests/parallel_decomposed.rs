@@ -36,11 +36,11 @@ struct HubExchange {
 }
 
 impl Exchange for HubExchange {
-    fn all_to_all(&mut self, send: &[Vec<u8>]) -> Result<Vec<Vec<u8>>, String> {
+    fn all_to_all(&mut self, send: &[&[u8]]) -> Result<Vec<Vec<u8>>, String> {
         if send.len() != self.hub.n {
             return Err(format!("{} buffers for {} ranks", send.len(), self.hub.n));
         }
-        self.hub.mail.lock().unwrap()[self.rank] = send.to_vec();
+        self.hub.mail.lock().unwrap()[self.rank] = send.iter().map(|b| b.to_vec()).collect();
         self.hub.barrier.wait();
         let recv = (0..self.hub.n).map(|r| self.hub.mail.lock().unwrap()[r][self.rank].clone()).collect();
         self.hub.barrier.wait();

@@ -171,12 +171,12 @@ struct CallbackExchange {
 unsafe impl Send for CallbackExchange {}
 
 impl Exchange for CallbackExchange {
-    fn all_to_all(&mut self, send: &[Vec<u8>]) -> Result<Vec<Vec<u8>>, String> {
+    fn all_to_all(&mut self, send: &[&[u8]]) -> Result<Vec<Vec<u8>>, String> {
         if send.len() != self.n_ranks {
             return Err(format!("{} send buffers for {} ranks", send.len(), self.n_ranks));
         }
         let ptrs: Vec<*const u8> = send.iter().map(|b| b.as_ptr()).collect();
-        let lens: Vec<usize> = send.iter().map(Vec::len).collect();
+        let lens: Vec<usize> = send.iter().map(|b| b.len()).collect();
         let mut recv = vec![std::ptr::null::<u8>(); self.n_ranks];
         let mut recv_len = vec![0usize; self.n_ranks];
         // SAFETY: the arrays hold n_ranks entries each, as the callback's contract (erodem.h)
