@@ -19,6 +19,7 @@ pub mod output;
 pub mod partition;
 pub mod restart;
 pub mod statistics;
+pub mod world;
 
 pub use build::{build_world, build_world_from_mesh, particle_template, DemRun};
 pub use config::{CouplingSpec, DemConfig, FluidSpec, ForceUpdate, InitialParticle, InjectionSpec, InjectionVelocity, ParallelParticles, ShapeKind};
