@@ -223,6 +223,28 @@ fn figures_study_and_errors_on_real_dem_runs() {
     // the text the scripts print into the figure; here checked where it is text (Table 3).
     assert!(table3.contains("U = 4 m/s, Ar = 1, drag HaiderLevenspiel, mesh coarse, t = 0.04 s"), "{table3}");
 
+    // scripts/compare-runs --report-only on finished runs laid out as it lays them out. The
+    // reference "seeds" are two copies of one run, so their spread is that run's values
+    // exactly: the same run as candidate lies inside it for every statistic (exit 0), the
+    // U 5 run (another velocity: other collisions, drag and erosion) outside it (exit 1).
+    let cmp = tmp.path().join("compare");
+    for (name, run) in [("serial-seed1", &one), ("serial-seed2", &one), ("same-seed1", &one), ("faster-seed1", &u5)] {
+        common::copy_tree(run, &cmp.join(name));
+    }
+    let cmp_s = cmp.to_str().unwrap();
+    let same = env.ok("compare-runs", &[cmp_s, "--report-only", "--reference-name", "serial", "--candidate-name", "same", "--seeds", "1 2"]);
+    assert!(same.starts_with("| quantity | serial (seeds) | spread | same | inside the spread |"), "{same}");
+    let rows: Vec<&str> = same.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| quantity")).collect();
+    assert_eq!(rows.len(), 8, "{same}");
+    assert!(rows.iter().all(|r| r.contains("| yes |") || r.contains("| - |")), "{same}");
+    assert!(rows.iter().filter(|r| r.contains("| yes |")).count() >= 6, "most statistics exist in a 0.04 s run: {same}");
+    let report_json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(cmp.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report_json.as_array().map(Vec::len), Some(8));
+    let out = env.script("compare-runs", &[cmp_s, "--report-only", "--reference-name", "serial", "--candidate-name", "faster"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "U 5 against the U 4 spread:\n{text}");
+    assert!(text.lines().any(|l| l.starts_with("| mean drag (N) |") && l.contains("| no |")), "{text}");
+
     // Broken run directories: a clear one-line error naming the file, non-zero exit.
     let broken = |name: &str, edit: &dyn Fn(&Path)| -> PathBuf {
         let d = tmp.path().join(name);

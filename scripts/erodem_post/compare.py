@@ -1,9 +1,11 @@
-"""Multi-rate against the exact path, by statistics (issue 14 §3): `scripts/compare-multi-rate`.
+"""A changed path against a reference path, by statistics: `scripts/compare-runs` (and its
+`scripts/compare-multi-rate` form: multi-rate against the exact path, issue 14 §3; a parallel
+run against serial ones, issue 16 §2).
 
 Particle runs are chaotic, so a changed path is compared with the seed-to-seed spread of the
 reference path: each quantity of the candidate runs must lie within [min, max] of the reference
-runs (runs of the exact path that differ only in the injection seed). Reads each run's latest
-erosion output through `records.record` (the study's facts of a run).
+runs (runs of the reference path that differ only in the injection seed). Reads each run's
+latest erosion output through `records.record` (the study's facts of a run).
 """
 import argparse
 import json
@@ -26,7 +28,7 @@ QUANTITIES = [
 
 
 def seconds(run):
-    """Wall seconds of the run (`wall_seconds` that scripts/compare-multi-rate writes), or None."""
+    """Wall seconds of the run (`wall_seconds` that scripts/compare-runs writes), or None."""
     p = os.path.join(run, "wall_seconds")
     try:
         with open(p) as f:
@@ -65,9 +67,9 @@ def compare(reference, candidate):
     return rows, refs, cands
 
 
-def report(reference, candidate):
+def report(reference, candidate, ref_label="reference", cand_label="candidate"):
     rows, refs, cands = compare(reference, candidate)
-    lines = ["| quantity | exact path (seeds) | spread | multi-rate | inside the spread | means: exact ± sd, multi-rate (difference / exact sd) |",
+    lines = [f"| quantity | {ref_label} (seeds) | spread | {cand_label} | inside the spread | means: {ref_label} ± sd, {cand_label} (difference / {ref_label} sd) |",
              "|---|---|---|---|---|---|"]
     for r in rows:
         spread = "-" if not r["reference"] else f"{min(r['reference']):.4g} .. {max(r['reference']):.4g}"
@@ -83,21 +85,23 @@ def report(reference, candidate):
 
 
 def main():
-    p = argparse.ArgumentParser(prog="erodem_post.multirate", description=__doc__.splitlines()[0])
-    p.add_argument("--reference", nargs="+", required=True, help="runs of the exact path (different seeds)")
-    p.add_argument("--candidate", nargs="+", required=True, help="runs of the multi-rate path")
+    p = argparse.ArgumentParser(prog="erodem_post.compare", description=__doc__.splitlines()[0])
+    p.add_argument("--reference", nargs="+", required=True, help="runs of the reference path (different seeds)")
+    p.add_argument("--candidate", nargs="+", required=True, help="runs of the changed path")
+    p.add_argument("--reference-label", default="reference", help="the reference path's name in the table")
+    p.add_argument("--candidate-label", default="candidate", help="the changed path's name in the table")
     p.add_argument("--json", help="also write the rows as JSON here")
     a = p.parse_args()
 
     def run():
-        text, rows = report(a.reference, a.candidate)
+        text, rows = report(a.reference, a.candidate, a.reference_label, a.candidate_label)
         print(text)
         if a.json:
             with open(a.json, "w") as f:
                 json.dump(rows, f, indent=1)
         return 0 if all(r["inside"] is not False for r in rows) else 1
 
-    return main_guard("erodem_post.multirate", run)
+    return main_guard("erodem_post.compare", run)
 
 
 if __name__ == "__main__":
