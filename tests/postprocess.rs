@@ -132,6 +132,37 @@ fn figures_study_and_errors_on_real_dem_runs() {
     assert_eq!(dry.matches("would run").count(), 4, "{dry}");
     assert!(dry.contains("--velocity 3 --aspect-ratio 1 --drag HaiderLevenspiel --end-time 0.04 --mesh coarse"), "{dry}");
     assert!(!study.join("runs").exists());
+    assert!(dry.contains("[study] projected time: none (the runner is"), "another runner's cost is not projected: {dry}");
+
+    // The projected time of the coupled Allrun (erodem_post/projection.py), dry runs: the
+    // clumps in the pipe it projects against real runs' counts. Paper feed, 0.5 s at 4 m/s,
+    // Ar 2: the real-workload deck held 14,011 at 0.505 s (docs/coupling.md, "The real
+    // workload"); the default feed (0.05 kg/s), 0.2 s: the default run had injected 2,122,
+    // none yet out (issue 14). 5 %: the model's residence time is one slip factor fitted to
+    // the deck, and a run's count varies by the injector's rounding.
+    let projected = |extra: &[&str]| -> String {
+        let mut a: Vec<&str> = vec![study_s, "--case", case.to_str().unwrap(), "--velocities", "4", "--aspect-ratios", "2",
+            "--drags", "HaiderLevenspiel", "--dry-run"];
+        a.extend_from_slice(extra);
+        env.ok("study", &a)
+    };
+    let clumps = |text: &str, run: &str| -> f64 {
+        let line = text.lines().find(|l| l.starts_with(&format!("[study] projected {run}: "))).unwrap_or_else(|| panic!("{run}: {text}"));
+        let before = line.split(" clumps in the pipe at the end").next().unwrap();
+        before.rsplit(' ').next().unwrap().parse().unwrap_or_else(|_| panic!("{line}"))
+    };
+    let paper = projected(&["--mass-flow", "0.2", "--end-time", "0.5"]);
+    let n = clumps(&paper, "U4_Ar2_HaiderLevenspiel_coarse_T0.5_M0.2");
+    assert!((n / 14011.0 - 1.0).abs() < 0.05, "{n} clumps projected, 14,011 in the deck: {paper}");
+    assert!(paper.contains("[study] projected time of the 1 run(s) to do: "), "{paper}");
+    assert!(!paper.contains("shorter than a steady passage"), "0.5 s at 4 m/s is a steady passage: {paper}");
+    let default = projected(&["--end-time", "0.2", "--seeds", "1,2"]);
+    for seed in [1, 2] {
+        let n = clumps(&default, &format!("U4_Ar2_HaiderLevenspiel_coarse_T0.2_s{seed}"));
+        assert!((n / 2122.0 - 1.0).abs() < 0.05, "{n} clumps projected, 2,122 injected in the default run: {default}");
+    }
+    assert!(default.contains("--end-time 0.2 --mesh coarse --seed 2"), "{default}");
+    assert!(default.contains("is shorter than a steady passage through the bend at U = 4 m/s"), "{default}");
 
     // The study: four real runs, summary, figures, report.
     let t0 = std::time::Instant::now();

@@ -49,7 +49,7 @@ def dem_properties(a):
     interval = a.output_interval or a.end_time / 20
     return (HEADER + f"timeStep {a.time_step:g};\nendTime {a.end_time:g};\n{shape}\n"
             f"fluid {{ type uniform; U ({a.velocity:g} 0 0); forces {{ drag {a.drag};{lift} }} }}\n"
-            f"injection {{ patch inlet; massFlowRate {a.mass_flow_rate:g}; velocity fluid; }}\n"
+            f"injection {{ patch inlet; massFlowRate {a.mass_flow_rate:g}; velocity fluid; seed {a.seed}; }}\n"
             f"initialParticles ( {' '.join(pts)} );\noutlets (outlet);\noutput {{ interval {interval:g}; }}\n")
 
 
@@ -105,7 +105,9 @@ def main():
     p.add_argument("--lift", help="lift model (e.g. none; default the engine's)")
     p.add_argument("--time-step", type=float, default=1e-6, help="s")
     p.add_argument("--output-interval", type=float, help="s (default end time / 20)")
-    p.add_argument("--mass-flow-rate", type=float, default=1.5e-4, help="injection at the inlet, kg/s")
+    p.add_argument("--mass-flow-rate", "--mass-flow", dest="mass_flow_rate", type=float, default=1.5e-4,
+                   help="injection at the inlet, kg/s (--mass-flow: the name scripts/study passes)")
+    p.add_argument("--seed", type=int, default=1, help="the injector's random seed")
     p.add_argument("--threads", type=int, default=1)
     a = p.parse_args()
     main_guard("study-dem-runner", lambda: run(a))

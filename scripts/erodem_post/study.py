@@ -14,6 +14,7 @@ import sys
 import time
 
 from .common import PostError, main_guard
+from . import projection
 from .records import COLUMNS, record
 
 PROG = "study"
@@ -38,7 +39,12 @@ def g(x):
 
 
 def run_name(p):
-    return f"U{g(p['velocity'])}_Ar{g(p['aspect_ratio'])}_{p['drag']}_{p['mesh']}_T{g(p['end_time'])}"
+    name = f"U{g(p['velocity'])}_Ar{g(p['aspect_ratio'])}_{p['drag']}_{p['mesh']}_T{g(p['end_time'])}"
+    if p.get("mass_flow") is not None:
+        name += f"_M{g(p['mass_flow'])}"
+    if p.get("seed") is not None:
+        name += f"_s{p['seed']}"
+    return name
 
 
 def plan(a):
@@ -55,11 +61,16 @@ def plan(a):
         combos += [dict(base, drag=d) for d in a.drags]
     runs, seen = [], set()
     for c in combos:
-        c = dict(c, mesh=a.mesh, end_time=a.end_time)
-        name = run_name(c)
-        if name not in seen:
-            seen.add(name)
-            runs.append((name, c))
+        for seed in (a.seeds or [None]):
+            c = dict(c, mesh=a.mesh, end_time=a.end_time)
+            if a.mass_flow is not None:
+                c["mass_flow"] = a.mass_flow
+            if seed is not None:
+                c["seed"] = seed
+            name = run_name(c)
+            if name not in seen:
+                seen.add(name)
+                runs.append((name, c))
     return runs
 
 
@@ -67,8 +78,63 @@ def runner_argv(a, p):
     base = shlex.split(a.runner)
     if base and os.path.exists(base[0]) and os.sep in base[0]:
         base[0] = os.path.abspath(base[0])
-    return base + ["--velocity", g(p["velocity"]), "--aspect-ratio", g(p["aspect_ratio"]), "--drag", p["drag"],
+    argv = base + ["--velocity", g(p["velocity"]), "--aspect-ratio", g(p["aspect_ratio"]), "--drag", p["drag"],
                    "--end-time", g(p["end_time"]), "--mesh", p["mesh"]]
+    if p.get("mass_flow") is not None:
+        argv += ["--mass-flow", g(p["mass_flow"])]
+    if p.get("seed") is not None:
+        argv += ["--seed", str(p["seed"])]
+    return argv
+
+
+def seeds(text):
+    try:
+        v = [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated non-negative integers, got {text!r}") from None
+    if any(x < 0 for x in v):
+        raise argparse.ArgumentTypeError(f"seeds are non-negative, got {text!r}")
+    return v
+
+
+def finished_seconds(run_dir):
+    """Wall seconds of a finished run from its `.study-done`, or None."""
+    try:
+        with open(os.path.join(run_dir, MARKER)) as f:
+            return float(json.load(f).get("seconds"))
+    except (OSError, ValueError, TypeError, json.JSONDecodeError):
+        return None
+
+
+def project(a, states, rundir):
+    """Say the projected wall time of the runs still to do (projection.py's model), rescaled
+    by the study's finished runs when it has any. Only for the elbow's Allrun: another
+    runner's cost is not the coupled run's."""
+    if a.runner != "./Allrun":
+        say(f"projected time: none (the runner is {a.runner!r}, not the elbow's coupled Allrun)")
+        return
+    todo, done = [], []
+    for name, p, s in states:
+        m = p.get("mass_flow", projection.ALLRUN_MASS_FLOW)
+        t, parts = projection.run_seconds(m, p["aspect_ratio"], p["velocity"], p["end_time"], p["mesh"])
+        (done if s == "done" else todo).append((name, t, parts, finished_seconds(os.path.join(rundir, name))))
+    k = projection.calibration([(meas, t) for _n, t, _p, meas in done])
+    scale = k if k else 1.0
+    short = sorted({p["velocity"] for _n, p, _s in states if p["end_time"] < projection.steady_end_time(p["velocity"])})
+    if short:
+        say(f"note: --end-time {g(a.end_time)} s is shorter than a steady passage through the bend at U = "
+            f"{', '.join(g(u) for u in short)} m/s (about {g(round(projection.steady_end_time(short[0]), 2))} s at "
+            f"{g(short[0])} m/s; docs/postprocessing.md, \"Projected time\")")
+    for name, t, parts, _m in todo:
+        say(f"projected {name}: {projection.hours(t * scale)} (setup {parts['setup']:.0f} s, fluid "
+            f"{parts['fluid']:.0f} s, particles {parts['particles']:.0f} s on one thread, "
+            f"{parts['clumps_at_end']:.0f} clumps in the pipe at the end"
+            + (f", times {k:.2f} from the finished runs" if k else "") + ")")
+    total = sum(t for _n, t, _p, _m in todo) * scale
+    basis = (f"rescaled by {k:.2f}, the measured over the projected time of {len(done)} finished run(s)" if k else
+             "the measured inputs of erodem_post/projection.py, one particle thread, no finished run to rescale it")
+    say(f"projected time of the {len(todo)} run(s) to do: {projection.hours(total)} ({basis}; docs/postprocessing.md, "
+        f"\"Projected time\")")
 
 
 def state(run_dir, params):
@@ -310,6 +376,7 @@ def run(a):
     states = [(name, p, state(os.path.join(rundir, name), p)) for name, p in runs]
     say(f"{n} run(s) in {rundir}: {sum(s == 'done' for *_x, s in states)} done, "
         f"{sum(s == 'redo' for *_x, s in states)} interrupted (redone), {sum(s == 'new' for *_x, s in states)} new")
+    project(a, states, rundir)
     if a.dry_run:
         for k, (name, p, s) in enumerate(states, 1):
             verb = {"done": "done, skip", "redo": "interrupted, would redo", "new": "would run"}[s]
@@ -356,6 +423,10 @@ def main():
     p.add_argument("--base-drag", default="HaiderLevenspiel")
     p.add_argument("--end-time", type=float, default=1.0, help="simulated time per run, s")
     p.add_argument("--mesh", choices=["coarse", "paper"], default="coarse")
+    p.add_argument("--mass-flow", type=float, help="particle feed, kg/s, passed as --mass-flow (default: the runner's "
+                   "own, Allrun's 0.05; the paper's is 0.2)")
+    p.add_argument("--seeds", type=seeds, help="injection seeds, comma-separated: each point run once per seed, "
+                   "passed as --seed (default: the runner's own, 1)")
     p.add_argument("--dry-run", action="store_true", help="print the plan and the commands, run nothing")
     p.add_argument("--no-figures", action="store_true")
     p.add_argument("--no-3d", action="store_true", help="skip the 3D view and the Poincaré map")
