@@ -19,7 +19,10 @@
 //! by other work on a shared machine, which stretches wall-clock time but not CPU time), and a
 //! checksum of the bits of the returned alpha_f, K_sl and S_exp and of the bodies' positions and
 //! velocities after the last step: two builds that print the same checksum gave bit-identical
-//! results (how a speed-up is shown not to change them).
+//! results (how a speed-up is shown not to change them). Each configuration runs twice, side by
+//! side: the fluid hook skipping cell searches inside a body's clearance (the default) and
+//! searching at every call (`FoamFluid::set_search_every_call`, the reference), with their CPU
+//! time ratio.
 
 mod common;
 
@@ -123,23 +126,34 @@ fn main() {
     for n in [1000, 4000] {
         std::fs::write(case.join("constant/demProperties"), dem_properties(n, sub_steps)).unwrap();
         for threads in [1, 2] {
-            common::pool(threads).install(|| {
-                let mut e = CoupledDem::new(case, n_cells).unwrap_or_else(|e| panic!("{e}"));
-                let mut out = CouplingFields::new(n_cells);
-                let t = common::time_coupled(&mut e, steps, |k| state(k as f64 * dt), &mut out);
-                let sub = (sub_steps * steps) as f64;
-                println!(
-                    "{n} clumps ({} at the end), {threads} thread(s): {:.3e} clump-sub-steps/s ({:.3e} per core), {:.3} s per sub-step x 500 = {:.3} s per fluid step of 5e-4 s (CPU {:.3} s); time split %: {}; checksum {:016x}",
-                    t.bodies.1,
-                    t.effective_clump_steps / t.wall,
-                    t.effective_clump_steps / t.wall / threads as f64,
-                    t.wall / sub,
-                    t.wall / sub * 500.0,
-                    t.cpu / sub * 500.0,
-                    t.split_text(),
-                    t.checksum,
-                );
-            });
+            // Two paths side by side: the fluid hook skipping a body's cell search inside its
+            // clearance (the default), and searching at every call (the reference; the same
+            // checksum, src/dem/foam_fluid.rs).
+            let mut cpu = [0.0; 2];
+            for (k, (path, every)) in [("clearance skip", false), ("search every call", true)].into_iter().enumerate() {
+                common::pool(threads).install(|| {
+                    let mut e = CoupledDem::new(case, n_cells).unwrap_or_else(|e| panic!("{e}"));
+                    e.fluid_mut().set_search_every_call(every);
+                    let mut out = CouplingFields::new(n_cells);
+                    let t = common::time_coupled(&mut e, steps, |k| state(k as f64 * dt), &mut out);
+                    let sub = (sub_steps * steps) as f64;
+                    let (searched, skipped) = e.fluid().search_counts();
+                    cpu[k] = t.cpu;
+                    println!(
+                        "{n} clumps ({} at the end), {threads} thread(s), {path}: {:.3e} clump-sub-steps/s ({:.3e} per core), {:.3} s per sub-step x 500 = {:.3} s per fluid step of 5e-4 s (CPU {:.3} s); cell searches skipped {:.1} %; time split %: {}; checksum {:016x}",
+                        t.bodies.1,
+                        t.effective_clump_steps / t.wall,
+                        t.effective_clump_steps / t.wall / threads as f64,
+                        t.wall / sub,
+                        t.wall / sub * 500.0,
+                        t.cpu / sub * 500.0,
+                        100.0 * skipped as f64 / (searched + skipped).max(1) as f64,
+                        t.split_text(),
+                        t.checksum,
+                    );
+                });
+            }
+            println!("{n} clumps, {threads} thread(s): CPU time, search every call / clearance skip: {:.2}x", cpu[1] / cpu[0]);
         }
     }
 }

@@ -167,3 +167,52 @@ fn queries_run_from_many_threads_and_bad_hints_fall_back() {
     assert_eq!(serial, parallel);
     assert!(serial.iter().any(|c| c.is_none()) && serial.iter().any(|c| c.is_some()), "both inside and outside points");
 }
+
+/// `Mesh::inside_clearance` (the search the fluid hook skips while a body stays near where it
+/// was located, src/dem/foam_fluid.rs): every point within the clearance of a located point is
+/// in the same cell by the exact test, and both query paths answer that cell. On a mesh of
+/// warped faces (jitter 0.2 of a cell), so the warp bands count; the points probed are on the
+/// ball's edge (0.999-1 of the radius, where the bound is tight) and inside it.
+#[test]
+fn points_within_the_inside_clearance_stay_in_the_cell() {
+    let mesh = jittered(0.2, 5);
+    let mut rng = common::XorShift(4242);
+    let (mut positive, mut beyond_one_and_a_half) = (0, 0);
+    let mut radii = Vec::new();
+    for _ in 0..400 {
+        let p = vec3(2.0 + 1.9 * rng.signed(), 1.5 + 1.4 * rng.signed(), 2.5 + 2.4 * rng.signed());
+        let Some(c) = mesh.locate(&p) else { continue };
+        let r = mesh.inside_clearance(c, &p);
+        assert!(r >= 0.0 && r.is_finite(), "{p:?}: {r}");
+        radii.push(r);
+        if r == 0.0 {
+            continue;
+        }
+        positive += 1;
+        for k in 0..24 {
+            let dir = vec3(rng.signed(), rng.signed(), rng.signed()).normalize();
+            let s = if k < 16 { 0.999 + 0.001 * rng.unit() } else { rng.unit() };
+            let q = p + s * r * dir;
+            assert_eq!(owners(&mesh, &q), vec![c], "{q:?} at {s} of the clearance {r} of {p:?} (cell {c})");
+            assert_eq!(mesh.locate_from(&q, c), Some(c));
+            assert_eq!(mesh.locate(&q), Some(c));
+        }
+        // The bound is not loose: half again as far, some directions leave the cell.
+        for _ in 0..24 {
+            let dir = vec3(rng.signed(), rng.signed(), rng.signed()).normalize();
+            if mesh.locate(&(p + 1.5 * r * dir)) != Some(c) {
+                beyond_one_and_a_half += 1;
+                break;
+            }
+        }
+    }
+    radii.sort_by(f64::total_cmp);
+    let median = radii[radii.len() / 2];
+    eprintln!("{positive} of {} located points with a clearance, median {median:.4} m; {beyond_one_and_a_half} left the cell at 1.5 clearances", radii.len());
+    // Cells are about 1 m wide: a random point's distance to its nearest face is about 1/12 of
+    // that on average; the median clearance must be of that order, not a vanishing margin.
+    assert!(positive > 300 && median > 0.03, "{positive} positive clearances, median {median} m");
+    assert!(beyond_one_and_a_half > positive / 4, "{beyond_one_and_a_half} of {positive} left the cell at 1.5 clearances");
+    // Not star-shaped or outside the mesh: no clearance.
+    assert_eq!(mesh.inside_clearance(mesh.n_cells(), &vec3(1.0, 1.0, 1.0)), 0.0);
+}

@@ -220,6 +220,11 @@ impl CoupledDem {
         &self.fluid
     }
 
+    /// The fluid hook, to switch its reference paths (tests and benchmarks).
+    pub fn fluid_mut(&mut self) -> &mut FoamFluid {
+        &mut self.fluid
+    }
+
     /// DEM sub-steps for a fluid step of `dt` (s): `coupling.subSteps`, else
     /// ceil(dt / timeStep) (a ratio within 1e-9 of an integer counts as that integer).
     pub fn sub_steps(&self, dt: f64) -> u32 {

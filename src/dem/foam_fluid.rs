@@ -47,6 +47,10 @@ pub struct BodyRecord {
     pub coupled_force: Vec3,
     /// What the fluid gets back (`coupling::source::SourceAccumulator::deposit`).
     pub exchange: BodyExchange,
+    /// Where the body was when `cell` was last searched (m), and the radius around it within
+    /// which `cell` still holds it ([`Mesh::inside_clearance`]; 0: search at every call).
+    anchor: Vec3,
+    clearance: f64,
 }
 
 impl BodyRecord {
@@ -83,12 +87,28 @@ pub struct FoamFluid {
     /// computes their fluid force, so here they get none, no record of an exchange (cell
     /// `u32::MAX`: nothing deposited) and no drag sample. Empty: no ghosts.
     ghost_ids: Vec<u64>,
+    /// The reference path: search every body's cell at every call, never skipping it inside
+    /// its clearance ([`FoamFluid::set_search_every_call`]).
+    search_every_call: bool,
+    /// Bodies whose cell was searched, and whose search was skipped, since the hook was made.
+    searches: u64,
+    searches_skipped: u64,
 }
 
 /// A body outside the mesh: no force, no exchange.
 fn outside(id: u64, volume: f64, velocity: Vec3) -> BodyRecord {
     let exchange = BodyExchange { volume, drag_coefficient: 0.0, velocity, fluid_velocity: velocity, other_force: Vec3::zeros() };
-    BodyRecord { id, cell: u32::MAX, force: Vec3::zeros(), added_mass: 0.0, drag: 0.0, coupled_force: Vec3::zeros(), exchange }
+    BodyRecord {
+        id,
+        cell: u32::MAX,
+        force: Vec3::zeros(),
+        added_mass: 0.0,
+        drag: 0.0,
+        coupled_force: Vec3::zeros(),
+        exchange,
+        anchor: Vec3::zeros(),
+        clearance: 0.0,
+    }
 }
 
 impl FoamFluid {
@@ -97,7 +117,27 @@ impl FoamFluid {
         let fields = FluidFields::new(&mesh).map_err(|e| DemError::Case(format!("fluid sampling: {e}")))?;
         let models = ForceModels { gravity: false, ..models };
         models.check()?;
-        Ok(Self { mesh, fields, models, rho: 998.2, mu: 1.003e-3, force_update, records: Vec::new(), prepared: PreparedShapes::default(), spare: Vec::new(), previous: Vec::new(), holding: false, updated: false, ghost_ids: Vec::new() })
+        Ok(Self { mesh, fields, models, rho: 998.2, mu: 1.003e-3, force_update, records: Vec::new(), prepared: PreparedShapes::default(), spare: Vec::new(), previous: Vec::new(),
+            holding: false,
+            updated: false,
+            ghost_ids: Vec::new(),
+            search_every_call: false,
+            searches: 0,
+            searches_skipped: 0,
+        })
+    }
+
+    /// With `true`, every body's cell is searched at every call (`Mesh::locate_from`), as
+    /// before the clearance skip: the reference path the skip is checked against (the same
+    /// cells, so the same results bit for bit; tests/fluid_hook_search.rs).
+    pub fn set_search_every_call(&mut self, on: bool) {
+        self.search_every_call = on;
+    }
+
+    /// Bodies whose cell was searched, and whose search was skipped inside their clearance,
+    /// over all calls so far.
+    pub fn search_counts(&self) -> (u64, u64) {
+        (self.searches, self.searches_skipped)
     }
 
     /// Takes the fields of a new fluid step (kinematic p and grad p, as OpenFOAM's
@@ -209,7 +249,17 @@ impl FoamFluid {
             other_force: ff.lift + ff.virtual_mass,
         };
         let coupled_force = ff.drag + exchange.other_force;
-        Ok(BodyRecord { id, cell: cell as u32, force: ff.fluid_part(), added_mass: ff.added_mass, drag: ff.drag.norm(), coupled_force, exchange })
+        Ok(BodyRecord {
+            id,
+            cell: cell as u32,
+            force: ff.fluid_part(),
+            added_mass: ff.added_mass,
+            drag: ff.drag.norm(),
+            coupled_force,
+            exchange,
+            anchor: Vec3::zeros(),
+            clearance: 0.0,
+        })
     }
 }
 
@@ -267,16 +317,32 @@ impl BodyForces for FoamFluid {
             let prev = if by_index { this.records.get(i) } else { this.previous[i].map(|j| &this.records[j]) };
             let x = bodies.position[i];
             let hint = prev.map_or(u32::MAX, |r| r.cell);
-            let cell = if hint == u32::MAX { this.mesh.locate(&x) } else { this.mesh.locate_from(&x, hint as usize) };
-            *slot = match prev {
+            // Within its clearance of where it was last searched the body is still in that
+            // cell (`Mesh::inside_clearance`: the walk would answer it at once), so the search
+            // is skipped; the cell, and so every result, is the same either way.
+            let (cell, anchor, clearance) = match prev {
+                Some(r) if hint != u32::MAX && !this.search_every_call && (x - r.anchor).norm_squared() < r.clearance * r.clearance => {
+                    (Some(hint as usize), r.anchor, r.clearance)
+                }
+                _ => {
+                    let cell = if hint == u32::MAX { this.mesh.locate(&x) } else { this.mesh.locate_from(&x, hint as usize) };
+                    (cell, x, cell.map_or(0.0, |c| this.mesh.inside_clearance(c, &x)))
+                }
+            };
+            let record = match prev {
                 // Held: the force of the body's first sub-step, at its current cell.
                 Some(r) if hold && r.cell != u32::MAX => BodyRecord { cell: cell.map_or(u32::MAX, |c| c as u32), ..*r },
                 _ => this.body_record(bodies, shapes, i, cell)?,
             };
+            *slot = BodyRecord { anchor, clearance, ..record };
             Ok::<(), DemError>(())
         })?;
         self.spare = std::mem::replace(&mut self.records, next);
         self.holding = true;
+        // A searched body's anchor is its position now; a skipped one's is older.
+        let skipped = self.records.iter().zip(&bodies.position).filter(|(r, x)| r.clearance > 0.0 && r.anchor != **x).count() as u64;
+        self.searches_skipped += skipped;
+        self.searches += n as u64 - skipped;
         let mut drag = 0.0;
         for (i, r) in self.records.iter().enumerate() {
             force[i] += r.force;

@@ -19,6 +19,9 @@ use crate::math::Vec3;
 /// Steps a walk may take before it gives up and asks the grid (a hint is meant to be near).
 const MAX_WALK_STEPS: usize = 256;
 
+/// What [`Mesh::inside_clearance`] keeps back from the exact radius (m).
+const CLEARANCE_MARGIN: f64 = 1e-12;
+
 /// What the floating-point filter says about a point and a cell.
 enum Filter {
     /// Certainly inside.
@@ -116,6 +119,33 @@ impl Mesh {
             // For q within r of p: d(q) <= d + r and the band warp |q - centre| <= warp (|p - centre| + r).
             d + r + pl.warp * ((p - pl.centre).norm() + r) < 0.0
         })
+    }
+
+    /// A radius r (m) such that every point within r of `p` is one that [`Mesh::locate_from`]
+    /// with hint `c` answers with `c` at once (the floating-point filter says inside), or 0 when
+    /// there is none (`c` not star-shaped, `p` near or beyond a face of `c`). A caller that
+    /// found `p` in `c` may then skip locating a later point q with |q - p| < r: its cell is `c`
+    /// whichever way it is searched (the tie rule makes the cell a function of the point).
+    ///
+    /// Why: the filter answers inside when every face has d(q) < -(w |q - m_f| + tiny), d the
+    /// outward distance beyond the face plane, w its warp, m_f its centre. For |q - p| <= r,
+    /// d(q) <= d(p) + r and |q - m_f| <= |p - m_f| + r, so it holds when
+    /// d(p) + r + w (|p - m_f| + r) < 0, i.e. r < -(d(p) + w |p - m_f|) / (1 + w) for every
+    /// face (the condition of [`Mesh::contains_ball`]). The minimum over the faces is returned
+    /// less 1e-12 m, far above the round-off of these sums (about 1e-16 of the cell's size) and
+    /// of the caller's distance test, and below any motion that matters.
+    pub fn inside_clearance(&self, c: usize, p: &Vec3) -> f64 {
+        if c >= self.n_cells || !self.index.star[c] {
+            return 0.0;
+        }
+        let mut r = f64::INFINITY;
+        for &f in self.cell_faces(c) {
+            let f = f as usize;
+            let pl = &self.index.planes[f];
+            let (d, _) = self.outward_distance(c, f, p);
+            r = r.min(-(d + pl.warp * (p - pl.centre).norm()) / (1.0 + pl.warp));
+        }
+        (r - CLEARANCE_MARGIN).max(0.0)
     }
 
     /// Whether `p` lies in the closed cell `c`, faces included, without tie rule (exact).
