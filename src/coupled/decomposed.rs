@@ -4,8 +4,10 @@
 //! after every DEM sub-step (`dem::partition`).
 //!
 //! Per fluid step, on every rank:
-//! 1. the fluid fields are all-gathered as in the replicated mode (`parallel::Gathered`): every
-//!    rank has the whole fluid, so a body's stencil and sample points never lack a cell;
+//! 1. the fluid fields of the rank's halo arrive from their owners ([`halo`], one all-to-all:
+//!    the cells its owned bodies can sample or deposit into during the step, besides its own),
+//!    or with `parallel { fluid gathered; }` every cell's are all-gathered as in the replicated
+//!    mode (`parallel::Gathered`);
 //! 2. the serial engine's step ([`CoupledDem::step_with`]) on this rank's bodies and its
 //!    ghosts, with one exchange (pack, all-to-all, unpack) after each DEM sub-step; at the
 //!    first step the forces of the initial state are computed with every body, then the world
@@ -29,13 +31,16 @@ use std::path::Path;
 
 use super::dem::{Balance, CoupledDem, GatheredOutput, StepHook};
 use super::engine::{CoupledEngine, CouplingFields, EngineError, FluidState};
-use super::parallel::{undecomposed_case, Comm, Decomposition, Exchange, Gathered};
+use super::parallel::{undecomposed_case, Comm, Decomposition, Exchange, Gathered, HEADER, PER_CELL};
 use crate::coupling::source::SourceAccumulator;
 use crate::dem::partition::{body_record, wire, BodyRecord, ExchangeReport, Partition, RecordKind};
-use crate::dem::{DemConfig, DemRun, ForceUpdate, FoamFluid};
+use crate::dem::{DemConfig, DemRun, ForceUpdate, FoamFluid, ParallelFluid};
 use crate::math::Vec3;
 
+pub mod halo;
 mod totals;
+
+pub use halo::{HaloPlan, HaloReach};
 
 /// The file a decomposed run's write time leaves in `<case>/<time>/uniform/erodem/` in place of
 /// the restart state.
@@ -77,6 +82,10 @@ pub struct DecomposedEngine {
     /// The engine's output, undecomposed numbering (this rank's cells valid).
     global_out: CouplingFields,
     totals: ExchangeTotals,
+    /// The fluid halo's exchange plan (`parallel { fluid halo; }`); `None`: all-gathered.
+    halo: Option<HaloPlan>,
+    /// The owner of each cell (undecomposed numbering).
+    cell_rank: Vec<u32>,
 }
 
 /// What the decomposed mode does not do yet, as an error naming the key.
@@ -125,8 +134,8 @@ impl DecomposedEngine {
         }
         let run = dem.run();
         let max_bounding_radius = run.world.templates.iter().map(|t| t.clump.bounding_radius).fold(0.0, f64::max);
-        let partition = Partition::new(&run.mesh, cell_rank, rank as u32, n_ranks as u32, max_bounding_radius, run.world.contacts.skin()).map_err(|e| EngineError::Config(format!("{}: {e}", case.display())))?;
-        Ok(Self {
+        let partition = Partition::new(&run.mesh, cell_rank.clone(), rank as u32, n_ranks as u32, max_bounding_radius, run.world.contacts.skin()).map_err(|e| EngineError::Config(format!("{}: {e}", case.display())))?;
+        let mut engine = Self {
             dem,
             decomposition,
             comm: Comm::new(rank, n_ranks, exchange),
@@ -134,7 +143,35 @@ impl DecomposedEngine {
             partition,
             global_out: CouplingFields::new(n_cells),
             totals: ExchangeTotals::default(),
-        })
+            halo: None,
+            cell_rank,
+        };
+        if config.parallel_fluid == ParallelFluid::Halo {
+            engine.set_halo_reach(HaloReach::new(engine.dem.run().world.contacts.skin(), max_bounding_radius));
+        }
+        Ok(engine)
+    }
+
+    /// Builds the fluid halo of `reach` (every rank must use the same). [`Self::new`] uses
+    /// the rule's ([`HaloReach::new`]); a smaller one is for tests of the halo's checks.
+    pub fn set_halo_reach(&mut self, reach: HaloReach) {
+        let run = self.dem.run();
+        let plan = HaloPlan::new(&run.mesh, self.dem.fluid().fields.stencil(), &self.decomposition, &self.cell_rank, self.comm.rank, reach);
+        self.dem.fluid_mut().set_fluid_cells(Some(std::sync::Arc::new(plan.cells.clone())));
+        self.halo = Some(plan);
+    }
+
+    /// The fluid halo's plan (`None` with `parallel { fluid gathered; }`).
+    pub fn halo(&self) -> Option<&HaloPlan> {
+        self.halo.as_ref()
+    }
+
+    /// Bytes of fluid fields this rank receives from the others per fluid step: with the
+    /// halo, and with the all-gather.
+    pub fn fluid_bytes(&self) -> (Option<usize>, usize) {
+        let (me, n) = (self.comm.rank, self.comm.n_ranks);
+        let gathered = 8 * (PER_CELL * (self.decomposition.n_cells - self.decomposition.cells[me].len()) + HEADER * (n - 1));
+        (self.halo.as_ref().map(|h| h.received_bytes(me, PER_CELL, HEADER)), gathered)
     }
 
     /// The engine of this rank's bodies and ghosts (undecomposed numbering).
@@ -155,6 +192,23 @@ impl DecomposedEngine {
     /// The totals of the last fluid step's balance, over all ranks.
     pub fn balance(&self) -> Balance {
         self.dem.balance()
+    }
+}
+
+impl DecomposedEngine {
+    /// The log line of the fluid exchange, once: cells and bytes per rank.
+    fn log_halo(&self) {
+        let n = self.comm.n_ranks;
+        let gathered = |k: usize| 8 * (PER_CELL * (self.decomposition.n_cells - self.decomposition.cells[k].len()) + HEADER * (n - 1));
+        let mb = |b: usize| b as f64 / 1e6;
+        let line = match &self.halo {
+            Some(h) => {
+                let per_rank: Vec<String> = (0..n).map(|k| format!("{}+{} ({:.3} MB, all-gather {:.3} MB)", h.sizes[k].0, h.sizes[k].1, mb(h.received_bytes(k, PER_CELL, HEADER)), mb(gathered(k)))).collect();
+                format!("erodem: fluid halo: per rank own+halo cells and bytes received per fluid step: {}", per_rank.join(", "))
+            }
+            None => format!("erodem: fluid all-gathered (`parallel {{ fluid gathered; }}`): {:.3} MB received per rank per fluid step", mb(gathered(0))),
+        };
+        crate::output::log_line(format_args!("{line}"));
     }
 }
 
@@ -185,15 +239,14 @@ impl Hook<'_> {
 
 impl StepHook for Hook<'_> {
     fn primed(&mut self, run: &mut DemRun, fluid: &mut FoamFluid) -> Result<(), EngineError> {
-        // The priming sampled every body's drag; the statistics keep this rank's bodies' only
-        // (the records are in body order).
+        // The priming took every body, the other ranks' as ghosts of the fluid hook (no fluid
+        // force, no drag sample: `DecomposedEngine::step`); the bend's drag statistics counted
+        // them, with no drag: taken out.
         let w = &mut run.world;
-        let records = fluid.records();
-        if records.len() == w.bodies.len() {
-            for (i, r) in records.iter().enumerate() {
-                if self.partition.owner_of_cell(w.cell[i]).unwrap_or(0) != self.partition.rank() {
-                    w.stats.drag_sum -= r.drag;
-                    w.stats.drag_samples -= 1;
+        if let Some(wedge) = w.bend.map(|g| g.wedge()) {
+            for i in 0..w.bodies.len() {
+                if self.partition.owner_of_cell(w.cell[i]).unwrap_or(0) != self.partition.rank() && wedge.contains(&w.bodies.position[i]) {
+                    w.stats.bend_drag_samples -= 1;
                 }
             }
         }
@@ -310,7 +363,22 @@ impl CoupledEngine for DecomposedEngine {
 
     fn step(&mut self, fluid: &FluidState<'_>, out: &mut CouplingFields) -> Result<(), EngineError> {
         self.comm.seconds = 0.0;
-        let global = self.gathered.gather(&mut self.comm, &self.decomposition, fluid)?;
+        if !self.dem.is_primed() {
+            // The priming computes the forces of the initial state with every body; the other
+            // ranks' bodies take part in the contacts but are sampled by their owners (they may
+            // lie outside this rank's halo): ghosts of the fluid hook until the first exchange.
+            let w = &self.dem.run().world;
+            let other: Vec<bool> = w.cell.iter().map(|&c| self.partition.owner_of_cell(c).unwrap_or(0) != self.partition.rank()).collect();
+            let ids = w.bodies.ids.clone();
+            self.dem.fluid_mut().set_ghosts(&ids, &other);
+            if self.comm.rank == 0 {
+                self.log_halo();
+            }
+        }
+        let global = match &self.halo {
+            Some(h) => self.gathered.exchange_halo(&mut self.comm, &self.decomposition, &h.send, &h.recv, fluid)?,
+            None => self.gathered.gather(&mut self.comm, &self.decomposition, fluid)?,
+        };
         let mut hook = Hook { comm: &mut self.comm, partition: &mut self.partition, totals: &mut self.totals };
         self.dem.step_with(&global, &mut self.global_out, &mut hook)?;
         self.decomposition.scatter(self.comm.rank, &self.global_out, out);

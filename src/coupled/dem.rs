@@ -220,6 +220,16 @@ impl CoupledDem {
         &self.fluid
     }
 
+    /// [`Self::fluid`], to change (a decomposed run's ghosts and fluid halo).
+    pub(super) fn fluid_mut(&mut self) -> &mut FoamFluid {
+        &mut self.fluid
+    }
+
+    /// Whether the forces of the initial state were computed (after the first fluid step).
+    pub(super) fn is_primed(&self) -> bool {
+        self.primed
+    }
+
     /// DEM sub-steps for a fluid step of `dt` (s): `coupling.subSteps`, else
     /// ceil(dt / timeStep) (a ratio within 1e-9 of an integer counts as that integer).
     pub fn sub_steps(&self, dt: f64) -> u32 {
@@ -293,7 +303,7 @@ impl CoupledDem {
             let run = &mut self.run;
             run.pipeline.step(&mut run.world, &run.params, &mut self.fluid).map_err(particle)?;
             let t = std::time::Instant::now();
-            self.deposit(k + 1 == n);
+            self.deposit(k + 1 == n)?;
             self.deposit_seconds += t.elapsed().as_secs_f64();
             self.drain_messages();
             hook.after_sub_step(&mut self.run, &mut self.fluid)?;
@@ -385,7 +395,10 @@ impl CoupledDem {
     /// and held weights are matched to the bodies by index when their ids agree (no body
     /// injected or removed since), by one merge walk into reused buffers otherwise; held
     /// weights are moved, not cloned; only the bodies without usable weights are weighted.
-    fn deposit(&mut self, last: bool) {
+    ///
+    /// With a decomposed run's fluid halo ([`FoamFluid::fluid_cells`]) a weight in a cell
+    /// whose velocity (for u_w) is not held is an error naming the particle and the cell.
+    fn deposit(&mut self, last: bool) -> Result<(), EngineError> {
         let w = &self.run.world;
         let b = &w.bodies;
         let records = self.fluid.records();
@@ -425,13 +438,24 @@ impl CoupledDem {
         });
         // Deposited in body order: independent of the thread count.
         let mut to = ExchangeSums { sources: &mut self.sources, solid: &mut self.solid, coupled: &mut self.coupled_force_sum, added_mass: &mut self.added_mass_force_sum, cell_velocity: &self.cell_velocity };
+        let held = self.fluid.fluid_cells();
         for (i, wt) in weights.iter().enumerate() {
             let (Some(wt), Some(r)) = (wt, record(i)) else { continue };
+            if let Some(f) = held {
+                if let Some(&(c, _)) = wt.cells.iter().find(|&&(c, _)| !f.held[c as usize]) {
+                    let x = b.position[i];
+                    return Err(EngineError::Particle(format!(
+                        "rank {}: particle {} at ({:e}, {:e}, {:e}) m deposits into cell {c}, outside this rank's fluid halo (docs/parallel.md, \"The fluid halo\"): a bug of the halo's reach, or use `parallel {{ fluid gathered; }}`",
+                        f.rank, b.ids[i], x.x, x.y, x.z
+                    )));
+                }
+            }
             to.add(wt, r, b.inertia[b.template[i] as usize].mass, b.force[i], 1.0, last);
         }
         self.sources.end_sub_step();
         self.weight_ids.clone_from(&self.run.world.bodies.ids);
         self.spare_weights = std::mem::replace(&mut self.weights, weights);
+        Ok(())
     }
 
     /// Spreads the exchange of bodies that ended a coarse step (`multi_rate`) over cells, each

@@ -107,9 +107,9 @@ impl Decomposition {
 
 /// Doubles per cell in the gathered fluid state: U (3), p, grad p (3), curl U (3), DU/Dt (3),
 /// alpha.
-const PER_CELL: usize = 14;
+pub(super) const PER_CELL: usize = 14;
 /// Doubles of the header of a rank's fluid message: time, dt, rho, nu.
-const HEADER: usize = 4;
+pub(super) const HEADER: usize = 4;
 
 /// One rank's side of the collective exchanges: the caller's all-to-all, timed.
 pub(super) struct Comm {
@@ -167,21 +167,36 @@ impl Gathered {
     /// All-gathers every rank's `fluid` (one collective) and returns the whole fluid state;
     /// an error when the ranks' headers (time, dt, rho, nu) differ.
     pub(super) fn gather<'a>(&'a mut self, comm: &mut Comm, decomposition: &Decomposition, fluid: &FluidState<'_>) -> Result<FluidState<'a>, EngineError> {
-        let recv = comm.all_gather(pack(fluid))?;
-        let mine = [fluid.time, fluid.dt, fluid.rho, fluid.nu];
+        let recv = comm.all_gather(pack(fluid, None))?;
         for (r, bytes) in recv.iter().enumerate() {
             let header = self.unpack(comm.rank, &decomposition.cells[r], r, bytes)?;
-            if header.iter().zip(&mine).any(|(a, b)| a.to_bits() != b.to_bits()) {
-                return Err(EngineError::Particle(format!(
-                    "rank {}: rank {r} steps from t = {:e} s by {:e} s with rho {}, nu {}, this rank from t = {:e} s by {:e} s with rho {}, nu {}: the ranks are out of step",
-                    comm.rank, header[0], header[1], header[2], header[3], mine[0], mine[1], mine[2], mine[3]
-                )));
-            }
+            same_step(comm.rank, r, &header, fluid)?;
         }
-        Ok(FluidState {
+        Ok(self.state(decomposition.n_cells, fluid))
+    }
+
+    /// The halo exchange of the decomposed mode (`decomposed::halo`, one collective): sends
+    /// rank k the fields of this rank's cells `send[k]` (its own numbering), receives rank k's
+    /// cells `recv[k]` (undecomposed numbering, in rank k's order) and keeps its own; the other
+    /// cells keep what they held (the fluid hook never samples them: `dem::FluidCells`). An
+    /// error when the ranks' headers differ or a message's length is not its cells'.
+    pub(super) fn exchange_halo<'a>(&'a mut self, comm: &mut Comm, decomposition: &Decomposition, send: &[Vec<u32>], recv: &[Vec<u32>], fluid: &FluidState<'_>) -> Result<FluidState<'a>, EngineError> {
+        let me = comm.rank;
+        let out: Vec<Vec<u8>> = (0..comm.n_ranks).map(|k| if k == me { pack(fluid, None) } else { pack(fluid, Some(&send[k])) }).collect();
+        let got = comm.all_to_all(&out)?;
+        for (r, bytes) in got.iter().enumerate() {
+            let cells = if r == me { &decomposition.cells[me] } else { &recv[r] };
+            let header = self.unpack(me, cells, r, bytes)?;
+            same_step(me, r, &header, fluid)?;
+        }
+        Ok(self.state(decomposition.n_cells, fluid))
+    }
+
+    fn state<'a>(&'a self, n_cells: usize, fluid: &FluidState<'_>) -> FluidState<'a> {
+        FluidState {
             time: fluid.time,
             dt: fluid.dt,
-            n_cells: decomposition.n_cells,
+            n_cells,
             u: &self.u,
             p: &self.p,
             grad_p: &self.grad_p,
@@ -190,7 +205,7 @@ impl Gathered {
             alpha: &self.alpha,
             rho: fluid.rho,
             nu: fluid.nu,
-        })
+        }
     }
 
     /// Unpacks rank `r`'s message (its cells `cells`) into the gathered fields; returns its
@@ -199,7 +214,7 @@ impl Gathered {
         let expected = 8 * (HEADER + PER_CELL * cells.len());
         if bytes.len() != expected {
             return Err(EngineError::Particle(format!(
-                "rank {me}: the fluid fields of rank {r} are {} bytes, expected {expected} ({} cells of processor{r}/constant/polyMesh/cellProcAddressing): the ranks disagree about the decomposition",
+                "rank {me}: the fluid fields of rank {r} are {} bytes, expected {expected} ({} cells of processor{r}/constant/polyMesh/cellProcAddressing, or of its part of this rank's halo): the ranks disagree about the decomposition or the halo",
                 bytes.len(),
                 cells.len()
             )));
@@ -228,15 +243,29 @@ impl Gathered {
     }
 }
 
-/// Packs this rank's fluid state (header, then [`PER_CELL`] doubles per cell).
-fn pack(fluid: &FluidState<'_>) -> Vec<u8> {
-    let n = fluid.n_cells;
+/// An error unless rank `r`'s header (time, dt, rho, nu) is this rank's `fluid`'s, bit for bit.
+fn same_step(me: usize, r: usize, header: &[f64; HEADER], fluid: &FluidState<'_>) -> Result<(), EngineError> {
+    let mine = [fluid.time, fluid.dt, fluid.rho, fluid.nu];
+    if header.iter().zip(&mine).any(|(a, b)| a.to_bits() != b.to_bits()) {
+        return Err(EngineError::Particle(format!(
+            "rank {me}: rank {r} steps from t = {:e} s by {:e} s with rho {}, nu {}, this rank from t = {:e} s by {:e} s with rho {}, nu {}: the ranks are out of step",
+            header[0], header[1], header[2], header[3], mine[0], mine[1], mine[2], mine[3]
+        )));
+    }
+    Ok(())
+}
+
+/// Packs this rank's fluid state (header, then [`PER_CELL`] doubles per cell) of every cell,
+/// or of the cells `cells` (this rank's numbering) in their order.
+fn pack(fluid: &FluidState<'_>, cells: Option<&[u32]>) -> Vec<u8> {
+    let n = cells.map_or(fluid.n_cells, <[u32]>::len);
     let mut bytes = Vec::with_capacity(8 * (HEADER + PER_CELL * n));
     let mut put = |v: f64| bytes.extend_from_slice(&v.to_le_bytes());
     for v in [fluid.time, fluid.dt, fluid.rho, fluid.nu] {
         put(v);
     }
-    for i in 0..n {
+    for k in 0..n {
+        let i = cells.map_or(k, |c| c[k] as usize);
         for &v in &fluid.u[3 * i..3 * i + 3] {
             put(v);
         }

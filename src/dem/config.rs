@@ -207,6 +207,26 @@ pub struct DemConfig {
     /// `parallel { particles replicated|decomposed; }` (read with `engine dem;`): how a
     /// parallel run's ranks share the particles (docs/parallel.md); ignored by a serial run.
     pub parallel_particles: ParallelParticles,
+    /// `parallel { fluid gathered|halo; }` (read with `engine dem;`): which cells' fluid fields
+    /// a decomposed run's ranks receive each fluid step (docs/parallel.md, "The fluid halo");
+    /// `halo` by default with `particles decomposed;`, `gathered` (the only choice) with
+    /// `particles replicated;`.
+    pub parallel_fluid: ParallelFluid,
+}
+
+/// `parallel.fluid`: every rank receives every cell's fluid fields (`gathered`), or only
+/// those of its halo (`halo`: the cells its bodies can sample or deposit into during a fluid
+/// step; only with `particles decomposed;`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ParallelFluid {
+    #[default]
+    Gathered,
+    Halo,
+}
+
+impl ParallelFluid {
+    /// Names accepted by `parallel.fluid`.
+    pub const NAMES: [&'static str; 2] = ["gathered", "halo"];
 }
 
 /// `parallel.particles`: every rank advances every body (`replicated`, the default), or each
@@ -445,17 +465,24 @@ impl DemConfig {
             Some(_) => return Err(d.entry("coupling")?.error("`coupling` is read only with `engine dem;` (the coupled solver's DEM engine); remove it or set the engine").into()),
             None => CouplingSpec::default(),
         };
-        let parallel_particles = match d.opt_sub_dict("parallel")? {
+        let (parallel_particles, parallel_fluid) = match d.opt_sub_dict("parallel")? {
             Some(p) if coupled => {
-                p.reject_unknown(&["particles"])?;
-                match p.opt_word("particles")? {
+                p.reject_unknown(&["particles", "fluid"])?;
+                let particles = match p.opt_word("particles")? {
                     None | Some("replicated") => ParallelParticles::Replicated,
                     Some("decomposed") => ParallelParticles::Decomposed,
                     Some(w) => return Err(p.entry("particles")?.error(format!("unknown `{w}`; valid: {}", ParallelParticles::NAMES.join(", "))).into()),
-                }
+                };
+                let fluid = match (p.opt_word("fluid")?, particles) {
+                    (None, ParallelParticles::Decomposed) | (Some("halo"), ParallelParticles::Decomposed) => ParallelFluid::Halo,
+                    (None, _) | (Some("gathered"), _) => ParallelFluid::Gathered,
+                    (Some("halo"), _) => return Err(p.entry("fluid")?.error("`fluid halo;` needs `particles decomposed;` (replicated particles sample every cell); remove it or decompose the particles").into()),
+                    (Some(w), _) => return Err(p.entry("fluid")?.error(format!("unknown `{w}`; valid: {}", ParallelFluid::NAMES.join(", "))).into()),
+                };
+                (particles, fluid)
             }
             Some(_) => return Err(d.entry("parallel")?.error("`parallel` is read only with `engine dem;` (a parallel run of the coupled solver); remove it or set the engine").into()),
-            None => ParallelParticles::default(),
+            None => (ParallelParticles::default(), ParallelFluid::default()),
         };
         // With `engine dem;` the fluid solver's controlDict decides the end, and subSteps may
         // replace timeStep (docs/coupling.md, "The DEM engine").
@@ -631,6 +658,7 @@ impl DemConfig {
             clump_damping,
             fluid,
             parallel_particles,
+            parallel_fluid,
         })
     }
 }

@@ -57,6 +57,21 @@ impl BodyRecord {
     }
 }
 
+/// The cells whose fluid fields a rank of a decomposed run holds (`coupled::decomposed`, its
+/// fluid halo, docs/parallel.md "The fluid halo"): a body sampled in a cell whose stencil is
+/// not all held, or depositing into a cell not held, is an error naming the particle and the
+/// cell, never a sample of stale values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FluidCells {
+    /// The rank (for the messages).
+    pub rank: usize,
+    /// Per cell (undecomposed numbering): its fields are this rank's or received.
+    pub held: Vec<bool>,
+    /// Per cell: it and every cell of its sampling stencil (the least-squares neighbours and
+    /// the limiter's point neighbours, `SamplingStencil::limiter_cells`) are held.
+    pub sampleable: Vec<bool>,
+}
+
 /// The OpenFOAM fluid of the current fluid step, sampled at the bodies.
 pub struct FoamFluid {
     mesh: Arc<Mesh>,
@@ -83,6 +98,8 @@ pub struct FoamFluid {
     /// computes their fluid force, so here they get none, no record of an exchange (cell
     /// `u32::MAX`: nothing deposited) and no drag sample. Empty: no ghosts.
     ghost_ids: Vec<u64>,
+    /// The cells whose fields are held (a decomposed run's halo); `None`: all.
+    fluid_cells: Option<std::sync::Arc<FluidCells>>,
 }
 
 /// A body outside the mesh: no force, no exchange.
@@ -97,7 +114,7 @@ impl FoamFluid {
         let fields = FluidFields::new(&mesh).map_err(|e| DemError::Case(format!("fluid sampling: {e}")))?;
         let models = ForceModels { gravity: false, ..models };
         models.check()?;
-        Ok(Self { mesh, fields, models, rho: 998.2, mu: 1.003e-3, force_update, records: Vec::new(), prepared: PreparedShapes::default(), spare: Vec::new(), previous: Vec::new(), holding: false, updated: false, ghost_ids: Vec::new() })
+        Ok(Self { mesh, fields, models, rho: 998.2, mu: 1.003e-3, force_update, records: Vec::new(), prepared: PreparedShapes::default(), spare: Vec::new(), previous: Vec::new(), holding: false, updated: false, ghost_ids: Vec::new(), fluid_cells: None })
     }
 
     /// Takes the fields of a new fluid step (kinematic p and grad p, as OpenFOAM's
@@ -123,6 +140,16 @@ impl FoamFluid {
     pub fn set_ghosts(&mut self, ids: &[u64], mask: &[bool]) {
         self.ghost_ids.clear();
         self.ghost_ids.extend(ids.iter().zip(mask).filter(|(_, &g)| g).map(|(&id, _)| id));
+    }
+
+    /// Restricts sampling to the cells whose fields are held (`None`: every cell).
+    pub fn set_fluid_cells(&mut self, cells: Option<std::sync::Arc<FluidCells>>) {
+        self.fluid_cells = cells;
+    }
+
+    /// The cells whose fields are held (`None`: all).
+    pub fn fluid_cells(&self) -> Option<&FluidCells> {
+        self.fluid_cells.as_deref()
     }
 
     fn is_ghost(&self, id: u64) -> bool {
@@ -195,6 +222,14 @@ impl FoamFluid {
         let shape = &shapes[k];
         let (id, v) = (bodies.ids[i], bodies.velocity[i]);
         let Some(cell) = cell else { return Ok(outside(id, shape.volume, v)) };
+        if let Some(f) = self.fluid_cells.as_deref().filter(|f| !f.sampleable[cell]) {
+            let x = bodies.position[i];
+            let missing = self.fields.stencil().limiter_cells(cell).into_iter().find(|&c| !f.held[c as usize]).unwrap_or(cell as u32);
+            return Err(DemError::Case(format!(
+                "rank {}: particle {id} at ({:e}, {:e}, {:e}) m is sampled in cell {cell}, whose stencil needs the fields of cell {missing}, outside this rank's fluid halo (docs/parallel.md, \"The fluid halo\"): a bug of the halo's reach, or use `parallel {{ fluid gathered; }}`",
+                f.rank, x.x, x.y, x.z
+            )));
+        }
         let (sample, ff) = self.forces_in(bodies, i, cell)?;
         let exchange = BodyExchange {
             volume: shape.volume,

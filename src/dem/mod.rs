@@ -22,10 +22,10 @@ pub mod statistics;
 pub mod world;
 
 pub use build::{build_world, build_world_from_mesh, particle_template, DemRun};
-pub use config::{CouplingSpec, DemConfig, FluidSpec, ForceUpdate, InitialParticle, InjectionSpec, InjectionVelocity, ParallelParticles, ShapeKind};
+pub use config::{CouplingSpec, DemConfig, FluidSpec, ForceUpdate, InitialParticle, InjectionSpec, InjectionVelocity, ParallelFluid, ParallelParticles, ShapeKind};
 pub use engine::{BodyTemplate, DemParams, DemPipeline, DemWorld, StepReport};
 pub use fluid::{BodyForces, FluidStepSums, NoFluid, UniformFluid};
-pub use foam_fluid::{BodyRecord, FoamFluid};
+pub use foam_fluid::{BodyRecord, FluidCells, FoamFluid};
 pub use injection::{InjectionError, Injector, InjectorSettings, InjectorState, NewBody};
 pub use restart::{read_state, write_state, RestartError};
 pub use statistics::DemStatistics;
