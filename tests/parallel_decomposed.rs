@@ -13,7 +13,7 @@ mod common;
 use std::path::Path;
 use std::sync::{Arc, Barrier, Mutex};
 
-use erodem::coupled::decomposed::DecomposedEngine;
+use erodem::coupled::decomposed::{DecomposedEngine, HaloReach};
 use erodem::coupled::parallel::{engine_for_rank, Exchange};
 use erodem::coupled::{CoupledDem, CoupledEngine, CouplingFields, FluidState};
 use erodem::dem::DemRun;
@@ -158,27 +158,17 @@ struct RankRun {
     engine: DecomposedEngine,
 }
 
-/// The serial reference and the N ranks over `steps` fluid steps of `case`.
-fn run(case: &Path, n: usize, steps: usize) -> ((Vec<CouplingFields>, Vec<Snapshot>, CoupledDem), Vec<RankRun>) {
-    let mesh = erodem::mesh::Mesh::read(case).unwrap();
-    let centres: Vec<[f64; 3]> = mesh.cell_centres().iter().map(|x| [x.x, x.y, x.z]).collect();
-    let f = fluid(&centres);
-    let mut serial = CoupledDem::new(case, mesh.n_cells()).unwrap();
-    let all: Vec<usize> = (0..mesh.n_cells()).collect();
-    let mut outs = Vec::new();
-    let mut snaps = Vec::new();
-    for k in 0..steps {
-        outs.push(step(&mut serial, k, &f, &all));
-        snaps.push(snapshot(serial.run()));
-    }
+/// The N ranks of `case` over `steps` fluid steps of `f`, each engine first given to `setup`.
+fn rank_runs(case: &Path, n: usize, steps: usize, f: &Fluid, setup: &(dyn Fn(&mut DecomposedEngine) + Sync)) -> Vec<RankRun> {
     let hub = Arc::new(Hub { n, barrier: Barrier::new(n), mail: Mutex::new(vec![Vec::new(); n]) });
-    let ranks: Vec<RankRun> = std::thread::scope(|s| {
+    std::thread::scope(|s| {
         let handles: Vec<_> = (0..n)
             .map(|rank| {
-                let (hub, f) = (hub.clone(), &f);
+                let hub = hub.clone();
                 s.spawn(move || {
                     let cells = cell_proc_addressing(case, rank);
                     let mut engine = DecomposedEngine::new(&case.join(format!("processor{rank}")), rank, n, Box::new(HubExchange { hub, rank })).unwrap_or_else(|e| panic!("rank {rank}: {e}"));
+                    setup(&mut engine);
                     let (mut outs, mut snapshots, mut balances) = (Vec::new(), Vec::new(), Vec::new());
                     for k in 0..steps {
                         outs.push(step(&mut engine, k, f, &cells));
@@ -191,8 +181,60 @@ fn run(case: &Path, n: usize, steps: usize) -> ((Vec<CouplingFields>, Vec<Snapsh
             })
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
-    });
+    })
+}
+
+/// The serial reference and the N ranks over `steps` fluid steps of `case`, with the fluid
+/// halo (the default); checked bit for bit against the same ranks with the fluid all-gathered
+/// (`parallel { fluid gathered; }`).
+fn run(case: &Path, n: usize, steps: usize) -> ((Vec<CouplingFields>, Vec<Snapshot>, CoupledDem), Vec<RankRun>) {
+    let mesh = erodem::mesh::Mesh::read(case).unwrap();
+    let centres: Vec<[f64; 3]> = mesh.cell_centres().iter().map(|x| [x.x, x.y, x.z]).collect();
+    let f = fluid(&centres);
+    let mut serial = CoupledDem::new(case, mesh.n_cells()).unwrap();
+    let all: Vec<usize> = (0..mesh.n_cells()).collect();
+    let mut outs = Vec::new();
+    let mut snaps = Vec::new();
+    for k in 0..steps {
+        outs.push(step(&mut serial, k, &f, &all));
+        snaps.push(snapshot(serial.run()));
+    }
+    let ranks = rank_runs(case, n, steps, &f, &|_| ());
+    let props = case.join("constant/demProperties");
+    let text = std::fs::read_to_string(&props).unwrap();
+    std::fs::write(&props, text.replace("particles decomposed;", "particles decomposed; fluid gathered;")).unwrap();
+    let gathered = rank_runs(case, n, steps, &f, &|_| ());
+    std::fs::write(&props, text).unwrap();
+    same_as_gathered(n, steps, &ranks, &gathered);
     ((outs, snaps, serial), ranks)
+}
+
+/// The halo's fields and bodies equal the all-gather's bit for bit, at every fluid step on every
+/// rank: a body samples and deposits only where the halo holds the fields (the sampled cells'
+/// stencils, the deposit cells' velocities), so the same values go through the same arithmetic.
+fn same_as_gathered(n: usize, steps: usize, halo: &[RankRun], gathered: &[RankRun]) {
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for (rank, (h, g)) in halo.iter().zip(gathered).enumerate() {
+        assert!(h.engine.halo().is_some() && g.engine.halo().is_none(), "N = {n}, rank {rank}: the halo by default, the all-gather with `fluid gathered;`");
+        for k in 0..steps {
+            let (a, b) = (&h.outs[k], &g.outs[k]);
+            assert_eq!(bits(&a.alpha), bits(&b.alpha), "N = {n}, rank {rank}, step {k}: alpha_f, halo vs all-gather");
+            assert_eq!(bits(&a.ksl), bits(&b.ksl), "N = {n}, rank {rank}, step {k}: K_sl, halo vs all-gather");
+            assert_eq!(bits(&a.sexp), bits(&b.sexp), "N = {n}, rank {rank}, step {k}: S_exp, halo vs all-gather");
+            assert!(h.snapshots[k] == g.snapshots[k], "N = {n}, rank {rank}, step {k}: the owned bodies, halo vs all-gather");
+            assert_eq!(h.balances[k], g.balances[k], "N = {n}, rank {rank}, step {k}: the balance, halo vs all-gather");
+        }
+        let plan = h.engine.halo().unwrap();
+        let (halo_bytes, gather_bytes) = h.engine.fluid_bytes();
+        eprintln!(
+            "N = {n}, rank {rank}: {} own cells + {} halo cells of {}; fluid bytes received per step {} (all-gather {gather_bytes}); bit for bit the all-gather's over {steps} steps",
+            plan.sizes[rank].0,
+            plan.sizes[rank].1,
+            h.engine.dem().run().mesh.n_cells(),
+            halo_bytes.unwrap()
+        );
+        assert!(halo_bytes.unwrap() < gather_bytes, "N = {n}, rank {rank}: the halo receives less than the all-gather");
+    }
 }
 
 /// Checks, at every fluid step: every serial body owned by exactly one rank, with the serial
@@ -307,6 +349,54 @@ fn clumps_colliding_across_a_processor_face_give_the_serial_contacts_and_erosion
     }
     for f in 0..s.erosion.impacts.len() {
         assert_eq!(runs.iter().map(|r| r.world.erosion.impacts[f]).sum::<u64>(), s.erosion.impacts[f], "impacts on face {f}");
+    }
+}
+
+#[test]
+fn a_body_sampled_outside_a_halo_too_thin_is_an_error_naming_it_and_the_cell() {
+    let Some(foam) = common::openfoam("a_body_sampled_outside_a_halo_too_thin_is_an_error_naming_it_and_the_cell") else { return };
+    let dir = common::corpus_cavity();
+    // One body on each side of the processor face of (2 1 1), each in a cell next to it: the
+    // sampling stencil of either cell holds cells of the other rank.
+    let bodies = "  { position (0.0488 0.03 0.005); velocity (1 0 0); axis (0 1 0); }
+  { position (0.0512 0.03 0.005); velocity (-1 0 0); axis (0 1 0); }";
+    write_case(dir.path(), bodies, "", [2, 1]);
+    foam.run(dir.path(), "decomposePar", &["-force"]);
+    let case = dir.path();
+    let mesh = erodem::mesh::Mesh::read(case).unwrap();
+    let centres: Vec<[f64; 3]> = mesh.cell_centres().iter().map(|x| [x.x, x.y, x.z]).collect();
+    let f = fluid(&centres);
+    let n = 2;
+    let hub = Arc::new(Hub { n, barrier: Barrier::new(n), mail: Mutex::new(vec![Vec::new(); n]) });
+    // A reach of -10 mm: only the cells whose bounding spheres (6.1 mm radius, centres 5 mm
+    // apart) overlap by more than 10 mm, i.e. each rank's own cells; the stencil layer off.
+    let thin = HaloReach { sample: -0.01, deposit: -0.01, stencil_layer: false };
+    let errors: Vec<(usize, String)> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..n)
+            .map(|rank| {
+                let (hub, f) = (hub.clone(), &f);
+                s.spawn(move || {
+                    let cells = cell_proc_addressing(case, rank);
+                    let mut engine = DecomposedEngine::new(&case.join(format!("processor{rank}")), rank, n, Box::new(HubExchange { hub, rank })).unwrap();
+                    engine.set_halo_reach(thin);
+                    assert_eq!(engine.halo().unwrap().sizes[rank], (cells.len(), 0), "rank {rank}: the thin halo is the own cells");
+                    let pick = |v: &[f64], per: usize| -> Vec<f64> { cells.iter().flat_map(|&c| v[per * c..per * c + per].to_vec()).collect() };
+                    let (u, p, gp, cu, dd, al) = (pick(&f.u, 3), pick(&f.p, 1), pick(&f.grad_p, 3), pick(&f.curl_u, 3), pick(&f.dudt, 3), pick(&f.alpha, 1));
+                    let state = FluidState { time: 0.0, dt: DT, n_cells: cells.len(), u: &u, p: &p, grad_p: &gp, curl_u: &cu, dudt: &dd, alpha: &al, rho: 998.2, nu: 1e-6 };
+                    let mut out = CouplingFields::new(cells.len());
+                    // Both ranks fail in the priming's fluid forces, after the same collectives.
+                    (rank, engine.step(&state, &mut out).err().map(|e| e.to_string()).unwrap_or_default())
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (rank, e) in &errors {
+        eprintln!("rank {rank}: {e}");
+        assert!(e.contains(&format!("rank {rank}: particle {rank} at")) && e.contains("is sampled in cell") && e.contains("outside this rank's fluid halo"), "rank {rank}: the error names the rank, the particle and the cell: `{e}`");
+        // The cell it names is the other rank's.
+        let missing: usize = e.split("needs the fields of cell ").nth(1).and_then(|t| t.split(',').next()).and_then(|t| t.trim().parse().ok()).expect("the missing cell");
+        assert!(!cell_proc_addressing(case, *rank).contains(&missing), "rank {rank}: cell {missing} is another rank's");
     }
 }
 
