@@ -497,7 +497,12 @@ fn a_decomposed_run_writes_on_rank_0_the_serial_output() {
                         step(&mut engine, k, f, &cells);
                         if writes.contains(&(k + 1)) {
                             engine.write(&name(k + 1)).unwrap_or_else(|e| panic!("rank {rank}: {e}"));
-                            owned = engine.n_particles();
+                            owned = engine.dem().run().world.owned_bodies();
+                            // Every rank reports all ranks' bodies and the counts by rank (rank
+                            // 0's `erodem: particles` line), its own among them.
+                            assert_eq!(engine.n_particles(), 3, "rank {rank}: the particles of all ranks");
+                            assert_eq!(engine.rank_counts()[rank], owned as u64, "rank {rank}: its count");
+                            assert_eq!(engine.rank_counts().iter().sum::<u64>(), 3, "rank {rank}: the counts by rank");
                         }
                     }
                     owned

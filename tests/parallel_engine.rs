@@ -336,8 +336,11 @@ fn the_decomposed_mode_through_the_c_abi_returns_the_serial_fields_in_each_ranks
     let dcase = case_with(n, "parallel { particles decomposed; }");
     foam.run(dcase.path(), "decomposePar", &["-force"]);
     let results = run_ranks(n, dcase.path(), &centres, None);
-    // Each rank reports its own bodies: together the serial 8.
-    assert_eq!(results.iter().map(|r| r.2.n_particles).sum::<usize>(), 8, "particles over the ranks");
+    // Every rank reports the bodies of all ranks (summed in the balance's all-gather): the
+    // serial 8, for rank 0's progress line.
+    for (rank, r) in results.iter().enumerate() {
+        assert_eq!(r.2.n_particles, 8, "rank {rank}: the particles of all ranks");
+    }
     for (rank, (cells, outs, _)) in results.iter().enumerate() {
         for (k, (got, want)) in outs.iter().zip(&reference).enumerate() {
             // The deposits of several bodies in a cell are summed grouped by rank: round-off,

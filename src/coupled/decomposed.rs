@@ -86,6 +86,10 @@ pub struct DecomposedEngine {
     halo: Option<HaloPlan>,
     /// The owner of each cell (undecomposed numbering).
     cell_rank: Vec<u32>,
+    /// The bodies each rank owned at the end of the last fluid step (empty before the first).
+    rank_counts: Vec<u64>,
+    /// This rank's messages of the current step, for rank 0 (ranks other than 0).
+    pending: Vec<String>,
 }
 
 /// What the decomposed mode does not do yet, as an error naming the key.
@@ -126,6 +130,7 @@ impl DecomposedEngine {
         }
         let mut dem = CoupledDem::new(&case, n_cells)?;
         dem.set_quiet(rank != 0);
+        dem.forward_messages(rank != 0);
         let mut cell_rank = vec![0u32; n_cells];
         for (k, cells) in decomposition.cells.iter().enumerate() {
             for &c in cells {
@@ -145,6 +150,8 @@ impl DecomposedEngine {
             totals: ExchangeTotals::default(),
             halo: None,
             cell_rank,
+            rank_counts: Vec::new(),
+            pending: Vec::new(),
         };
         if config.parallel_fluid == ParallelFluid::Halo {
             engine.set_halo_reach(HaloReach::new(engine.dem.run().world.contacts.skin(), max_bounding_radius));
@@ -189,6 +196,12 @@ impl DecomposedEngine {
         self.totals
     }
 
+    /// The bodies each rank owned at the end of the last fluid step (empty before the first),
+    /// summed in the balance's all-gather: what rank 0's `erodem: particles` line prints.
+    pub fn rank_counts(&self) -> &[u64] {
+        &self.rank_counts
+    }
+
     /// The totals of the last fluid step's balance, over all ranks.
     pub fn balance(&self) -> Balance {
         self.dem.balance()
@@ -217,6 +230,11 @@ struct Hook<'a> {
     comm: &'a mut Comm,
     partition: &'a mut Partition,
     totals: &'a mut ExchangeTotals,
+    /// The bodies this rank owns after the last exchange.
+    owned: u64,
+    /// See [`DecomposedEngine`]'s fields.
+    rank_counts: &'a mut Vec<u64>,
+    pending: &'a mut Vec<String>,
 }
 
 impl Hook<'_> {
@@ -233,6 +251,9 @@ impl Hook<'_> {
         let report = self.partition.unpack(&mut run.world, &mut run.pipeline, &recv).map_err(|e| self.particle(e))?;
         self.totals.add(&report);
         fluid.set_ghosts(&run.world.bodies.ids, &run.world.ghost);
+        self.owned = run.world.owned_bodies() as u64;
+        // A quiet rank's messages of the sub-step (left by `CoupledDem::forward_messages`).
+        self.pending.append(&mut run.world.messages);
         Ok(())
     }
 }
@@ -319,20 +340,64 @@ impl StepHook for Hook<'_> {
         Ok(())
     }
 
+    /// The balance's totals summed over the ranks ([`sum_over_ranks`], which also carries
+    /// each rank's owned count and messages); rank 0 prints the other ranks' messages of the
+    /// step prefixed with the rank, then the line of the counts.
     fn sum(&mut self, v: [f64; 8]) -> Result<[f64; 8], EngineError> {
-        let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
-        let recv = self.comm.all_gather(bytes)?;
-        let mut t = [0.0; 8];
-        for (r, b) in recv.iter().enumerate() {
-            if b.len() != 64 {
-                return Err(self.particle(format!("rank {r} sent {} bytes of balance totals, expected 64", b.len())));
+        let pending = std::mem::take(self.pending);
+        let (t, counts, lines) = sum_over_ranks(self.comm, v, self.owned, &pending)?;
+        *self.rank_counts = counts;
+        if self.comm.rank == 0 {
+            for (r, m) in lines {
+                crate::output::log_line(format_args!("erodem: rank {r}: {m}"));
             }
-            for (k, x) in t.iter_mut().enumerate() {
-                *x += f64::from_le_bytes(b[8 * k..8 * k + 8].try_into().expect("8 bytes"));
-            }
+            let counts: Vec<String> = self.rank_counts.iter().map(u64::to_string).collect();
+            crate::output::log_line(format_args!("erodem: particles {} (ranks {})", self.rank_counts.iter().sum::<u64>(), counts.join("/")));
         }
         Ok(t)
     }
+}
+
+/// One all-gather of every rank's balance totals `v`, owned body count `owned` and messages
+/// `messages`: returns the totals summed in rank order, the counts by rank and the messages
+/// with their ranks. Message: 8 f64, the count (u64), the number of messages (u32), each as
+/// its length (u32) and UTF-8 text.
+fn sum_over_ranks(comm: &mut Comm, v: [f64; 8], owned: u64, messages: &[String]) -> Result<([f64; 8], Vec<u64>, Vec<(usize, String)>), EngineError> {
+    let mut bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+    bytes.extend_from_slice(&owned.to_le_bytes());
+    bytes.extend_from_slice(&(messages.len() as u32).to_le_bytes());
+    for m in messages {
+        bytes.extend_from_slice(&(m.len() as u32).to_le_bytes());
+        bytes.extend_from_slice(m.as_bytes());
+    }
+    let recv = comm.all_gather(bytes)?;
+    let mut t = [0.0; 8];
+    let mut counts = Vec::with_capacity(recv.len());
+    let mut lines = Vec::new();
+    let me = comm.rank;
+    for (r, b) in recv.iter().enumerate() {
+        let short = || EngineError::Particle(format!("rank {me}: rank {r} sent {} bytes of balance totals, counts and messages: cut short", b.len()));
+        if b.len() < 76 {
+            return Err(short());
+        }
+        for (k, x) in t.iter_mut().enumerate() {
+            *x += f64::from_le_bytes(b[8 * k..8 * k + 8].try_into().expect("8 bytes"));
+        }
+        counts.push(u64::from_le_bytes(b[64..72].try_into().expect("8 bytes")));
+        let n = u32::from_le_bytes(b[72..76].try_into().expect("4 bytes"));
+        let mut at = 76;
+        for _ in 0..n {
+            let len = b.get(at..at + 4).ok_or_else(short)?;
+            let len = u32::from_le_bytes(len.try_into().expect("4 bytes")) as usize;
+            let text = b.get(at + 4..at + 4 + len).ok_or_else(short)?;
+            lines.push((r, String::from_utf8_lossy(text).into_owned()));
+            at += 4 + len;
+        }
+        if at != b.len() {
+            return Err(EngineError::Particle(format!("rank {me}: rank {r} sent {} bytes of balance totals, counts and messages, {at} expected", b.len())));
+        }
+    }
+    Ok((t, counts, lines))
 }
 
 impl CoupledEngine for DecomposedEngine {
@@ -340,9 +405,14 @@ impl CoupledEngine for DecomposedEngine {
         self.decomposition.cells[self.comm.rank].len()
     }
 
-    /// The bodies this rank owns.
+    /// The bodies of all ranks (the sum of [`DecomposedEngine::rank_counts`]; before the first
+    /// step, when every rank holds every body, their count).
     fn n_particles(&self) -> usize {
-        self.dem.run().world.owned_bodies()
+        if self.rank_counts.is_empty() {
+            self.dem.run().world.owned_bodies()
+        } else {
+            self.rank_counts.iter().sum::<u64>() as usize
+        }
     }
 
     fn time(&self) -> f64 {
@@ -379,7 +449,8 @@ impl CoupledEngine for DecomposedEngine {
             Some(h) => self.gathered.exchange_halo(&mut self.comm, &self.decomposition, &h.send, &h.recv, fluid)?,
             None => self.gathered.gather(&mut self.comm, &self.decomposition, fluid)?,
         };
-        let mut hook = Hook { comm: &mut self.comm, partition: &mut self.partition, totals: &mut self.totals };
+        let owned = self.dem.run().world.owned_bodies() as u64;
+        let mut hook = Hook { comm: &mut self.comm, partition: &mut self.partition, totals: &mut self.totals, owned, rank_counts: &mut self.rank_counts, pending: &mut self.pending };
         self.dem.step_with(&global, &mut self.global_out, &mut hook)?;
         self.decomposition.scatter(self.comm.rank, &self.global_out, out);
         Ok(())
@@ -452,5 +523,64 @@ impl CoupledEngine for DecomposedEngine {
             )));
         }
         self.dem.restart(time_name)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::{Arc, Barrier, Mutex};
+
+    /// An in-process all-to-all of threads (`mail[from][to]`); `cut` shortens rank 1's
+    /// buffers by that many bytes.
+    struct Hub {
+        barrier: Barrier,
+        mail: Mutex<Vec<Vec<Vec<u8>>>>,
+    }
+    struct Rank(Arc<Hub>, usize, usize);
+    impl Exchange for Rank {
+        fn all_to_all(&mut self, send: &[&[u8]]) -> Result<Vec<Vec<u8>>, String> {
+            let cut = if self.1 == 1 { self.2 } else { 0 };
+            self.0.mail.lock().unwrap()[self.1] = send.iter().map(|b| b[..b.len() - cut].to_vec()).collect();
+            self.0.barrier.wait();
+            let recv = (0..send.len()).map(|r| self.0.mail.lock().unwrap()[r][self.1].clone()).collect();
+            self.0.barrier.wait();
+            Ok(recv)
+        }
+    }
+
+    fn two_ranks(cut: usize) -> Vec<Result<([f64; 8], Vec<u64>, Vec<(usize, String)>), EngineError>> {
+        let hub = Arc::new(Hub { barrier: Barrier::new(2), mail: Mutex::new(vec![Vec::new(); 2]) });
+        std::thread::scope(|s| {
+            let hs: Vec<_> = (0..2)
+                .map(|rank| {
+                    let hub = hub.clone();
+                    s.spawn(move || {
+                        let mut comm = Comm::new(rank, 2, Box::new(Rank(hub, rank, cut)));
+                        let messages: Vec<String> = if rank == 1 { vec!["t = 1e-3 s: particle 7 lost".into(), "é".into()] } else { Vec::new() };
+                        sum_over_ranks(&mut comm, [1.0 + rank as f64; 8], 10 + rank as u64, &messages)
+                    })
+                })
+                .collect();
+            hs.into_iter().map(|h| h.join().unwrap()).collect()
+        })
+    }
+
+    /// Every rank gets the totals summed, the counts by rank and rank 1's messages with their
+    /// rank; a buffer cut short is an error naming the sender.
+    #[test]
+    fn the_balance_all_gather_carries_the_counts_and_the_messages() {
+        for r in two_ranks(0) {
+            let (t, counts, lines) = r.unwrap();
+            assert_eq!(t, [3.0; 8]);
+            assert_eq!(counts, vec![10, 11]);
+            assert_eq!(lines, vec![(1, "t = 1e-3 s: particle 7 lost".to_string()), (1, "é".to_string())]);
+        }
+        for cut in [1, 20] {
+            for r in two_ranks(cut) {
+                let e = r.unwrap_err().to_string();
+                assert!(e.contains("rank 1 sent") && e.contains("cut short"), "{e}");
+            }
+        }
     }
 }

@@ -126,6 +126,8 @@ pub struct CoupledDem {
     shapes: Vec<crate::coupling::ParticleShape>,
     /// No log lines (the ranks other than 0 of a parallel run, which replicate rank 0's).
     quiet: bool,
+    /// A quiet engine leaves the world's messages for the caller ([`Self::forward_messages`]).
+    forward: bool,
     last_balance: Balance,
 }
 
@@ -191,6 +193,7 @@ impl CoupledDem {
             multi_rate: config.coupling.multi_rate.then(|| MultiRate::new(config.coupling.relaxation_fraction)),
             shapes,
             quiet: false,
+            forward: false,
             last_balance: Balance::default(),
         })
     }
@@ -636,7 +639,19 @@ impl CoupledDem {
         (area > 0.0).then(|| flux / area)
     }
 
+    /// Whether a quiet engine leaves the world's messages (lost bodies, injection notes) in
+    /// `DemWorld::messages` for the caller instead of dropping them (a decomposed run's ranks
+    /// other than 0 forward them to rank 0, `coupled::decomposed`). The messages already there
+    /// (the build's, the same on every rank) are dropped.
+    pub(super) fn forward_messages(&mut self, on: bool) {
+        self.forward = on;
+        self.run.world.messages.clear();
+    }
+
     fn drain_messages(&mut self) {
+        if self.quiet && self.forward {
+            return;
+        }
         let messages = std::mem::take(&mut self.run.world.messages);
         for m in &messages {
             self.log(format_args!("erodem: {m}"));
