@@ -49,7 +49,11 @@ fn measure(foam: &common::OpenFoam, case: &Path, name: &str, n: usize) {
     let stencil = SamplingStencil::new(&mesh).unwrap();
     let clump = ClumpTemplate::cylinder(1e-3, 2.0, 8).unwrap();
     let reach = HaloReach::new(0.1e-3, clump.bounding_radius);
-    let plans: Vec<HaloPlan> = (0..n).map(|r| HaloPlan::new(&mesh, &stencil, &decomposition, &cell_rank, r, reach)).collect();
+    // Rank 0 writes, and reads the inlet's cell velocities then.
+    let inlet = mesh.patches().iter().find(|p| p.name == "inlet").expect("the elbow's inlet patch");
+    let inlet_cells: Vec<u32> = (inlet.start..inlet.start + inlet.n_faces).map(|f| mesh.owner()[f]).collect();
+    let plans: Vec<HaloPlan> = (0..n).map(|r| HaloPlan::new(&mesh, &stencil, &decomposition, &cell_rank, r, reach, &inlet_cells)).collect();
+    assert!(inlet_cells.iter().all(|&c| plans[0].cells.held[c as usize]), "{name}, N = {n}: rank 0 holds the inlet's cells");
     let centres = mesh.cell_centres();
     for (r, plan) in plans.iter().enumerate() {
         // What r sends k is what k expects from r, in the same order.

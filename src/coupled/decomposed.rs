@@ -163,7 +163,7 @@ impl DecomposedEngine {
     /// the rule's ([`HaloReach::new`]); a smaller one is for tests of the halo's checks.
     pub fn set_halo_reach(&mut self, reach: HaloReach) {
         let run = self.dem.run();
-        let plan = HaloPlan::new(&run.mesh, self.dem.fluid().fields.stencil(), &self.decomposition, &self.cell_rank, self.comm.rank, reach);
+        let plan = HaloPlan::new(&run.mesh, self.dem.fluid().fields.stencil(), &self.decomposition, &self.cell_rank, self.comm.rank, reach, &self.dem.inlet_cells());
         self.dem.fluid_mut().set_fluid_cells(Some(std::sync::Arc::new(plan.cells.clone())));
         self.halo = Some(plan);
     }

@@ -626,9 +626,7 @@ impl CoupledDem {
             return None;
         }
         let mesh = &*self.run.mesh;
-        let name = self.run.config.injection.as_ref().map_or("inlet", |i| i.patch.as_str());
-        let k = mesh.patch_index(name).ok()?;
-        let patch = &mesh.patches()[k];
+        let patch = self.inlet_patch()?;
         let (mut flux, mut area) = (0.0, 0.0);
         for f in patch.start..patch.start + patch.n_faces {
             let s = mesh.face_areas()[f];
@@ -646,6 +644,23 @@ impl CoupledDem {
     pub(super) fn forward_messages(&mut self, on: bool) {
         self.forward = on;
         self.run.world.messages.clear();
+    }
+
+    /// The injection patch, else a patch named `inlet` (`None`: neither).
+    fn inlet_patch(&self) -> Option<&crate::foam::BoundaryPatch> {
+        let mesh = &*self.run.mesh;
+        let name = self.run.config.injection.as_ref().map_or("inlet", |i| i.patch.as_str());
+        let k = mesh.patch_index(name).ok()?;
+        Some(&mesh.patches()[k])
+    }
+
+    /// The cells whose velocities a write time reads for the inlet's bulk velocity (the
+    /// Stokes number of the erosion summary): the owners of the inlet patch's faces. A
+    /// decomposed run's rank 0, which writes, holds them in its fluid halo.
+    pub(super) fn inlet_cells(&self) -> Vec<u32> {
+        let mesh = &*self.run.mesh;
+        let Some(patch) = self.inlet_patch() else { return Vec::new() };
+        (patch.start..patch.start + patch.n_faces).map(|f| mesh.owner()[f]).collect()
     }
 
     fn drain_messages(&mut self) {

@@ -27,7 +27,8 @@
 //! that migrates to B at an exchange is located in one of B's cells there, so the same
 //! argument holds with B for the next sub-step: every rank's halo is built around its own
 //! cells, not around its bodies, and is fixed for the run (computed once from the mesh).
-//! A body in no cell samples and deposits nothing.
+//! A body in no cell samples and deposits nothing. Rank 0's halo also holds the inlet patch's
+//! cells, whose velocities its write times read (`CoupledDem::inlet_cells`).
 //!
 //! The proof rests on the drift check; the code does not rely on it: a body sampled in a cell
 //! whose stencil is not all held, or depositing into a cell not held, is an error naming the
@@ -123,8 +124,9 @@ fn bounding_radii(mesh: &Mesh) -> Vec<f64> {
 
 impl HaloPlan {
     /// The plan of rank `rank` on `mesh` (undecomposed) with its sampling `stencil`, cells
-    /// owned by `cell_rank` and listed per rank by `decomposition`.
-    pub fn new(mesh: &Mesh, stencil: &SamplingStencil, decomposition: &Decomposition, cell_rank: &[u32], rank: usize, reach: HaloReach) -> Self {
+    /// owned by `cell_rank` and listed per rank by `decomposition`; rank 0's halo also holds
+    /// the cells `rank0_cells` (what its write times read: the inlet's cells).
+    pub fn new(mesh: &Mesh, stencil: &SamplingStencil, decomposition: &Decomposition, cell_rank: &[u32], rank: usize, reach: HaloReach, rank0_cells: &[u32]) -> Self {
         let n = mesh.n_cells();
         let n_ranks = decomposition.n_ranks();
         let centres = mesh.cell_centres();
@@ -172,6 +174,9 @@ impl HaloPlan {
             } else {
                 halo.union_into(e, &near_sample, e);
             }
+        }
+        for &e in rank0_cells {
+            halo.set(e as usize, 0);
         }
         let mut send = vec![Vec::new(); n_ranks];
         let mut recv = vec![Vec::new(); n_ranks];
