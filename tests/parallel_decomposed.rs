@@ -626,4 +626,14 @@ fn the_parallel_key_is_read_only_with_the_dem_engine_and_defaults_to_replicated(
     assert_eq!(parse("engine dem; coupling { subSteps 2; } parallel { particles decomposed; }").unwrap().parallel_particles, ParallelParticles::Decomposed);
     let e = parse("engine dem; coupling { subSteps 2; } parallel { particle decomposed; }").unwrap_err().to_string();
     assert!(e.contains("particle"), "an unknown key is refused: {e}");
+    // `fluid`: the halo by default with decomposed particles, gathered on request; the halo
+    // with replicated particles (which sample every cell) is refused, and so is a wrong word.
+    use erodem::dem::ParallelFluid;
+    assert_eq!(parse("engine dem; coupling { subSteps 2; } parallel { particles decomposed; }").unwrap().parallel_fluid, ParallelFluid::Halo);
+    assert_eq!(parse("engine dem; coupling { subSteps 2; } parallel { particles decomposed; fluid gathered; }").unwrap().parallel_fluid, ParallelFluid::Gathered);
+    assert_eq!(parse("engine dem; coupling { subSteps 2; }").unwrap().parallel_fluid, ParallelFluid::Gathered);
+    let e = parse("engine dem; coupling { subSteps 2; } parallel { fluid halo; }").unwrap_err().to_string();
+    assert!(e.contains("`fluid halo;` needs `particles decomposed;`"), "{e}");
+    let e = parse("engine dem; coupling { subSteps 2; } parallel { particles decomposed; fluid some; }").unwrap_err().to_string();
+    assert!(e.contains("unknown `some`") && e.contains("gathered, halo"), "{e}");
 }
