@@ -345,7 +345,7 @@ impl StepHook for Hook<'_> {
     /// step prefixed with the rank, then the line of the counts.
     fn sum(&mut self, v: [f64; 8]) -> Result<[f64; 8], EngineError> {
         let pending = std::mem::take(self.pending);
-        let (t, counts, lines) = sum_over_ranks(self.comm, v, self.owned, &pending)?;
+        let RankSums { totals: t, counts, messages: lines } = sum_over_ranks(self.comm, v, self.owned, &pending)?;
         *self.rank_counts = counts;
         if self.comm.rank == 0 {
             for (r, m) in lines {
@@ -358,11 +358,22 @@ impl StepHook for Hook<'_> {
     }
 }
 
+/// What [`sum_over_ranks`] returns.
+#[derive(Debug, PartialEq)]
+struct RankSums {
+    /// The balance totals summed in rank order.
+    totals: [f64; 8],
+    /// The owned bodies by rank.
+    counts: Vec<u64>,
+    /// The ranks' messages with their ranks, in rank order.
+    messages: Vec<(usize, String)>,
+}
+
 /// One all-gather of every rank's balance totals `v`, owned body count `owned` and messages
 /// `messages`: returns the totals summed in rank order, the counts by rank and the messages
 /// with their ranks. Message: 8 f64, the count (u64), the number of messages (u32), each as
 /// its length (u32) and UTF-8 text.
-fn sum_over_ranks(comm: &mut Comm, v: [f64; 8], owned: u64, messages: &[String]) -> Result<([f64; 8], Vec<u64>, Vec<(usize, String)>), EngineError> {
+fn sum_over_ranks(comm: &mut Comm, v: [f64; 8], owned: u64, messages: &[String]) -> Result<RankSums, EngineError> {
     let mut bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
     bytes.extend_from_slice(&owned.to_le_bytes());
     bytes.extend_from_slice(&(messages.len() as u32).to_le_bytes());
@@ -397,7 +408,7 @@ fn sum_over_ranks(comm: &mut Comm, v: [f64; 8], owned: u64, messages: &[String])
             return Err(EngineError::Particle(format!("rank {me}: rank {r} sent {} bytes of balance totals, counts and messages, {at} expected", b.len())));
         }
     }
-    Ok((t, counts, lines))
+    Ok(RankSums { totals: t, counts, messages: lines })
 }
 
 impl CoupledEngine for DecomposedEngine {
@@ -549,7 +560,7 @@ mod tests {
         }
     }
 
-    fn two_ranks(cut: usize) -> Vec<Result<([f64; 8], Vec<u64>, Vec<(usize, String)>), EngineError>> {
+    fn two_ranks(cut: usize) -> Vec<Result<RankSums, EngineError>> {
         let hub = Arc::new(Hub { barrier: Barrier::new(2), mail: Mutex::new(vec![Vec::new(); 2]) });
         std::thread::scope(|s| {
             let hs: Vec<_> = (0..2)
@@ -571,10 +582,10 @@ mod tests {
     #[test]
     fn the_balance_all_gather_carries_the_counts_and_the_messages() {
         for r in two_ranks(0) {
-            let (t, counts, lines) = r.unwrap();
-            assert_eq!(t, [3.0; 8]);
+            let RankSums { totals, counts, messages } = r.unwrap();
+            assert_eq!(totals, [3.0; 8]);
             assert_eq!(counts, vec![10, 11]);
-            assert_eq!(lines, vec![(1, "t = 1e-3 s: particle 7 lost".to_string()), (1, "é".to_string())]);
+            assert_eq!(messages, vec![(1, "t = 1e-3 s: particle 7 lost".to_string()), (1, "é".to_string())]);
         }
         for cut in [1, 20] {
             for r in two_ranks(cut) {
