@@ -400,6 +400,54 @@ fn a_body_sampled_outside_a_halo_too_thin_is_an_error_naming_it_and_the_cell() {
     }
 }
 
+#[test]
+fn a_body_depositing_outside_the_halo_is_an_error_naming_it_and_the_cell() {
+    let Some(foam) = common::openfoam("a_body_depositing_outside_the_halo_is_an_error_naming_it_and_the_cell") else { return };
+    let dir = common::corpus_cavity();
+    // One body on each side of the processor face of (2 1 1), each straddling it (centre
+    // 0.2 mm from it, sub-spheres reaching 1 mm): its divided points fall in the other rank's
+    // cells.
+    let bodies = "  { position (0.0498 0.03 0.005); velocity (0 0 0); axis (1 0 0); }
+  { position (0.0502 0.07 0.005); velocity (0 0 0); axis (1 0 0); }";
+    write_case(dir.path(), bodies, "", [2, 1]);
+    foam.run(dir.path(), "decomposePar", &["-force"]);
+    let case = dir.path();
+    let mesh = erodem::mesh::Mesh::read(case).unwrap();
+    let centres: Vec<[f64; 3]> = mesh.cell_centres().iter().map(|x| [x.x, x.y, x.z]).collect();
+    let f = fluid(&centres);
+    let n = 2;
+    let hub = Arc::new(Hub { n, barrier: Barrier::new(n), mail: Mutex::new(vec![Vec::new(); n]) });
+    let errors: Vec<(usize, String)> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..n)
+            .map(|rank| {
+                let (hub, f, mesh) = (hub.clone(), &f, &mesh);
+                s.spawn(move || {
+                    let cells = cell_proc_addressing(case, rank);
+                    let mut engine = DecomposedEngine::new(&case.join(format!("processor{rank}")), rank, n, Box::new(HubExchange { hub, rank })).unwrap();
+                    // Held: the own cells only, but every cell claimed sampleable, so that the
+                    // sample passes and the deposit's own check is what answers.
+                    let mut held = vec![false; mesh.n_cells()];
+                    cells.iter().for_each(|&c| held[c] = true);
+                    engine.set_fluid_cells_for_test(erodem::dem::FluidCells { rank, held, sampleable: vec![true; mesh.n_cells()] });
+                    let pick = |v: &[f64], per: usize| -> Vec<f64> { cells.iter().flat_map(|&c| v[per * c..per * c + per].to_vec()).collect() };
+                    let (u, p, gp, cu, dd, al) = (pick(&f.u, 3), pick(&f.p, 1), pick(&f.grad_p, 3), pick(&f.curl_u, 3), pick(&f.dudt, 3), pick(&f.alpha, 1));
+                    let state = FluidState { time: 0.0, dt: DT, n_cells: cells.len(), u: &u, p: &p, grad_p: &gp, curl_u: &cu, dudt: &dd, alpha: &al, rho: 998.2, nu: 1e-6 };
+                    let mut out = CouplingFields::new(cells.len());
+                    // Both ranks fail in the first sub-step's deposit, after the same collectives.
+                    (rank, engine.step(&state, &mut out).err().map(|e| e.to_string()).unwrap_or_default())
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (rank, e) in &errors {
+        eprintln!("rank {rank}: {e}");
+        assert!(e.contains(&format!("rank {rank}: particle {rank} at")) && e.contains("deposits into cell") && e.contains("outside this rank's fluid halo"), "rank {rank}: the error names the rank, the particle and the cell: `{e}`");
+        let cell: usize = e.split("deposits into cell ").nth(1).and_then(|t| t.split(',').next()).and_then(|t| t.trim().parse().ok()).expect("the cell");
+        assert!(!cell_proc_addressing(case, *rank).contains(&cell), "rank {rank}: cell {cell} is another rank's");
+    }
+}
+
 /// Text files `name` of `a` and `b` equal field by field: integers (and words) exactly, other
 /// numbers to `tol` of the largest magnitude of their column.
 fn same_csv(a: &Path, b: &Path, tol: f64) -> usize {

@@ -168,6 +168,13 @@ impl DecomposedEngine {
         self.halo = Some(plan);
     }
 
+    /// Replaces the cells the fluid hook takes as held (the halo's exchange unchanged): for
+    /// tests of the deposit's check, with a mask that claims more cells sampleable than held.
+    #[doc(hidden)]
+    pub fn set_fluid_cells_for_test(&mut self, cells: crate::dem::FluidCells) {
+        self.dem.fluid_mut().set_fluid_cells(Some(std::sync::Arc::new(cells)));
+    }
+
     /// The fluid halo's plan (`None` with `parallel { fluid gathered; }`).
     pub fn halo(&self) -> Option<&HaloPlan> {
         self.halo.as_ref()
