@@ -4,8 +4,10 @@
 //! after every DEM sub-step (`dem::partition`).
 //!
 //! Per fluid step, on every rank:
-//! 1. the fluid fields are all-gathered as in the replicated mode (`parallel::Gathered`): every
-//!    rank has the whole fluid, so a body's stencil and sample points never lack a cell;
+//! 1. the fluid fields of the rank's halo arrive from their owners ([`halo`], one all-to-all:
+//!    the cells its owned bodies can sample or deposit into during the step, besides its own),
+//!    or with `parallel { fluid gathered; }` every cell's are all-gathered as in the replicated
+//!    mode (`parallel::Gathered`);
 //! 2. the serial engine's step ([`CoupledDem::step_with`]) on this rank's bodies and its
 //!    ghosts, with one exchange (pack, all-to-all, unpack) after each DEM sub-step; at the
 //!    first step the forces of the initial state are computed with every body, then the world
@@ -29,13 +31,16 @@ use std::path::Path;
 
 use super::dem::{Balance, CoupledDem, GatheredOutput, StepHook};
 use super::engine::{CoupledEngine, CouplingFields, EngineError, FluidState};
-use super::parallel::{undecomposed_case, Comm, Decomposition, Exchange, Gathered};
+use super::parallel::{undecomposed_case, Comm, Decomposition, Exchange, Gathered, HEADER, PER_CELL};
 use crate::coupling::source::SourceAccumulator;
 use crate::dem::partition::{body_record, wire, BodyRecord, ExchangeReport, Partition, RecordKind};
-use crate::dem::{DemConfig, DemRun, ForceUpdate, FoamFluid};
+use crate::dem::{DemConfig, DemRun, ForceUpdate, FoamFluid, ParallelFluid};
 use crate::math::Vec3;
 
+pub mod halo;
 mod totals;
+
+pub use halo::{HaloPlan, HaloReach};
 
 /// The file a decomposed run's write time leaves in `<case>/<time>/uniform/erodem/` in place of
 /// the restart state.
@@ -77,6 +82,14 @@ pub struct DecomposedEngine {
     /// The engine's output, undecomposed numbering (this rank's cells valid).
     global_out: CouplingFields,
     totals: ExchangeTotals,
+    /// The fluid halo's exchange plan (`parallel { fluid halo; }`); `None`: all-gathered.
+    halo: Option<HaloPlan>,
+    /// The owner of each cell (undecomposed numbering).
+    cell_rank: Vec<u32>,
+    /// The bodies each rank owned at the end of the last fluid step (empty before the first).
+    rank_counts: Vec<u64>,
+    /// This rank's messages of the current step, for rank 0 (ranks other than 0).
+    pending: Vec<String>,
 }
 
 /// What the decomposed mode does not do yet, as an error naming the key.
@@ -117,6 +130,7 @@ impl DecomposedEngine {
         }
         let mut dem = CoupledDem::new(&case, n_cells)?;
         dem.set_quiet(rank != 0);
+        dem.forward_messages(rank != 0);
         let mut cell_rank = vec![0u32; n_cells];
         for (k, cells) in decomposition.cells.iter().enumerate() {
             for &c in cells {
@@ -125,8 +139,8 @@ impl DecomposedEngine {
         }
         let run = dem.run();
         let max_bounding_radius = run.world.templates.iter().map(|t| t.clump.bounding_radius).fold(0.0, f64::max);
-        let partition = Partition::new(&run.mesh, cell_rank, rank as u32, n_ranks as u32, max_bounding_radius, run.world.contacts.skin()).map_err(|e| EngineError::Config(format!("{}: {e}", case.display())))?;
-        Ok(Self {
+        let partition = Partition::new(&run.mesh, cell_rank.clone(), rank as u32, n_ranks as u32, max_bounding_radius, run.world.contacts.skin()).map_err(|e| EngineError::Config(format!("{}: {e}", case.display())))?;
+        let mut engine = Self {
             dem,
             decomposition,
             comm: Comm::new(rank, n_ranks, exchange),
@@ -134,7 +148,44 @@ impl DecomposedEngine {
             partition,
             global_out: CouplingFields::new(n_cells),
             totals: ExchangeTotals::default(),
-        })
+            halo: None,
+            cell_rank,
+            rank_counts: Vec::new(),
+            pending: Vec::new(),
+        };
+        if config.parallel_fluid == ParallelFluid::Halo {
+            engine.set_halo_reach(HaloReach::new(engine.dem.run().world.contacts.skin(), max_bounding_radius));
+        }
+        Ok(engine)
+    }
+
+    /// Builds the fluid halo of `reach` (every rank must use the same). [`Self::new`] uses
+    /// the rule's ([`HaloReach::new`]); a smaller one is for tests of the halo's checks.
+    pub fn set_halo_reach(&mut self, reach: HaloReach) {
+        let run = self.dem.run();
+        let plan = HaloPlan::new(&run.mesh, self.dem.fluid().fields.stencil(), &self.decomposition, &self.cell_rank, self.comm.rank, reach, &self.dem.inlet_cells());
+        self.dem.fluid_mut().set_fluid_cells(Some(std::sync::Arc::new(plan.cells.clone())));
+        self.halo = Some(plan);
+    }
+
+    /// Replaces the cells the fluid hook takes as held (the halo's exchange unchanged): for
+    /// tests of the deposit's check, with a mask that claims more cells sampleable than held.
+    #[doc(hidden)]
+    pub fn set_fluid_cells_for_test(&mut self, cells: crate::dem::FluidCells) {
+        self.dem.fluid_mut().set_fluid_cells(Some(std::sync::Arc::new(cells)));
+    }
+
+    /// The fluid halo's plan (`None` with `parallel { fluid gathered; }`).
+    pub fn halo(&self) -> Option<&HaloPlan> {
+        self.halo.as_ref()
+    }
+
+    /// Bytes of fluid fields this rank receives from the others per fluid step: with the
+    /// halo, and with the all-gather.
+    pub fn fluid_bytes(&self) -> (Option<usize>, usize) {
+        let (me, n) = (self.comm.rank, self.comm.n_ranks);
+        let gathered = 8 * (PER_CELL * (self.decomposition.n_cells - self.decomposition.cells[me].len()) + HEADER * (n - 1));
+        (self.halo.as_ref().map(|h| h.received_bytes(me, PER_CELL, HEADER)), gathered)
     }
 
     /// The engine of this rank's bodies and ghosts (undecomposed numbering).
@@ -152,9 +203,32 @@ impl DecomposedEngine {
         self.totals
     }
 
+    /// The bodies each rank owned at the end of the last fluid step (empty before the first),
+    /// summed in the balance's all-gather: what rank 0's `erodem: particles` line prints.
+    pub fn rank_counts(&self) -> &[u64] {
+        &self.rank_counts
+    }
+
     /// The totals of the last fluid step's balance, over all ranks.
     pub fn balance(&self) -> Balance {
         self.dem.balance()
+    }
+}
+
+impl DecomposedEngine {
+    /// The log line of the fluid exchange, once: cells and bytes per rank.
+    fn log_halo(&self) {
+        let n = self.comm.n_ranks;
+        let gathered = |k: usize| 8 * (PER_CELL * (self.decomposition.n_cells - self.decomposition.cells[k].len()) + HEADER * (n - 1));
+        let mb = |b: usize| b as f64 / 1e6;
+        let line = match &self.halo {
+            Some(h) => {
+                let per_rank: Vec<String> = (0..n).map(|k| format!("{}+{} ({:.3} MB, all-gather {:.3} MB)", h.sizes[k].0, h.sizes[k].1, mb(h.received_bytes(k, PER_CELL, HEADER)), mb(gathered(k)))).collect();
+                format!("erodem: fluid halo: per rank own+halo cells and bytes received per fluid step: {}", per_rank.join(", "))
+            }
+            None => format!("erodem: fluid all-gathered (`parallel {{ fluid gathered; }}`): {:.3} MB received per rank per fluid step", mb(gathered(0))),
+        };
+        crate::output::log_line(format_args!("{line}"));
     }
 }
 
@@ -163,6 +237,11 @@ struct Hook<'a> {
     comm: &'a mut Comm,
     partition: &'a mut Partition,
     totals: &'a mut ExchangeTotals,
+    /// The bodies this rank owns after the last exchange.
+    owned: u64,
+    /// See [`DecomposedEngine`]'s fields.
+    rank_counts: &'a mut Vec<u64>,
+    pending: &'a mut Vec<String>,
 }
 
 impl Hook<'_> {
@@ -179,21 +258,23 @@ impl Hook<'_> {
         let report = self.partition.unpack(&mut run.world, &mut run.pipeline, &recv).map_err(|e| self.particle(e))?;
         self.totals.add(&report);
         fluid.set_ghosts(&run.world.bodies.ids, &run.world.ghost);
+        self.owned = run.world.owned_bodies() as u64;
+        // A quiet rank's messages of the sub-step (left by `CoupledDem::forward_messages`).
+        self.pending.append(&mut run.world.messages);
         Ok(())
     }
 }
 
 impl StepHook for Hook<'_> {
     fn primed(&mut self, run: &mut DemRun, fluid: &mut FoamFluid) -> Result<(), EngineError> {
-        // The priming sampled every body's drag; the statistics keep this rank's bodies' only
-        // (the records are in body order).
+        // The priming took every body, the other ranks' as ghosts of the fluid hook (no fluid
+        // force, no drag sample: `DecomposedEngine::step`); the bend's drag statistics counted
+        // them, with no drag: taken out.
         let w = &mut run.world;
-        let records = fluid.records();
-        if records.len() == w.bodies.len() {
-            for (i, r) in records.iter().enumerate() {
-                if self.partition.owner_of_cell(w.cell[i]).unwrap_or(0) != self.partition.rank() {
-                    w.stats.drag_sum -= r.drag;
-                    w.stats.drag_samples -= 1;
+        if let Some(wedge) = w.bend.map(|g| g.wedge()) {
+            for i in 0..w.bodies.len() {
+                if self.partition.owner_of_cell(w.cell[i]).unwrap_or(0) != self.partition.rank() && wedge.contains(&w.bodies.position[i]) {
+                    w.stats.bend_drag_samples -= 1;
                 }
             }
         }
@@ -266,20 +347,75 @@ impl StepHook for Hook<'_> {
         Ok(())
     }
 
+    /// The balance's totals summed over the ranks ([`sum_over_ranks`], which also carries
+    /// each rank's owned count and messages); rank 0 prints the other ranks' messages of the
+    /// step prefixed with the rank, then the line of the counts.
     fn sum(&mut self, v: [f64; 8]) -> Result<[f64; 8], EngineError> {
-        let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
-        let recv = self.comm.all_gather(bytes)?;
-        let mut t = [0.0; 8];
-        for (r, b) in recv.iter().enumerate() {
-            if b.len() != 64 {
-                return Err(self.particle(format!("rank {r} sent {} bytes of balance totals, expected 64", b.len())));
+        let pending = std::mem::take(self.pending);
+        let RankSums { totals: t, counts, messages: lines } = sum_over_ranks(self.comm, v, self.owned, &pending)?;
+        *self.rank_counts = counts;
+        if self.comm.rank == 0 {
+            for (r, m) in lines {
+                crate::output::log_line(format_args!("erodem: rank {r}: {m}"));
             }
-            for (k, x) in t.iter_mut().enumerate() {
-                *x += f64::from_le_bytes(b[8 * k..8 * k + 8].try_into().expect("8 bytes"));
-            }
+            let counts: Vec<String> = self.rank_counts.iter().map(u64::to_string).collect();
+            crate::output::log_line(format_args!("erodem: particles {} (ranks {})", self.rank_counts.iter().sum::<u64>(), counts.join("/")));
         }
         Ok(t)
     }
+}
+
+/// What [`sum_over_ranks`] returns.
+#[derive(Debug, PartialEq)]
+struct RankSums {
+    /// The balance totals summed in rank order.
+    totals: [f64; 8],
+    /// The owned bodies by rank.
+    counts: Vec<u64>,
+    /// The ranks' messages with their ranks, in rank order.
+    messages: Vec<(usize, String)>,
+}
+
+/// One all-gather of every rank's balance totals `v`, owned body count `owned` and messages
+/// `messages`: returns the totals summed in rank order, the counts by rank and the messages
+/// with their ranks. Message: 8 f64, the count (u64), the number of messages (u32), each as
+/// its length (u32) and UTF-8 text.
+fn sum_over_ranks(comm: &mut Comm, v: [f64; 8], owned: u64, messages: &[String]) -> Result<RankSums, EngineError> {
+    let mut bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+    bytes.extend_from_slice(&owned.to_le_bytes());
+    bytes.extend_from_slice(&(messages.len() as u32).to_le_bytes());
+    for m in messages {
+        bytes.extend_from_slice(&(m.len() as u32).to_le_bytes());
+        bytes.extend_from_slice(m.as_bytes());
+    }
+    let recv = comm.all_gather(bytes)?;
+    let mut t = [0.0; 8];
+    let mut counts = Vec::with_capacity(recv.len());
+    let mut lines = Vec::new();
+    let me = comm.rank;
+    for (r, b) in recv.iter().enumerate() {
+        let short = || EngineError::Particle(format!("rank {me}: rank {r} sent {} bytes of balance totals, counts and messages: cut short", b.len()));
+        if b.len() < 76 {
+            return Err(short());
+        }
+        for (k, x) in t.iter_mut().enumerate() {
+            *x += f64::from_le_bytes(b[8 * k..8 * k + 8].try_into().expect("8 bytes"));
+        }
+        counts.push(u64::from_le_bytes(b[64..72].try_into().expect("8 bytes")));
+        let n = u32::from_le_bytes(b[72..76].try_into().expect("4 bytes"));
+        let mut at = 76;
+        for _ in 0..n {
+            let len = b.get(at..at + 4).ok_or_else(short)?;
+            let len = u32::from_le_bytes(len.try_into().expect("4 bytes")) as usize;
+            let text = b.get(at + 4..at + 4 + len).ok_or_else(short)?;
+            lines.push((r, String::from_utf8_lossy(text).into_owned()));
+            at += 4 + len;
+        }
+        if at != b.len() {
+            return Err(EngineError::Particle(format!("rank {me}: rank {r} sent {} bytes of balance totals, counts and messages, {at} expected", b.len())));
+        }
+    }
+    Ok(RankSums { totals: t, counts, messages: lines })
 }
 
 impl CoupledEngine for DecomposedEngine {
@@ -287,9 +423,14 @@ impl CoupledEngine for DecomposedEngine {
         self.decomposition.cells[self.comm.rank].len()
     }
 
-    /// The bodies this rank owns.
+    /// The bodies of all ranks (the sum of [`DecomposedEngine::rank_counts`]; before the first
+    /// step, when every rank holds every body, their count).
     fn n_particles(&self) -> usize {
-        self.dem.run().world.owned_bodies()
+        if self.rank_counts.is_empty() {
+            self.dem.run().world.owned_bodies()
+        } else {
+            self.rank_counts.iter().sum::<u64>() as usize
+        }
     }
 
     fn time(&self) -> f64 {
@@ -310,8 +451,24 @@ impl CoupledEngine for DecomposedEngine {
 
     fn step(&mut self, fluid: &FluidState<'_>, out: &mut CouplingFields) -> Result<(), EngineError> {
         self.comm.seconds = 0.0;
-        let global = self.gathered.gather(&mut self.comm, &self.decomposition, fluid)?;
-        let mut hook = Hook { comm: &mut self.comm, partition: &mut self.partition, totals: &mut self.totals };
+        if !self.dem.is_primed() {
+            // The priming computes the forces of the initial state with every body; the other
+            // ranks' bodies take part in the contacts but are sampled by their owners (they may
+            // lie outside this rank's halo): ghosts of the fluid hook until the first exchange.
+            let w = &self.dem.run().world;
+            let other: Vec<bool> = w.cell.iter().map(|&c| self.partition.owner_of_cell(c).unwrap_or(0) != self.partition.rank()).collect();
+            let ids = w.bodies.ids.clone();
+            self.dem.fluid_mut().set_ghosts(&ids, &other);
+            if self.comm.rank == 0 {
+                self.log_halo();
+            }
+        }
+        let global = match &self.halo {
+            Some(h) => self.gathered.exchange_halo(&mut self.comm, &self.decomposition, &h.send, &h.recv, fluid)?,
+            None => self.gathered.gather(&mut self.comm, &self.decomposition, fluid)?,
+        };
+        let owned = self.dem.run().world.owned_bodies() as u64;
+        let mut hook = Hook { comm: &mut self.comm, partition: &mut self.partition, totals: &mut self.totals, owned, rank_counts: &mut self.rank_counts, pending: &mut self.pending };
         self.dem.step_with(&global, &mut self.global_out, &mut hook)?;
         self.decomposition.scatter(self.comm.rank, &self.global_out, out);
         Ok(())
@@ -384,5 +541,64 @@ impl CoupledEngine for DecomposedEngine {
             )));
         }
         self.dem.restart(time_name)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::{Arc, Barrier, Mutex};
+
+    /// An in-process all-to-all of threads (`mail[from][to]`); `cut` shortens rank 1's
+    /// buffers by that many bytes.
+    struct Hub {
+        barrier: Barrier,
+        mail: Mutex<Vec<Vec<Vec<u8>>>>,
+    }
+    struct Rank(Arc<Hub>, usize, usize);
+    impl Exchange for Rank {
+        fn all_to_all(&mut self, send: &[&[u8]]) -> Result<Vec<Vec<u8>>, String> {
+            let cut = if self.1 == 1 { self.2 } else { 0 };
+            self.0.mail.lock().unwrap()[self.1] = send.iter().map(|b| b[..b.len() - cut].to_vec()).collect();
+            self.0.barrier.wait();
+            let recv = (0..send.len()).map(|r| self.0.mail.lock().unwrap()[r][self.1].clone()).collect();
+            self.0.barrier.wait();
+            Ok(recv)
+        }
+    }
+
+    fn two_ranks(cut: usize) -> Vec<Result<RankSums, EngineError>> {
+        let hub = Arc::new(Hub { barrier: Barrier::new(2), mail: Mutex::new(vec![Vec::new(); 2]) });
+        std::thread::scope(|s| {
+            let hs: Vec<_> = (0..2)
+                .map(|rank| {
+                    let hub = hub.clone();
+                    s.spawn(move || {
+                        let mut comm = Comm::new(rank, 2, Box::new(Rank(hub, rank, cut)));
+                        let messages: Vec<String> = if rank == 1 { vec!["t = 1e-3 s: particle 7 lost".into(), "é".into()] } else { Vec::new() };
+                        sum_over_ranks(&mut comm, [1.0 + rank as f64; 8], 10 + rank as u64, &messages)
+                    })
+                })
+                .collect();
+            hs.into_iter().map(|h| h.join().unwrap()).collect()
+        })
+    }
+
+    /// Every rank gets the totals summed, the counts by rank and rank 1's messages with their
+    /// rank; a buffer cut short is an error naming the sender.
+    #[test]
+    fn the_balance_all_gather_carries_the_counts_and_the_messages() {
+        for r in two_ranks(0) {
+            let RankSums { totals, counts, messages } = r.unwrap();
+            assert_eq!(totals, [3.0; 8]);
+            assert_eq!(counts, vec![10, 11]);
+            assert_eq!(messages, vec![(1, "t = 1e-3 s: particle 7 lost".to_string()), (1, "é".to_string())]);
+        }
+        for cut in [1, 20] {
+            for r in two_ranks(cut) {
+                let e = r.unwrap_err().to_string();
+                assert!(e.contains("rank 1 sent") && e.contains("cut short"), "{e}");
+            }
+        }
     }
 }

@@ -126,6 +126,8 @@ pub struct CoupledDem {
     shapes: Vec<crate::coupling::ParticleShape>,
     /// No log lines (the ranks other than 0 of a parallel run, which replicate rank 0's).
     quiet: bool,
+    /// A quiet engine leaves the world's messages for the caller ([`Self::forward_messages`]).
+    forward: bool,
     last_balance: Balance,
 }
 
@@ -191,6 +193,7 @@ impl CoupledDem {
             multi_rate: config.coupling.multi_rate.then(|| MultiRate::new(config.coupling.relaxation_fraction)),
             shapes,
             quiet: false,
+            forward: false,
             last_balance: Balance::default(),
         })
     }
@@ -220,9 +223,15 @@ impl CoupledDem {
         &self.fluid
     }
 
-    /// The fluid hook, to switch its reference paths (tests and benchmarks).
+    /// The fluid hook, to change: a decomposed run's ghosts and fluid halo, and the reference
+    /// paths of tests and benchmarks.
     pub fn fluid_mut(&mut self) -> &mut FoamFluid {
         &mut self.fluid
+    }
+
+    /// Whether the forces of the initial state were computed (after the first fluid step).
+    pub(super) fn is_primed(&self) -> bool {
+        self.primed
     }
 
     /// DEM sub-steps for a fluid step of `dt` (s): `coupling.subSteps`, else
@@ -298,7 +307,7 @@ impl CoupledDem {
             let run = &mut self.run;
             run.pipeline.step(&mut run.world, &run.params, &mut self.fluid).map_err(particle)?;
             let t = std::time::Instant::now();
-            self.deposit(k + 1 == n);
+            self.deposit(k + 1 == n)?;
             self.deposit_seconds += t.elapsed().as_secs_f64();
             self.drain_messages();
             hook.after_sub_step(&mut self.run, &mut self.fluid)?;
@@ -390,7 +399,10 @@ impl CoupledDem {
     /// and held weights are matched to the bodies by index when their ids agree (no body
     /// injected or removed since), by one merge walk into reused buffers otherwise; held
     /// weights are moved, not cloned; only the bodies without usable weights are weighted.
-    fn deposit(&mut self, last: bool) {
+    ///
+    /// With a decomposed run's fluid halo ([`FoamFluid::fluid_cells`]) a weight in a cell
+    /// whose velocity (for u_w) is not held is an error naming the particle and the cell.
+    fn deposit(&mut self, last: bool) -> Result<(), EngineError> {
         let w = &self.run.world;
         let b = &w.bodies;
         let records = self.fluid.records();
@@ -430,13 +442,24 @@ impl CoupledDem {
         });
         // Deposited in body order: independent of the thread count.
         let mut to = ExchangeSums { sources: &mut self.sources, solid: &mut self.solid, coupled: &mut self.coupled_force_sum, added_mass: &mut self.added_mass_force_sum, cell_velocity: &self.cell_velocity };
+        let held = self.fluid.fluid_cells();
         for (i, wt) in weights.iter().enumerate() {
             let (Some(wt), Some(r)) = (wt, record(i)) else { continue };
+            if let Some(f) = held {
+                if let Some(&(c, _)) = wt.cells.iter().find(|&&(c, _)| !f.held[c as usize]) {
+                    let x = b.position[i];
+                    return Err(EngineError::Particle(format!(
+                        "rank {}: particle {} at ({:e}, {:e}, {:e}) m deposits into cell {c}, outside this rank's fluid halo (docs/parallel.md, \"The fluid halo\"): a bug of the halo's reach, or use `parallel {{ fluid gathered; }}`",
+                        f.rank, b.ids[i], x.x, x.y, x.z
+                    )));
+                }
+            }
             to.add(wt, r, b.inertia[b.template[i] as usize].mass, b.force[i], 1.0, last);
         }
         self.sources.end_sub_step();
         self.weight_ids.clone_from(&self.run.world.bodies.ids);
         self.spare_weights = std::mem::replace(&mut self.weights, weights);
+        Ok(())
     }
 
     /// Spreads the exchange of bodies that ended a coarse step (`multi_rate`) over cells, each
@@ -604,9 +627,7 @@ impl CoupledDem {
             return None;
         }
         let mesh = &*self.run.mesh;
-        let name = self.run.config.injection.as_ref().map_or("inlet", |i| i.patch.as_str());
-        let k = mesh.patch_index(name).ok()?;
-        let patch = &mesh.patches()[k];
+        let patch = self.inlet_patch()?;
         let (mut flux, mut area) = (0.0, 0.0);
         for f in patch.start..patch.start + patch.n_faces {
             let s = mesh.face_areas()[f];
@@ -617,7 +638,36 @@ impl CoupledDem {
         (area > 0.0).then(|| flux / area)
     }
 
+    /// Whether a quiet engine leaves the world's messages (lost bodies, injection notes) in
+    /// `DemWorld::messages` for the caller instead of dropping them (a decomposed run's ranks
+    /// other than 0 forward them to rank 0, `coupled::decomposed`). The messages already there
+    /// (the build's, the same on every rank) are dropped.
+    pub(super) fn forward_messages(&mut self, on: bool) {
+        self.forward = on;
+        self.run.world.messages.clear();
+    }
+
+    /// The injection patch, else a patch named `inlet` (`None`: neither).
+    fn inlet_patch(&self) -> Option<&crate::foam::BoundaryPatch> {
+        let mesh = &*self.run.mesh;
+        let name = self.run.config.injection.as_ref().map_or("inlet", |i| i.patch.as_str());
+        let k = mesh.patch_index(name).ok()?;
+        Some(&mesh.patches()[k])
+    }
+
+    /// The cells whose velocities a write time reads for the inlet's bulk velocity (the
+    /// Stokes number of the erosion summary): the owners of the inlet patch's faces. A
+    /// decomposed run's rank 0, which writes, holds them in its fluid halo.
+    pub(super) fn inlet_cells(&self) -> Vec<u32> {
+        let mesh = &*self.run.mesh;
+        let Some(patch) = self.inlet_patch() else { return Vec::new() };
+        (patch.start..patch.start + patch.n_faces).map(|f| mesh.owner()[f]).collect()
+    }
+
     fn drain_messages(&mut self) {
+        if self.quiet && self.forward {
+            return;
+        }
         let messages = std::mem::take(&mut self.run.world.messages);
         for m in &messages {
             self.log(format_args!("erodem: {m}"));
