@@ -35,7 +35,10 @@ use crate::dem::partition::{body_record, wire, BodyRecord, ExchangeReport, Parti
 use crate::dem::{DemConfig, DemRun, ForceUpdate, FoamFluid};
 use crate::math::Vec3;
 
+mod schedule;
 mod totals;
+
+use schedule::OutflowSchedule;
 
 /// The file a decomposed run's write time leaves in `<case>/<time>/uniform/erodem/` in place of
 /// the restart state.
@@ -77,6 +80,9 @@ pub struct DecomposedEngine {
     /// The engine's output, undecomposed numbering (this rank's cells valid).
     global_out: CouplingFields,
     totals: ExchangeTotals,
+    /// The rank that injects (it owns the inlet patch's cells); `None`: no injection.
+    injector_rank: Option<u32>,
+    schedule: OutflowSchedule,
 }
 
 /// What the decomposed mode does not do yet, as an error naming the key.
@@ -97,12 +103,6 @@ impl DecomposedEngine {
         let config = DemConfig::read(&case).map_err(|e| EngineError::Config(e.to_string()))?;
         let path = case.join("constant/demProperties");
         let c = &config.coupling;
-        if config.injection.is_some() {
-            return Err(refuse(&path, "injection", "not built yet (one rank must inject, or the injector be partitioned); give the bodies as initialParticles"));
-        }
-        if !config.outlets.is_empty() {
-            return Err(refuse(&path, "outlets", "not built yet (each rank's outflow schedule would remove bodies at other steps than the serial run)"));
-        }
         if c.multi_rate {
             return Err(refuse(&path, "coupling.multiRate", "not built yet; set `multiRate off;`"));
         }
@@ -125,7 +125,32 @@ impl DecomposedEngine {
         }
         let run = dem.run();
         let max_bounding_radius = run.world.templates.iter().map(|t| t.clump.bounding_radius).fold(0.0, f64::max);
-        let partition = Partition::new(&run.mesh, cell_rank, rank as u32, n_ranks as u32, max_bounding_radius, run.world.contacts.skin()).map_err(|e| EngineError::Config(format!("{}: {e}", case.display())))?;
+        let skin = run.world.contacts.skin();
+        let mut partition = Partition::new(&run.mesh, cell_rank, rank as u32, n_ranks as u32, max_bounding_radius, skin).map_err(|e| EngineError::Config(format!("{}: {e}", case.display())))?;
+        // Injection (docs/parallel.md, "Injection"): the rank owning the inlet patch's cells
+        // injects, and every body that can defer a new one is there, its own or a ghost.
+        let injector_rank = match &run.world.injection {
+            Some(inj) => {
+                let name = inj.injector.patch().to_string();
+                let k = run.mesh.patch_index(&name).map_err(|e| EngineError::Config(format!("{}: injection: {e}", path.display())))?;
+                let mut ranks: Vec<u32> = run.mesh.patches()[k].faces().map(|f| partition.owner_of_cell(run.mesh.owner()[f]).unwrap_or(0)).collect();
+                ranks.sort_unstable();
+                ranks.dedup();
+                if ranks.len() != 1 {
+                    return Err(EngineError::Config(format!(
+                        "{}: `injection` with `parallel {{ particles decomposed; }}`: the cells of the inlet patch `{name}` belong to ranks {ranks:?} of the decomposition (system/decomposeParDict); one rank must own them all (one subdomain holds the inlet), or use `particles replicated;` (docs/parallel.md)",
+                        path.display()
+                    )));
+                }
+                let (lo, hi) = inj.injector.deferral_box(0.5 * skin);
+                partition.reach_box(&run.mesh, ranks[0], lo, hi);
+                Some(ranks[0])
+            }
+            None => None,
+        };
+        if injector_rank.is_some_and(|r| r != rank as u32) {
+            dem.run_and_fluid_mut().0.world.injection = None;
+        }
         Ok(Self {
             dem,
             decomposition,
@@ -134,6 +159,8 @@ impl DecomposedEngine {
             partition,
             global_out: CouplingFields::new(n_cells),
             totals: ExchangeTotals::default(),
+            injector_rank,
+            schedule: OutflowSchedule::default(),
         })
     }
 
@@ -152,6 +179,11 @@ impl DecomposedEngine {
         self.totals
     }
 
+    /// The rank that injects (`None`: no injection).
+    pub fn injector_rank(&self) -> Option<u32> {
+        self.injector_rank
+    }
+
     /// The totals of the last fluid step's balance, over all ranks.
     pub fn balance(&self) -> Balance {
         self.dem.balance()
@@ -163,6 +195,7 @@ struct Hook<'a> {
     comm: &'a mut Comm,
     partition: &'a mut Partition,
     totals: &'a mut ExchangeTotals,
+    schedule: &'a mut OutflowSchedule,
 }
 
 impl Hook<'_> {
@@ -171,14 +204,22 @@ impl Hook<'_> {
     }
 
     /// One exchange of migrants and ghosts (pack, all-to-all, unpack); the fluid hook learns
-    /// the new ghosts.
-    fn exchange(&mut self, run: &mut DemRun, fluid: &mut FoamFluid) -> Result<(), EngineError> {
-        let send = self.partition.pack(&mut run.world, &run.params).map_err(|e| self.particle(e))?;
+    /// the new ghosts. After a step (`start` = None) the ranks decide in it whether the next
+    /// step checks the outflow (`schedule`); the first exchange (after the priming or a
+    /// restart) starts the schedule with `start`, the pipeline's own decision then.
+    fn exchange(&mut self, run: &mut DemRun, fluid: &mut FoamFluid, start: Option<bool>) -> Result<(), EngineError> {
+        let flags = if start.is_none() && self.schedule.local_due(&run.world) { wire::FLAG_OUTFLOW_DUE } else { 0 };
+        let send = self.partition.pack_flagged(&mut run.world, &run.params, flags).map_err(|e| self.particle(e))?;
         let recv = self.comm.all_to_all(&send)?;
         let recv: Vec<&[u8]> = recv.iter().map(Vec::as_slice).collect();
         let report = self.partition.unpack(&mut run.world, &mut run.pipeline, &recv).map_err(|e| self.particle(e))?;
         self.totals.add(&report);
         fluid.set_ghosts(&run.world.bodies.ids, &run.world.ghost);
+        match start {
+            Some(due) => self.schedule.start(&run.world, due),
+            None => self.schedule.decided(&run.world, report.flags & wire::FLAG_OUTFLOW_DUE != 0),
+        }
+        run.pipeline.set_locate_due(self.schedule.due());
         Ok(())
     }
 }
@@ -198,11 +239,12 @@ impl StepHook for Hook<'_> {
             }
         }
         self.partition.adopt(&mut run.world, &mut run.pipeline);
-        self.exchange(run, fluid)
+        let due = run.pipeline.locate_due();
+        self.exchange(run, fluid, Some(due))
     }
 
     fn after_sub_step(&mut self, run: &mut DemRun, fluid: &mut FoamFluid) -> Result<(), EngineError> {
-        self.exchange(run, fluid)
+        self.exchange(run, fluid, None)
     }
 
     fn combine(&mut self, sources: &mut SourceAccumulator, solid: &mut [f64]) -> Result<(), EngineError> {
@@ -311,7 +353,7 @@ impl CoupledEngine for DecomposedEngine {
     fn step(&mut self, fluid: &FluidState<'_>, out: &mut CouplingFields) -> Result<(), EngineError> {
         self.comm.seconds = 0.0;
         let global = self.gathered.gather(&mut self.comm, &self.decomposition, fluid)?;
-        let mut hook = Hook { comm: &mut self.comm, partition: &mut self.partition, totals: &mut self.totals };
+        let mut hook = Hook { comm: &mut self.comm, partition: &mut self.partition, totals: &mut self.totals, schedule: &mut self.schedule };
         self.dem.step_with(&global, &mut self.global_out, &mut hook)?;
         self.decomposition.scatter(self.comm.rank, &self.global_out, out);
         Ok(())
@@ -331,7 +373,7 @@ impl CoupledEngine for DecomposedEngine {
         let mut send = vec![Vec::new(); n];
         send[0] = wire::encode(rank as u32, 0, &records);
         let bodies = self.comm.all_to_all(&send)?;
-        send[0] = totals::pack(&w.stats, &w.erosion);
+        send[0] = totals::pack(&w.stats, &w.erosion, &self.dem.run().config.outlets);
         let counters = self.comm.all_to_all(&send)?;
         if rank != 0 {
             return Ok(());
@@ -357,7 +399,8 @@ impl CoupledEngine for DecomposedEngine {
             all.force.push(r.force);
             all.torque.push(r.torque);
         }
-        let (stats, erosion) = totals::combine(&w.stats, &w.erosion, &counters, all.len()).map_err(particle)?;
+        let injector = self.injector_rank.map(|r| r as usize);
+        let (stats, erosion) = totals::combine(&w.stats, &w.erosion, &counters, all.len(), injector, &self.dem.run().config.outlets).map_err(particle)?;
         let mut out = GatheredOutput { bodies: all, stats, erosion };
         self.dem.write_gathered(time_name, &mut out)?;
         let dir = self.dem.case().join(time_name).join(super::dem::RESTART_DIR);

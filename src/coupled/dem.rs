@@ -205,6 +205,12 @@ impl CoupledDem {
         &self.run
     }
 
+    /// The DEM run and the fluid hook, mutable: for the decomposed mode's own changes of the
+    /// world (the injecting rank, the exchange after a restart).
+    pub(super) fn run_and_fluid_mut(&mut self) -> (&mut DemRun, &mut FoamFluid) {
+        (&mut self.run, &mut self.fluid)
+    }
+
     /// The multi-rate state (`coupling.multiRate on`), `None` on the exact path.
     pub fn multi_rate(&self) -> Option<&MultiRate> {
         self.multi_rate.as_ref()

@@ -240,6 +240,13 @@ impl DemPipeline {
         self.locate_due = true;
     }
 
+    /// Sets whether the next step starts with the outflow check, in place of the pipeline's
+    /// own schedule: for the decomposed mode (`coupled::decomposed`), whose ranks decide it
+    /// together so that it is the serial run's.
+    pub fn set_locate_due(&mut self, due: bool) {
+        self.locate_due = due;
+    }
+
     /// Forgets every cached layout after the world was replaced (a restart), keeping only
     /// `locate_due` and the outflow schedule ([`DemPipeline::outflow_schedule`]) from the run
     /// that wrote it: the next steps then do what that run's did.
@@ -372,8 +379,14 @@ impl DemPipeline {
             .for_each(|(out, (x, &c))| *out = of.locate(x, c).unwrap_or(u32::MAX));
         self.removal.clear();
         for (i, &c) in self.located.iter().enumerate() {
-            // A ghost keeps its owner's cell: its owner locates it.
+            // A ghost keeps its owner's cell: its owner locates it. A ghost of no cell is a body
+            // its owner found outside the mesh at the last exchange and removes now (it has not
+            // moved since, and the ranks check the outflow at the same steps,
+            // `coupled::decomposed`): removed here too, uncounted.
             if w.is_ghost(i) {
+                if w.cell[i] == u32::MAX {
+                    self.removal.push(i);
+                }
                 continue;
             }
             if c != u32::MAX {

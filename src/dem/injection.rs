@@ -224,6 +224,30 @@ impl Injector {
         (lo - grow, hi + grow)
     }
 
+    /// The box (lo, hi) [m] that holds the centre of every body that can defer or displace a
+    /// new one ([`Injector::step`]'s `occupied` test), `drift` [m] before the step: a candidate
+    /// centre lies within the patch's bounding box grown by one bounding radius and the gap,
+    /// a centre that is not clear of it within 2 bounding radii and the gap of it, and that
+    /// centre had moved at most `drift` since; so the patch's box grown by 3 bounding radii,
+    /// twice the gap and `drift`. The decomposed mode sends the bodies of the cells meeting it
+    /// to the injecting rank (`coupled::decomposed`).
+    pub fn deferral_box(&self, drift: f64) -> (Vec3, Vec3) {
+        let grow = Vec3::repeat(3.0 * self.settings.bounding_radius + 2.0 * self.settings.gap + drift);
+        let (mut lo, mut hi) = (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY));
+        for t in &self.tris {
+            for p in [t.a, t.b, t.c] {
+                lo = lo.inf(&p);
+                hi = hi.sup(&p);
+            }
+        }
+        (lo - grow, hi + grow)
+    }
+
+    /// The inlet patch's name.
+    pub fn patch(&self) -> &str {
+        &self.settings.patch
+    }
+
     /// Bodies to insert over a step of `dt` (s). `occupied` are the centres of existing bodies
     /// (only those near the inlet matter; passing all is correct, just slower).
     pub fn step(&mut self, dt: f64, occupied: &[Vec3]) -> Vec<NewBody> {

@@ -95,6 +95,9 @@ pub struct ExchangeReport {
     pub ghosts_dropped: usize,
     /// Contact histories (particle-particle and wall) of the received migrants installed here.
     pub histories_moved: usize,
+    /// The flags of the received messages and this rank's own ([`Partition::pack_flagged`]),
+    /// or-ed: the same on every rank after an exchange.
+    pub flags: u16,
 }
 
 /// One rank's view of the decomposition: the rank of every cell, and per cell the other ranks
@@ -115,6 +118,8 @@ pub struct Partition {
     /// 0..n_ranks, the targets of a body in no cell.
     all_ranks: Vec<u32>,
     packed: bool,
+    /// The flags of this rank's last pack.
+    flags: u16,
     /// `DemStatistics::steps` at the last unpack.
     last_exchange: Option<u64>,
 }
@@ -181,7 +186,7 @@ impl Partition {
             near.extend((0..n_ranks).filter(|&r| found[r as usize]));
             near_start.push(near.len() as u32);
         }
-        Ok(Self { rank, n_ranks, cell_rank, near_start, near, max_bounding_radius, skin, leaving: Vec::new(), all_ranks: (0..n_ranks).collect(), packed: false, last_exchange: None })
+        Ok(Self { rank, n_ranks, cell_rank, near_start, near, max_bounding_radius, skin, leaving: Vec::new(), all_ranks: (0..n_ranks).collect(), packed: false, flags: 0, last_exchange: None })
     }
 
     /// This rank.
@@ -204,6 +209,37 @@ impl Partition {
         &self.near[self.near_start[c] as usize..self.near_start[c + 1] as usize]
     }
 
+    /// Adds `rank` to the near ranks of every cell of another rank whose bounding sphere
+    /// meets the box `lo`..`hi` [m], so that a body of such a cell is a ghost on `rank` at
+    /// every exchange: the injecting rank's view of the injector's region
+    /// (`coupled::decomposed`, docs/parallel.md "Injection").
+    pub fn reach_box(&mut self, mesh: &Mesh, rank: u32, lo: Vec3, hi: Vec3) {
+        let n = self.cell_rank.len();
+        let centres = mesh.cell_centres();
+        let mut near: Vec<Vec<u32>> = (0..n).map(|c| self.near_ranks(c as u32).to_vec()).collect();
+        for (c, list) in near.iter_mut().enumerate() {
+            if self.cell_rank[c] == rank || list.contains(&rank) {
+                continue;
+            }
+            let x = centres[c];
+            let far = mesh.cell_faces(c).iter().flat_map(|&f| mesh.faces().face(f as usize)).map(|&p| (mesh.points()[p as usize] - x).norm()).fold(0.0, f64::max);
+            let radius = far * (1.0 + 1e-9) + 1e-15;
+            // Distance from the centre to the box.
+            let d = (lo - x).sup(&(x - hi)).sup(&Vec3::zeros()).norm();
+            if d <= radius {
+                list.push(rank);
+                list.sort_unstable();
+            }
+        }
+        self.near_start.clear();
+        self.near.clear();
+        self.near_start.push(0);
+        for list in near {
+            self.near.extend(list);
+            self.near_start.push(self.near.len() as u32);
+        }
+    }
+
     /// Makes a world that holds every body (built from the whole case) this rank's: the bodies
     /// of other ranks' cells are removed (those in no cell stay with rank 0). The ghosts come
     /// with the first exchange, which must precede the first step; the forces the world holds
@@ -222,6 +258,13 @@ impl Partition {
     /// Step 1 of the module doc: the buffers to send, one per rank (`[rank]` is an empty
     /// message). Records are in ascending id order.
     pub fn pack(&mut self, w: &mut DemWorld, p: &DemParams) -> Result<Vec<Vec<u8>>, PartitionError> {
+        self.pack_flagged(w, p, 0)
+    }
+
+    /// [`Partition::pack`] with `flags` in every message's header (`wire::FLAG_OUTFLOW_DUE`);
+    /// [`Partition::unpack`] reports them or-ed over the ranks.
+    pub fn pack_flagged(&mut self, w: &mut DemWorld, p: &DemParams, flags: u16) -> Result<Vec<Vec<u8>>, PartitionError> {
+        self.flags = flags;
         if let Some(s) = self.last_exchange.filter(|&s| w.stats.steps > s + 1) {
             return Err(PartitionError::Skipped { steps: w.stats.steps - s });
         }
@@ -299,7 +342,7 @@ impl Partition {
             }
         }
         self.packed = true;
-        Ok(sends.iter().enumerate().map(|(k, recs)| wire::encode(self.rank, k as u32, recs)).collect())
+        Ok(sends.iter().enumerate().map(|(k, recs)| wire::encode_flagged(self.rank, k as u32, flags, recs)).collect())
     }
 
     /// Step 3 of the module doc, with `recv[k]` the buffer rank k sent this rank. The buffers
@@ -316,8 +359,10 @@ impl Partition {
         let index_of = |ids: &[u64], id: u64| ids.binary_search(&id).ok();
         let leaving: HashMap<u64, bool> = self.leaving.iter().map(|l| (l.id, l.keep_as_ghost)).collect();
         let mut incoming: BTreeMap<u64, BodyRecord> = BTreeMap::new();
+        let mut flags = self.flags;
         for (slot, buf) in recv.iter().enumerate() {
             let m = wire::decode(buf).map_err(|source| PartitionError::Wire { slot, source })?;
+            flags |= m.flags;
             let bad = |what: String| Err(PartitionError::Message { slot, what });
             if m.from as usize != slot || m.to != self.rank {
                 return bad(format!("says it is from rank {} to rank {}, not from {slot} to {}", m.from, m.to, self.rank));
@@ -357,7 +402,7 @@ impl Partition {
                 }
             }
         }
-        let mut report = ExchangeReport { migrated_out: self.leaving.len(), ..Default::default() };
+        let mut report = ExchangeReport { migrated_out: self.leaving.len(), flags, ..Default::default() };
         // Removed: stale ghosts, and bodies that left and are out of reach.
         let n = w.bodies.len();
         let mut drop = Vec::new();

@@ -2,9 +2,10 @@
 //! little-endian words, and their combination over the ranks on rank 0 for a write time.
 //!
 //! How each counter combines (docs/parallel.md, "Write times"):
-//! - the same on every rank, rank 0's: `time`, `steps`, `initial`, `injected`,
-//!   `injection_deferred`, `injected_at_rest` (every rank builds the world of all
-//!   `initialParticles`; injection is refused);
+//! - the same on every rank, rank 0's: `time`, `steps`, `initial` (every rank builds the
+//!   world of all `initialParticles`);
+//! - the injecting rank's (the one rank with an injector): `injected`, `injection_deferred`,
+//!   `injected_at_rest`;
 //! - the gathered body count: `particles`;
 //! - summed (each body's events are counted by its owner): the collisions, the drag sums and
 //!   samples, `particles_through_elbow`, `left_through_outlets`, `lost`, `non_finite`,
@@ -16,7 +17,8 @@
 //! - per wall face, summed in rank order: the erosion volumes, energies and impacts, and the
 //!   untracked samples.
 //!
-//! `left_by_patch` is rank 0's (outlets are refused in the decomposed mode).
+//! `left_by_patch`: summed per outlet (each rank counts its own bodies that leave; a patch
+//! appears once a body left through it, as in the serial run).
 
 use crate::dem::DemStatistics;
 use crate::erosion::WallErosion;
@@ -64,21 +66,29 @@ fn words(s: &DemStatistics, e: &WallErosion) -> Vec<f64> {
 }
 
 /// One rank's buffer: the counters, then per wall face the Archard and impact volumes, the
-/// normal and tangential energies and the impacts.
-pub(super) fn pack(s: &DemStatistics, e: &WallErosion) -> Vec<u8> {
+/// normal and tangential energies and the impacts, then the injection counters (`injected`,
+/// `injection_deferred`, `injected_at_rest`) and per name of `outlets` (the case's, in its
+/// order) the bodies that left through it.
+pub(super) fn pack(s: &DemStatistics, e: &WallErosion, outlets: &[String]) -> Vec<u8> {
     let mut v = words(s, e);
     debug_assert_eq!(v.len(), HEAD);
     for f in 0..e.impacts.len() {
         v.extend([e.archard_volume[f], e.impact_volume[f], e.normal_energy[f], e.tangential_energy[f], u(e.impacts[f])]);
     }
+    v.extend([u(s.injected), u(s.injection_deferred), u(s.injected_at_rest)]);
+    v.extend(outlets.iter().map(|name| u(s.left_by_patch.get(name).copied().unwrap_or(0))));
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
 /// Rank 0's statistics and erosion (`s0`, `e0`) with the counters of every rank's buffer
-/// `recv[r]` combined as the module doc says; `particles` is the gathered body count.
-pub(super) fn combine(s0: &DemStatistics, e0: &WallErosion, recv: &[Vec<u8>], particles: usize) -> Result<(DemStatistics, WallErosion), String> {
+/// `recv[r]` combined as the module doc says; `particles` is the gathered body count,
+/// `injector` the injecting rank (`None`: no injection, rank 0's counters), `outlets` the
+/// case's outlet names ([`pack`]'s).
+pub(super) fn combine(s0: &DemStatistics, e0: &WallErosion, recv: &[Vec<u8>], particles: usize, injector: Option<usize>, outlets: &[String]) -> Result<(DemStatistics, WallErosion), String> {
     let n_faces = e0.impacts.len();
-    let want = 8 * (HEAD + 5 * n_faces);
+    let tail = HEAD + 5 * n_faces;
+    let want = 8 * (tail + 3 + outlets.len());
+    let mut left = vec![0u64; outlets.len()];
     let mut s = s0.clone();
     let mut e = e0.clone();
     // Cleared, then every rank's added in rank order (rank 0's among them).
@@ -107,7 +117,13 @@ pub(super) fn combine(s0: &DemStatistics, e0: &WallErosion, recv: &[Vec<u8>], pa
         for (k, x) in max_t.iter_mut().enumerate() {
             *x = x.max(w[21 + k]);
         }
-        for (f, face) in w[HEAD..].chunks_exact(5).enumerate() {
+        if r == injector.unwrap_or(0) {
+            [s.injected, s.injection_deferred, s.injected_at_rest] = [w[tail].to_bits(), w[tail + 1].to_bits(), w[tail + 2].to_bits()];
+        }
+        for (k, x) in left.iter_mut().enumerate() {
+            *x += w[tail + 3 + k].to_bits();
+        }
+        for (f, face) in w[HEAD..tail].chunks_exact(5).enumerate() {
             e.archard_volume[f] += face[0];
             e.impact_volume[f] += face[1];
             e.normal_energy[f] += face[2];
@@ -116,6 +132,12 @@ pub(super) fn combine(s0: &DemStatistics, e0: &WallErosion, recv: &[Vec<u8>], pa
         }
     }
     s.particles = particles;
+    s.left_by_patch.clear();
+    for (name, &k) in outlets.iter().zip(&left) {
+        if k > 0 {
+            s.left_by_patch.insert(name.clone(), k);
+        }
+    }
     [
         s.particles_through_elbow,
         s.left_through_outlets,
@@ -154,14 +176,21 @@ mod tests {
     fn counters_sum_lists_and_clocks_take_the_largest_and_faces_add_up() {
         let (s0, e0) = rank(1, 7, 0.25, 1.5);
         let (s1, e1) = rank(2, 9, 0.5, 0.5);
-        let recv = [pack(&s0, &e0), pack(&s1, &e1)];
-        let (s, e) = combine(&s0, &e0, &recv, 5).unwrap();
+        let (mut s0, mut s1) = (s0, s1);
+        let outlets = vec!["outlet".to_string(), "side".to_string()];
+        s0.left_by_patch.insert("outlet".into(), 2);
+        s1.left_by_patch.insert("outlet".into(), 3);
+        (s1.injected, s1.injection_deferred, s1.injected_at_rest) = (11, 4, 1);
+        let recv = [pack(&s0, &e0, &outlets), pack(&s1, &e1, &outlets)];
+        let (s, e) = combine(&s0, &e0, &recv, 5, Some(1), &outlets).unwrap();
+        assert_eq!((s.injected, s.injection_deferred, s.injected_at_rest), (11, 4, 1), "the injecting rank's");
+        assert_eq!(s.left_by_patch.iter().map(|(k, v)| (k.as_str(), *v)).collect::<Vec<_>>(), vec![("outlet", 5)], "summed per outlet, an outlet nobody left through absent");
         // Exact: small integers and binary fractions.
         assert_eq!((s.time, s.steps, s.initial, s.particles), (0.5, 10, 3, 5), "rank 0's, and the gathered count");
         assert_eq!((s.particle_particle_collisions, s.drag_samples, s.drag_sum), (3, 8, 1.5), "summed");
         assert_eq!((s.rebuilds, s.seconds.fluid), (9, 1.5), "the largest");
         assert_eq!((e.archard_volume.clone(), e.impacts.clone()), (vec![0.0, 0.75], vec![3, 0]), "per face, summed");
-        let e = combine(&s0, &e0, &[recv[0].clone(), recv[1][..16].to_vec()], 5).unwrap_err();
+        let e = combine(&s0, &e0, &[recv[0].clone(), recv[1][..16].to_vec()], 5, Some(1), &outlets).unwrap_err();
         assert!(e.contains("rank 1 sent 16 bytes") && e.contains("2 wall faces"), "{e}");
     }
 }

@@ -3,7 +3,7 @@
 //! a short or corrupt buffer is an error naming what was wrong, never a panic.
 //!
 //! ```text
-//! header   magic "EDMP" | version u16 | reserved u16 (0) | from u32 | to u32 | records u32 | payload bytes u32
+//! header   magic "EDMP" | version u16 | flags u16 | from u32 | to u32 | records u32 | payload bytes u32
 //! payload  records, each:
 //!          kind u8 (1 ghost, 2 migrant) | bend_state u8 | wall_touch u8 | 0 u8 | template u32 | cell u32 | id u64
 //!          position 3 f64 | orientation 4 f64 (i j k w) | velocity 3 f64 | omega_body 3 f64 | force 3 f64 | torque 3 f64
@@ -20,6 +20,11 @@ use crate::math::{Quat, Vec3};
 pub const MAGIC: [u8; 4] = *b"EDMP";
 /// The format version this code writes and reads.
 pub const VERSION: u16 = 1;
+/// [`Message::flags`]: the sender's bodies call for the outflow check before the next step
+/// (`coupled::decomposed`: the ranks agree on the serial outflow schedule through it).
+pub const FLAG_OUTFLOW_DUE: u16 = 1;
+/// The flags this version knows; others are an error.
+const KNOWN_FLAGS: u16 = FLAG_OUTFLOW_DUE;
 const HEADER_BYTES: usize = 24;
 const TRAILER_BYTES: usize = 8;
 
@@ -76,6 +81,8 @@ pub struct BodyRecord {
 pub struct Message {
     pub from: u32,
     pub to: u32,
+    /// The sender's flags ([`FLAG_OUTFLOW_DUE`]); 0 in a message of bodies only.
+    pub flags: u16,
     pub records: Vec<BodyRecord>,
 }
 
@@ -110,12 +117,17 @@ pub fn checksum(bytes: &[u8]) -> u64 {
     h
 }
 
-/// Writes messages.
+/// Writes messages (no flags).
 pub fn encode(from: u32, to: u32, records: &[BodyRecord]) -> Vec<u8> {
+    encode_flagged(from, to, 0, records)
+}
+
+/// Writes messages with `flags` in the header.
+pub fn encode_flagged(from: u32, to: u32, flags: u16, records: &[BodyRecord]) -> Vec<u8> {
     let mut out = Vec::with_capacity(HEADER_BYTES + records.len() * 180 + TRAILER_BYTES);
     out.extend_from_slice(&MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
-    out.extend_from_slice(&0u16.to_le_bytes());
+    out.extend_from_slice(&flags.to_le_bytes());
     out.extend_from_slice(&from.to_le_bytes());
     out.extend_from_slice(&to.to_le_bytes());
     out.extend_from_slice(&(records.len() as u32).to_le_bytes());
@@ -219,6 +231,7 @@ pub fn decode(buf: &[u8]) -> Result<Message, WireError> {
     if version != VERSION {
         return Err(WireError::Version { got: version });
     }
+    let flags = u16::from_le_bytes([buf[6], buf[7]]);
     let word = |k: usize| u32::from_le_bytes([buf[k], buf[k + 1], buf[k + 2], buf[k + 3]]);
     let (from, to, n_records, payload) = (word(8), word(12), word(16) as usize, word(20) as usize);
     let actual = buf.len() - HEADER_BYTES - TRAILER_BYTES;
@@ -233,6 +246,9 @@ pub fn decode(buf: &[u8]) -> Result<Message, WireError> {
         return Err(WireError::Checksum { stored, computed });
     }
     let mut r = Reader { buf: body, pos: HEADER_BYTES, record: 0 };
+    if flags & !KNOWN_FLAGS != 0 {
+        return Err(r.bad("flags", format!("{flags:#06x}"), "bit 0 (outflow due) only"));
+    }
     // Every record takes at least 172 bytes: a count beyond that is corrupt, whatever the checksum.
     if n_records > actual / 172 {
         return Err(r.bad("record count", n_records, "more records than the payload can hold"));
@@ -306,5 +322,5 @@ pub fn decode(buf: &[u8]) -> Result<Message, WireError> {
     if !records.windows(2).all(|w| w[0].id < w[1].id) {
         return Err(WireError::Value { record: 0, what: "ids", value: "not ascending".into(), hint: "records in ascending id order, each id once" });
     }
-    Ok(Message { from, to, records })
+    Ok(Message { from, to, flags, records })
 }
