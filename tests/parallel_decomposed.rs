@@ -449,16 +449,10 @@ fn a_decomposed_run_writes_on_rank_0_the_serial_output() {
         if t == name(40) {
             same_json("statistics", &strip(json(&p(a))), &strip(json(&p(b))), 1e-12);
         }
-        // No restart state, but a note that makes a restart from here refused.
-        assert!(b.join(&t).join("uniform/erodem").join(erodem::coupled::decomposed::NOT_WRITTEN).is_file());
+        // The serial restart state (tests/parallel_decomposed_flow.rs restarts from it).
+        assert!(b.join(&t).join("uniform/erodem/dem.state").is_file());
     }
     assert!(sb_has_collisions(&b.join("postProcessing/erosion").join(name(40)).join("summary.json")), "the case collides");
-    // A restart from a written time is refused on every rank, naming the folder.
-    let hub = Arc::new(Hub { n: 1, barrier: Barrier::new(1), mail: Mutex::new(vec![Vec::new()]) });
-    let mut engine = DecomposedEngine::new(&b.join("processor0"), 0, 2, Box::new(HubExchange { hub, rank: 0 })).unwrap();
-    let e = engine.restart(&name(40)).unwrap_err().to_string();
-    eprintln!("restart: {e}");
-    assert!(e.contains("restart with `parallel { particles decomposed; }` is not built yet") && e.contains("without a restart state") && e.contains("uniform/erodem"), "{e}");
 }
 
 fn sb_has_collisions(p: &Path) -> bool {
@@ -492,8 +486,8 @@ fn what_the_decomposed_mode_does_not_do_is_refused_naming_the_key() {
         }
     };
     let cases = [
-        ("injection", new("injection { patch movingWall; massFlowRate 1e-3; velocity (0 -1 0); }", ""), "`injection` with `parallel { particles decomposed; }`"),
-        ("outlets", new("outlets (movingWall);", ""), "`outlets` with"),
+        // movingWall's cells lie on both ranks of (2 1 1).
+        ("injection split", new("injection { patch movingWall; massFlowRate 1e-3; velocity (0 -1 0); }", ""), "the cells of the inlet patch `movingWall` belong to ranks [0, 1]"),
         ("multiRate", new("", "multiRate on;"), "`coupling.multiRate` with"),
         ("forceUpdate", new("", "forceUpdate fluidStep;"), "`coupling.forceUpdate fluidStep` with"),
         ("weightUpdate", new("", "weightUpdate fluidStep;"), "`coupling.weightUpdate fluidStep` with"),
@@ -510,14 +504,9 @@ fn what_the_decomposed_mode_does_not_do_is_refused_naming_the_key() {
     eprintln!("unknown mode: {e}");
     assert!(e.contains("particles") && e.contains("replicated, decomposed"), "{e}");
     std::fs::write(dir.path().join("constant/demProperties"), text).unwrap();
-    // Restart from a written state is refused with its reason (one rank of a one-rank hub
-    // suffices: it does not exchange).
+    // No state written: a fresh start (one rank of a one-rank hub suffices: it does not
+    // exchange).
     let mut engine = DecomposedEngine::new(&p0, 0, 2, Box::new(HubExchange { hub: hub.clone(), rank: 0 })).unwrap();
-    std::fs::create_dir_all(dir.path().join("0.001/uniform/erodem")).unwrap();
-    let e = engine.restart("0.001").unwrap_err().to_string();
-    eprintln!("restart: {e}");
-    assert!(e.contains("restart with `parallel { particles decomposed; }` is not built yet"), "{e}");
-    // No state written: a fresh start is fine.
     engine.restart("0").unwrap();
 }
 

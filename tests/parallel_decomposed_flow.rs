@@ -286,3 +286,63 @@ fn injected_bodies_migrate_and_leave_through_the_outlet_as_in_the_serial_run() {
     assert_eq!(sum(&|t| t.particle_wall_collisions), s.particle_wall_collisions, "wall collisions");
     assert_eq!(sum(&|t| t.fine_body_steps), s.fine_body_steps, "body steps");
 }
+
+#[test]
+fn a_decomposed_write_time_restarts_a_decomposed_run_with_any_n_and_a_serial_run() {
+    let Some(foam) = common::openfoam("a_decomposed_write_time_restarts_a_decomposed_run_with_any_n_and_a_serial_run") else { return };
+    let dir = channel(&foam);
+    let case = dir.path();
+    write_dem(case);
+    let mesh = erodem::mesh::Mesh::read(case).unwrap();
+    let f = fluid(mesh.cell_centres());
+    // Written at 170 steps, when bodies are in contact, cross the cuts and leave; 50 more.
+    let (written, steps) = (170, 220);
+    let name = format!("{}", written as f64 * DT);
+    let (outs, snaps, _) = serial(case, &f, mesh.n_cells(), steps);
+    // N = 2 up to the write time, which rank 0 writes from all ranks.
+    decompose(&foam, case, 2);
+    let first = ranks(case, &f, 2, 0, written, &|_| {});
+    check("N = 2 before the write", &outs[..written], &snaps[..written], &first);
+    std::thread::scope(|s| {
+        let engines: Vec<DecomposedEngine> = first.into_iter().map(|r| r.engine).collect();
+        let handles: Vec<_> = engines
+            .into_iter()
+            .map(|mut e| {
+                let name = name.clone();
+                s.spawn(move || {
+                    e.write(&name).unwrap();
+                    e
+                })
+            })
+            .collect();
+        for h in handles {
+            h.join().unwrap();
+        }
+    });
+    let state = case.join(&name).join("uniform/erodem/dem.state");
+    assert!(state.is_file(), "{}", state.display());
+    // The restarted runs continue the serial run bit for bit.
+    let restart = |e: &mut DecomposedEngine| e.restart(&name).unwrap_or_else(|err| panic!("restart: {err}"));
+    for n in [2, 3] {
+        decompose(&foam, case, n);
+        let again = ranks(case, &f, n, written, steps, &restart);
+        check(&format!("restarted at N = {n}"), &outs[written..], &snaps[written..], &again);
+        let left: u64 = again.iter().map(|r| r.engine.dem().run().world.stats.left_through_outlets).sum();
+        eprintln!("restarted at N = {n}: {} bodies at the restart, {} at the end; {left} left through the outlet in the whole run", snaps[written - 1].len(), snaps[steps - 1].len());
+    }
+    // A serial run from the same state.
+    let mut engine = CoupledDem::new(case, mesh.n_cells()).unwrap();
+    engine.restart(&name).unwrap();
+    // The state carries contact histories, so the restarts above continue contacts.
+    let c = engine.run().world.contacts.export_state();
+    eprintln!("the state at {name} s: {} bodies, {} particle-particle and {} wall contact histories", engine.run().world.bodies.len(), c.pair_history.len(), c.wall_history.len());
+    assert!(!c.pair_history.is_empty() && !c.wall_history.is_empty(), "the restart continues contacts of both kinds");
+    let all: Vec<usize> = (0..mesh.n_cells()).collect();
+    for k in written..steps {
+        let out = step(&mut engine, k, &f, &all);
+        assert!(snapshot(engine.run()) == snaps[k], "serial restart, step {k}: the states differ from the continuous run");
+        let scale = out.ksl.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let worst = out.ksl.iter().zip(&outs[k].ksl).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(worst <= 1e-12 * scale, "serial restart, step {k}: Ksl differs by {worst:e} of {scale:e}");
+    }
+}

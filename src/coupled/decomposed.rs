@@ -18,12 +18,17 @@
 //!    contributions in rank order (its own in its place). alpha_f, K_sl and S_exp follow from
 //!    the summed solid and sums as in the serial engine; they differ from it only by the
 //!    grouping of the sum over bodies (round-off);
-//! 4. the balance line's totals are summed over the ranks (one all-gather of 8 doubles).
+//! 4. the balance line's totals are summed over the ranks (one all-gather of 8 doubles);
+//! 5. injection on the rank owning the inlet patch's cells, with every body that can defer a
+//!    new one there as its own or a ghost (`Partition::reach_box`); the outflow check at the
+//!    serial run's steps, decided together in the exchange (`schedule`).
 //!
-//! Refused (each names its key): `injection`, `outlets`, `coupling.multiRate on`,
-//! `coupling.forceUpdate fluidStep`, `coupling.weightUpdate fluidStep`,
-//! `coupling.voidFractionSmoothing` > 0, and a restart from a written state (a decomposed run
-//! writes none: its write times gather the output to rank 0, [`DecomposedEngine`]'s `write`).
+//! Write times gather the serial output and the serial restart state of all bodies on rank 0
+//! (`state`); a restart reads it on every rank and keeps each rank's share.
+//!
+//! Refused (each names its key): `coupling.multiRate on`, `coupling.forceUpdate fluidStep`,
+//! `coupling.weightUpdate fluidStep`, `coupling.voidFractionSmoothing` > 0, and `injection`
+//! whose inlet patch's cells belong to more than one rank.
 
 use std::path::Path;
 
@@ -33,16 +38,15 @@ use super::parallel::{undecomposed_case, Comm, Decomposition, Exchange, Gathered
 use crate::coupling::source::SourceAccumulator;
 use crate::dem::partition::{body_record, wire, BodyRecord, ExchangeReport, Partition, RecordKind};
 use crate::dem::{DemConfig, DemRun, ForceUpdate, FoamFluid};
+use crate::contact::{PairKey, WallKey};
+use crate::dem::engine::Injection;
 use crate::math::Vec3;
 
 mod schedule;
+mod state;
 mod totals;
 
 use schedule::OutflowSchedule;
-
-/// The file a decomposed run's write time leaves in `<case>/<time>/uniform/erodem/` in place of
-/// the restart state.
-pub const NOT_WRITTEN: &str = "decomposedRunNoRestartState";
 
 /// 8-byte words per cell in a deposit message: the cell (u64), its solid volume, sum of w K
 /// and explicit sum (3 doubles).
@@ -82,6 +86,9 @@ pub struct DecomposedEngine {
     totals: ExchangeTotals,
     /// The rank that injects (it owns the inlet patch's cells); `None`: no injection.
     injector_rank: Option<u32>,
+    /// The case's injection on the ranks that do not inject (its state is restored with a
+    /// restart, whose signature names it).
+    idle_injection: Option<Injection>,
     schedule: OutflowSchedule,
 }
 
@@ -148,9 +155,7 @@ impl DecomposedEngine {
             }
             None => None,
         };
-        if injector_rank.is_some_and(|r| r != rank as u32) {
-            dem.run_and_fluid_mut().0.world.injection = None;
-        }
+        let idle_injection = if injector_rank.is_some_and(|r| r != rank as u32) { dem.run_and_fluid_mut().0.world.injection.take() } else { None };
         Ok(Self {
             dem,
             decomposition,
@@ -160,6 +165,7 @@ impl DecomposedEngine {
             global_out: CouplingFields::new(n_cells),
             totals: ExchangeTotals::default(),
             injector_rank,
+            idle_injection,
             schedule: OutflowSchedule::default(),
         })
     }
@@ -360,72 +366,121 @@ impl CoupledEngine for DecomposedEngine {
     }
 
     /// A write time (docs/parallel.md, "Write times"): every rank sends rank 0 its owned
-    /// bodies and its statistics and erosion totals (two all-to-alls); rank 0 writes the serial
-    /// engine's output of them ([`CoupledDem::write_gathered`]) and, in place of the restart
-    /// state, a note that a decomposed run writes none, so that a restart from this time is
-    /// refused rather than started afresh.
+    /// bodies with their contact histories, its statistics and erosion totals, and its restart
+    /// extras (three all-to-alls); rank 0 writes the serial engine's output of them
+    /// ([`CoupledDem::write_gathered`]) and the serial restart state of all bodies
+    /// (`state::gather`, `dem::write_gathered_state`), which a serial or decomposed run with
+    /// any N restarts from.
     fn write(&mut self, time_name: &str) -> Result<(), EngineError> {
         self.comm.seconds = 0.0;
         let (rank, n) = (self.comm.rank, self.comm.n_ranks);
         let w = &self.dem.run().world;
-        let records: Vec<BodyRecord> =
-            (0..w.bodies.len()).filter(|&i| !w.is_ghost(i)).map(|i| body_record(w, i, RecordKind::Migrant, w.cell[i])).collect();
+        let owned: Vec<bool> = (0..w.bodies.len()).map(|i| !w.is_ghost(i)).collect();
+        let mut histories = state::histories_by_id(w, &owned);
+        let records: Vec<BodyRecord> = (0..w.bodies.len())
+            .filter(|&i| owned[i])
+            .map(|i| {
+                let mut r = body_record(w, i, RecordKind::Migrant, w.cell[i]);
+                if let Some((p, wl)) = histories.remove(&r.id) {
+                    (r.pairs, r.walls) = (p, wl);
+                }
+                r
+            })
+            .collect();
+        let n_records = records.len();
         let mut send = vec![Vec::new(); n];
         send[0] = wire::encode(rank as u32, 0, &records);
         let bodies = self.comm.all_to_all(&send)?;
-        send[0] = totals::pack(&w.stats, &w.erosion, &self.dem.run().config.outlets);
+        let outlets = &self.dem.run().config.outlets;
+        send[0] = totals::pack(&w.stats, &w.erosion, outlets);
         let counters = self.comm.all_to_all(&send)?;
+        let injector = w.injection.as_ref().map(|inj| inj.injector.export_state());
+        send[0] = state::pack_extras(w, &self.schedule, injector);
+        let extras = self.comm.all_to_all(&send)?;
+        debug_assert!(n_records <= w.bodies.len());
         if rank != 0 {
             return Ok(());
         }
         let particle = |e: String| EngineError::Particle(format!("rank 0, write time {time_name}: {e}"));
-        let mut all = w.bodies.empty_like();
-        let mut gathered: Vec<BodyRecord> = Vec::new();
-        for (r, buf) in bodies.iter().enumerate() {
+        let mut ranks = Vec::with_capacity(n);
+        for (r, (buf, extra)) in bodies.iter().zip(&extras).enumerate() {
             let m = wire::decode(buf).map_err(|e| particle(format!("the bodies of rank {r}: {e}")))?;
-            gathered.extend(m.records);
+            let x = state::unpack_extras(extra, m.records.len()).map_err(|e| particle(format!("rank {r}: {e}")))?;
+            ranks.push((m.records, x));
         }
-        gathered.sort_by_key(|r| r.id);
-        if let Some(d) = gathered.windows(2).find(|p| p[0].id == p[1].id) {
-            return Err(particle(format!("particle {} is owned by two ranks", d[0].id)));
-        }
-        for r in &gathered {
-            all.ids.push(r.id);
-            all.template.push(r.template);
-            all.position.push(r.position);
-            all.orientation.push(r.orientation);
-            all.velocity.push(r.velocity);
-            all.omega_body.push(r.omega_body);
-            all.force.push(r.force);
-            all.torque.push(r.torque);
-        }
+        let n_all: usize = ranks.iter().map(|(r, _)| r.len()).sum();
         let injector = self.injector_rank.map(|r| r as usize);
-        let (stats, erosion) = totals::combine(&w.stats, &w.erosion, &counters, all.len(), injector, &self.dem.run().config.outlets).map_err(particle)?;
-        let mut out = GatheredOutput { bodies: all, stats, erosion };
-        self.dem.write_gathered(time_name, &mut out)?;
+        let (stats, erosion) = totals::combine(&w.stats, &w.erosion, &counters, n_all, injector, outlets).map_err(particle)?;
+        let g = state::gather(w, ranks, stats, erosion, self.schedule.due()).map_err(particle)?;
+        let mut out = GatheredOutput { bodies: g.bodies.clone(), stats: g.stats.clone(), erosion: g.erosion.clone() };
+        let start = self.dem.write_gathered(time_name, &mut out)?;
         let dir = self.dem.case().join(time_name).join(super::dem::RESTART_DIR);
-        std::fs::create_dir_all(&dir).map_err(|source| EngineError::Io { path: dir.clone(), source })?;
-        let note = dir.join(NOT_WRITTEN);
-        std::fs::write(&note, "The restart state of a run with `parallel { particles decomposed; }` is not written (docs/parallel.md); this file marks a time such a run wrote, so that a restart from it is refused.\n")
-            .map_err(|source| EngineError::Io { path: note.clone(), source })?;
+        crate::dem::write_gathered_state(self.dem.run(), &g, &dir).map_err(|e| particle(e.to_string()))?;
+        let engine = dir.join(super::dem::ENGINE_FILE);
+        let text = format!(
+            "FoamFile {{ version 2.0; format ascii; class dictionary; object {}; }}\n// time the erosion accumulation started [s]\nstartTime {};\n",
+            super::dem::ENGINE_FILE,
+            crate::foam::format_scalar(start)
+        );
+        std::fs::write(&engine, text).map_err(|source| EngineError::Io { path: engine.clone(), source })?;
         Ok(())
     }
 
+    /// A restart (docs/parallel.md, "Restart"): every rank reads the serial state of all
+    /// bodies (a serial, replicated or decomposed run's, any N), keeps its share of the
+    /// counters (`totals::keep_share`) and its own bodies (`Partition::adopt`), and the first
+    /// exchange brings the ghosts; the contact histories of its bodies with the ghosts, which
+    /// the adoption dropped with the other ranks' bodies, are put back from the state read.
     fn restart(&mut self, time_name: &str) -> Result<(), EngineError> {
-        let case = self.dem.case();
-        let dir = case.join(time_name).join(super::dem::RESTART_DIR);
-        if dir.join(NOT_WRITTEN).is_file() {
-            return Err(EngineError::Config(format!(
-                "{}: restart with `parallel {{ particles decomposed; }}` is not built yet: a decomposed run wrote this time without a restart state ({NOT_WRITTEN}); restart from a time written with `particles replicated;` or start afresh (docs/parallel.md)",
-                dir.display()
-            )));
+        let dir = self.dem.case().join(time_name).join(super::dem::RESTART_DIR);
+        // The signature of the state names the injection: the idle injector is the case's.
+        let (run, _) = self.dem.run_and_fluid_mut();
+        if let Some(inj) = self.idle_injection.take() {
+            run.world.injection = Some(inj);
         }
-        if dir.is_dir() {
-            return Err(EngineError::Config(format!(
-                "{}: restart with `parallel {{ particles decomposed; }}` is not built yet (the state is that of all bodies, not this rank's); use `particles replicated;` (docs/parallel.md)",
-                dir.display()
-            )));
+        let read = self.dem.restart(time_name);
+        let rank = self.comm.rank as u32;
+        let (run, fluid) = self.dem.run_and_fluid_mut();
+        if self.injector_rank.is_some_and(|r| r != rank) {
+            self.idle_injection = run.world.injection.take();
         }
-        self.dem.restart(time_name)
+        read?;
+        if !dir.is_dir() {
+            return Ok(());
+        }
+        let w = &mut run.world;
+        totals::keep_share(&mut w.stats, &mut w.erosion, rank as usize, self.injector_rank.map(|r| r as usize));
+        // What the adoption drops: the histories and the outflow centres, by id.
+        let all = vec![true; w.bodies.len()];
+        let histories = state::histories_by_id(w, &all);
+        let (from, pending) = run.pipeline.outflow_schedule();
+        let centres: std::collections::HashMap<u64, Vec3> = if from.len() == w.bodies.len() { w.bodies.ids.iter().copied().zip(from.iter().copied()).collect() } else { Default::default() };
+        let due = run.pipeline.locate_due();
+        self.partition.adopt(&mut run.world, &mut run.pipeline);
+        let mut hook = Hook { comm: &mut self.comm, partition: &mut self.partition, totals: &mut self.totals, schedule: &mut self.schedule };
+        hook.exchange(run, fluid, Some(due))?;
+        self.schedule.restore(centres, pending);
+        let w = &mut run.world;
+        let ids = &w.bodies.ids;
+        let index_of = |id: u64| ids.binary_search(&id).ok();
+        let marked: Vec<bool> = (0..ids.len()).map(|i| !w.is_ghost(i)).collect();
+        let (mut pairs, mut walls) = (Vec::new(), Vec::new());
+        for (i, &id) in ids.iter().enumerate().filter(|&(i, _)| marked[i]) {
+            let Some((p, wl)) = histories.get(&id) else { continue };
+            for h in p {
+                // Each pair once: from its lower id's record when that body is here and owned,
+                // else from the other's.
+                let (Some(a), Some(b)) = (index_of(h.id_lo), index_of(h.id_hi)) else { continue };
+                if h.id_lo == id || !marked[a] {
+                    pairs.push((PairKey { body_i: a as u32, body_j: b as u32, sphere_i: h.sphere_lo, sphere_j: h.sphere_hi }, h.displacement));
+                }
+            }
+            walls.extend(wl.iter().map(|h| (WallKey { body: i as u32, sphere: h.sphere, feature: h.feature }, h.memory)));
+        }
+        pairs.sort_by(|x, y| x.0.cmp(&y.0));
+        pairs.dedup_by(|x, y| x.0 == y.0);
+        walls.sort_by(|x, y| x.0.cmp(&y.0));
+        w.contacts.replace_histories_of(&marked, pairs, walls);
+        Ok(())
     }
 }

@@ -579,7 +579,8 @@ impl CoupledDem {
     /// [`Self::write_output`] of the bodies, statistics and erosion totals `all` gathered from
     /// the ranks of a decomposed run, in place of this world's own (which are back when it
     /// returns, also on error).
-    pub(super) fn write_gathered(&mut self, time_name: &str, all: &mut GatheredOutput) -> Result<(), EngineError> {
+    /// Returns the time the erosion accumulation started (s), for the restart state.
+    pub(super) fn write_gathered(&mut self, time_name: &str, all: &mut GatheredOutput) -> Result<f64, EngineError> {
         let w = &mut self.run.world;
         std::mem::swap(&mut w.bodies, &mut all.bodies);
         std::mem::swap(&mut w.stats, &mut all.stats);
@@ -589,7 +590,7 @@ impl CoupledDem {
         std::mem::swap(&mut w.bodies, &mut all.bodies);
         std::mem::swap(&mut w.stats, &mut all.stats);
         std::mem::swap(&mut w.erosion, &mut all.erosion);
-        r.map(|_| ())
+        r
     }
 
     /// The totals of the last fluid step's balance line (over all ranks in a decomposed run).

@@ -27,7 +27,7 @@ pub use engine::{BodyTemplate, DemParams, DemPipeline, DemWorld, StepReport};
 pub use fluid::{BodyForces, FluidStepSums, NoFluid, UniformFluid};
 pub use foam_fluid::{BodyRecord, FoamFluid};
 pub use injection::{InjectionError, Injector, InjectorSettings, InjectorState, NewBody};
-pub use restart::{read_state, write_state, RestartError};
+pub use restart::{read_state, write_gathered_state, write_state, GatheredState, RestartError};
 pub use statistics::DemStatistics;
 
 /// Everything that can stop a DEM run. Bodies that leave the mesh or go non-finite do not stop

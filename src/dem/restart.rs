@@ -303,16 +303,94 @@ fn capture(run: &DemRun) -> StateFile {
     }
 }
 
+/// The state of a decomposed run gathered on one rank (`coupled::decomposed`), in the
+/// serial file's terms: every body in id order with what the world keeps per body, the contact
+/// histories by index into these bodies, the combined statistics and erosion, the injecting
+/// rank's injector and the ranks' common outflow schedule.
+pub struct GatheredState {
+    pub bodies: crate::particles::BodySet,
+    pub cell: Vec<u32>,
+    pub wall_touch: Vec<bool>,
+    pub bend_state: Vec<u8>,
+    /// Keys ascending.
+    pub pair_history: Vec<(PairKey, Vec3)>,
+    pub wall_history: Vec<(WallKey, WallMemory)>,
+    pub stats: DemStatistics,
+    pub erosion: crate::erosion::WallErosion,
+    pub injector: Option<InjectorState>,
+    pub locate_due: bool,
+    /// Per body, its centre at the last outflow check [m].
+    pub outflow_from: Vec<Vec3>,
+}
+
+/// Writes `g` as the state file of `run`'s case and setup (`run` gives the signature and the
+/// time) into `dir`, in the format [`read_state`] reads. The neighbour lists are not written
+/// (each rank had its own): the run that reads it rebuilds them at its first step, which
+/// changes no force (each body's contacts are summed in pair order whatever the lists).
+pub fn write_gathered_state(run: &DemRun, g: &GatheredState, dir: &Path) -> Result<(), DemError> {
+    let mut s = capture(run);
+    let b = &g.bodies;
+    let vecs = |v: &[Vec3]| v.iter().map(a3).collect::<Vec<_>>();
+    s.locate_due = g.locate_due;
+    s.outflow_from = vecs(&g.outflow_from);
+    s.bodies_added_or_removed = false;
+    s.bodies = Bodies {
+        ids: b.ids.clone(),
+        next_id: b.next_id(),
+        template: b.template.clone(),
+        position: vecs(&b.position),
+        orientation: b.orientation.iter().map(|q| [q.coords.x, q.coords.y, q.coords.z, q.coords.w]).collect(),
+        velocity: vecs(&b.velocity),
+        omega_body: vecs(&b.omega_body),
+        force: vecs(&b.force),
+        torque: vecs(&b.torque),
+    };
+    s.cell = g.cell.clone();
+    s.wall_touch = g.wall_touch.clone();
+    s.bend_state = g.bend_state.clone();
+    s.contacts = Contacts {
+        pair_history: g.pair_history.iter().map(|(k, d)| ([k.body_i, k.body_j, k.sphere_i, k.sphere_j], a3(d))).collect(),
+        wall_history: g.wall_history.iter().map(|(k, m)| ([k.body, k.sphere, k.feature], a3(&m.displacement), a3(&m.normal))).collect(),
+        built_at: Vec::new(),
+        pairs: Vec::new(),
+        wall_list_start: Vec::new(),
+        wall_list_triangles: Vec::new(),
+        rebuilds: g.stats.rebuilds,
+        skin: run.world.contacts.skin(),
+        list_updates: g.stats.list_updates,
+        unbuilt: Vec::new(),
+        renumbered: false,
+    };
+    let e = &g.erosion;
+    s.erosion = Erosion {
+        archard_volume: e.archard_volume.clone(),
+        impact_volume: e.impact_volume.clone(),
+        normal_energy: e.normal_energy.clone(),
+        tangential_energy: e.tangential_energy.clone(),
+        impacts: e.impacts.clone(),
+        untracked_samples: e.untracked_samples,
+    };
+    s.stats = g.stats.clone();
+    (s.drag_sum, s.drag_samples, s.bend_drag_sum, s.bend_drag_samples) = (g.stats.drag_sum, g.stats.drag_samples, g.stats.bend_drag_sum, g.stats.bend_drag_samples);
+    s.signature.injection = g.injector.is_some();
+    s.injector = g.injector.map(|i| Injector { seed: i.seed, stream: i.stream, word_pos: ((i.word_pos >> 64) as u64, i.word_pos as u64), carry: i.carry, injected: i.injected, deferred: i.deferred });
+    write_file(&s, dir)
+}
+
 /// Writes the whole DEM state of `run` into directory `dir` (created), bit-exact: the file
 /// `dir/dem.state` (module doc).
 pub fn write_state(run: &DemRun, dir: &Path) -> Result<(), DemError> {
+    write_file(&capture(run), dir)
+}
+
+fn write_file(state: &StateFile, dir: &Path) -> Result<(), DemError> {
     let path = dir.join(STATE_FILE);
     let io = |action, path: &Path| {
         let path = path.to_path_buf();
         move |source| RestartError::Io { action, path, source }
     };
     std::fs::create_dir_all(dir).map_err(io("create", dir))?;
-    let payload = postcard::to_stdvec(&capture(run))
+    let payload = postcard::to_stdvec(state)
         .map_err(|e| RestartError::Corrupt { path: path.clone(), what: format!("cannot encode the state: {e}") })?;
     let mut bytes = Vec::with_capacity(HEADER + payload.len());
     bytes.extend_from_slice(MAGIC);

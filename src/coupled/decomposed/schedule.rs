@@ -30,6 +30,9 @@ pub(super) struct OutflowSchedule {
     events: u64,
     /// The decision of the last exchange: the next step starts with the check.
     due: bool,
+    /// Bodies were added or removed before a restart, since its last check: the next
+    /// decision is a check.
+    pending: bool,
 }
 
 /// The injections and removals counted on a rank so far (each changes the set of bodies).
@@ -56,7 +59,7 @@ impl OutflowSchedule {
     /// than skin/2 from its centre then (the serial test, the same arithmetic). A body without
     /// a recorded centre (none by the argument of the module doc) calls for it too.
     pub(super) fn local_due(&self, w: &DemWorld) -> bool {
-        if events(&w.stats) != self.events {
+        if self.pending || events(&w.stats) != self.events {
             return true;
         }
         let skin = w.contacts.skin();
@@ -67,10 +70,19 @@ impl OutflowSchedule {
 
     /// After the exchange: `due` is the ranks' decision; a check due records the centres.
     pub(super) fn decided(&mut self, w: &DemWorld, due: bool) {
+        self.pending = false;
         if due {
             self.reset(w);
         }
         self.due = due;
+    }
+
+    /// After a restart's first exchange ([`OutflowSchedule::start`]): the centres of the last
+    /// check are those the state holds (`centres`, by id; the restarted run's own when it has
+    /// none for a body), and `pending` the state's bodies added or removed since.
+    pub(super) fn restore(&mut self, centres: HashMap<u64, Vec3>, pending: bool) {
+        self.from.extend(centres);
+        self.pending = pending;
     }
 
     /// Whether the next step starts with the check.

@@ -158,6 +158,38 @@ pub(super) fn combine(s0: &DemStatistics, e0: &WallErosion, recv: &[Vec<u8>], pa
     Ok((s, e))
 }
 
+/// After a restart from a state of all bodies (every rank read the same counters): this
+/// rank's share, so that [`combine`] gives the read ones back. Rank 0 keeps the summed
+/// counters, the erosion totals and `left_by_patch`, the others zero them; the injecting rank
+/// (rank 0 without injection) keeps the injection counters, the others zero them. The
+/// counters that are every rank's own (time, steps, the lists, the clock) are kept.
+pub(super) fn keep_share(s: &mut DemStatistics, e: &mut WallErosion, rank: usize, injector: Option<usize>) {
+    if rank != injector.unwrap_or(0) {
+        (s.injected, s.injection_deferred, s.injected_at_rest) = (0, 0, 0);
+    }
+    if rank == 0 {
+        return;
+    }
+    *s = DemStatistics {
+        time: s.time,
+        steps: s.steps,
+        particles: s.particles,
+        initial: s.initial,
+        injected: s.injected,
+        injection_deferred: s.injection_deferred,
+        injected_at_rest: s.injected_at_rest,
+        rebuilds: s.rebuilds,
+        list_updates: s.list_updates,
+        seconds: s.seconds.clone(),
+        ..Default::default()
+    };
+    for v in [&mut e.archard_volume, &mut e.impact_volume, &mut e.normal_energy, &mut e.tangential_energy] {
+        v.iter_mut().for_each(|x| *x = 0.0);
+    }
+    e.impacts.iter_mut().for_each(|x| *x = 0);
+    e.untracked_samples = 0;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
