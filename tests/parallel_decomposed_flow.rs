@@ -132,12 +132,12 @@ fn write_dem(case: &Path) {
         format!(
             "FoamFile {{ version 2.0; format ascii; class dictionary; object demProperties; }}
 engine dem;
-gravity (0 -9.81 0);
+gravity (0 -50 0);
 particles {{ shape cylinder; diameter 1e-3; aspectRatio 2; clumpSpheres 8; density 2500; }}
 fluid {{ type openfoam; forces {{ drag SchillerNaumann; virtualMass yes; lift RubinowKeller; pressureGradient yes; buoyancy explicit; }} }}
 coupling {{ subSteps 20; voidFraction divided; }}
 parallel {{ particles decomposed; }}
-injection {{ patch inlet; massFlowRate 0.05; velocity ({U} 0 0); seed 11; }}
+injection {{ patch inlet; massFlowRate 0.05; velocity ({U} -0.5 0); seed 11; }}
 outlets (outlet);
 initialParticles ();
 "
