@@ -149,8 +149,16 @@ initialParticles ();
 /// `method manual` over `n` ranks: rank 0 the first layer of cells (x < 2 mm), the others
 /// equal slabs of the rest along x; decomposePar.
 fn decompose(foam: &common::OpenFoam, case: &Path, n: usize) {
+    decompose_with(foam, case, n, &[]);
+}
+
+/// [`decompose`] with the cells of `moved` given to other ranks (cell, rank).
+fn decompose_with(foam: &common::OpenFoam, case: &Path, n: usize, moved: &[(usize, usize)]) {
     let mesh = erodem::mesh::Mesh::read(case).unwrap();
-    let ranks: Vec<usize> = mesh.cell_centres().iter().map(|x| if x.x < 2e-3 || n == 1 { 0 } else { 1 + (((x.x - 2e-3) / 28e-3 * (n - 1) as f64) as usize).min(n - 2) }).collect();
+    let mut ranks: Vec<usize> = mesh.cell_centres().iter().map(|x| if x.x < 2e-3 || n == 1 { 0 } else { 1 + (((x.x - 2e-3) / 28e-3 * (n - 1) as f64) as usize).min(n - 2) }).collect();
+    for &(c, r) in moved {
+        ranks[c] = r;
+    }
     let list: String = ranks.iter().map(|r| format!("{r}\n")).collect();
     std::fs::write(case.join("constant/cellDecomposition"), format!("FoamFile {{ version 2.0; format ascii; class labelList; object cellDecomposition; }}\n{}\n(\n{list})\n", ranks.len())).unwrap();
     std::fs::write(
@@ -321,22 +329,29 @@ fn a_decomposed_write_time_restarts_a_decomposed_run_with_any_n_and_a_serial_run
     });
     let state = case.join(&name).join("uniform/erodem/dem.state");
     assert!(state.is_file(), "{}", state.display());
+    // A serial run from the same state.
+    let mut engine = CoupledDem::new(case, mesh.n_cells()).unwrap();
+    engine.restart(&name).unwrap();
+    // The state carries contact histories, so the restarts continue contacts.
+    let c = engine.run().world.contacts.export_state();
+    eprintln!("the state at {name} s: {} bodies, {} particle-particle and {} wall contact histories", engine.run().world.bodies.len(), c.pair_history.len(), c.wall_history.len());
+    assert!(!c.pair_history.is_empty() && !c.wall_history.is_empty(), "the restart continues contacts of both kinds");
+    // A pair in contact at the write time whose bodies are in different cells: the restarts
+    // below give those cells to different ranks, so that the pair's history must cross over
+    // (the adoption drops it with the other rank's body; the restart puts it back).
+    let w = &engine.run().world;
+    let cell = |i: u32| mesh.locate(&w.bodies.position[i as usize]).unwrap();
+    let (a, b) = c.pair_history.iter().map(|(k, _)| (cell(k.body_i), cell(k.body_j))).find(|(a, b)| a != b).expect("a contact across two cells");
+    eprintln!("a pair in contact across cells {a} and {b}");
     // The restarted runs continue the serial run bit for bit.
     let restart = |e: &mut DecomposedEngine| e.restart(&name).unwrap_or_else(|err| panic!("restart: {err}"));
     for n in [2, 3] {
-        decompose(&foam, case, n);
+        decompose_with(&foam, case, n, &[(a, 0), (b, n - 1)]);
         let again = ranks(case, &f, n, written, steps, &restart);
         check(&format!("restarted at N = {n}"), &outs[written..], &snaps[written..], &again);
         let left: u64 = again.iter().map(|r| r.engine.dem().run().world.stats.left_through_outlets).sum();
         eprintln!("restarted at N = {n}: {} bodies at the restart, {} at the end; {left} left through the outlet in the whole run", snaps[written - 1].len(), snaps[steps - 1].len());
     }
-    // A serial run from the same state.
-    let mut engine = CoupledDem::new(case, mesh.n_cells()).unwrap();
-    engine.restart(&name).unwrap();
-    // The state carries contact histories, so the restarts above continue contacts.
-    let c = engine.run().world.contacts.export_state();
-    eprintln!("the state at {name} s: {} bodies, {} particle-particle and {} wall contact histories", engine.run().world.bodies.len(), c.pair_history.len(), c.wall_history.len());
-    assert!(!c.pair_history.is_empty() && !c.wall_history.is_empty(), "the restart continues contacts of both kinds");
     let all: Vec<usize> = (0..mesh.n_cells()).collect();
     for k in written..steps {
         let out = step(&mut engine, k, &f, &all);
