@@ -361,3 +361,39 @@ fn a_decomposed_write_time_restarts_a_decomposed_run_with_any_n_and_a_serial_run
         assert!(worst <= 1e-12 * scale, "serial restart, step {k}: Ksl differs by {worst:e} of {scale:e}");
     }
 }
+
+/// `Partition::reach_box`, the injecting rank's view of the injector's region: a body whose
+/// centre lies anywhere in the box is in a cell that sends it to that rank (or in one of that
+/// rank's cells). On the channel with rank 0 the first layer of cells, no ordinary reach
+/// (bounding radius and skin 0, so only cells whose bounding spheres touch) and a box 7 mm deep:
+/// checked at 20,000 random points of the box, which without `reach_box` miss (the third layer
+/// of cells and beyond).
+#[test]
+fn the_injection_box_reaches_the_injecting_rank() {
+    use erodem::dem::partition::Partition;
+    use erodem::math::Vec3;
+    let Some(foam) = common::openfoam("the_injection_box_reaches_the_injecting_rank") else { return };
+    let dir = channel(&foam);
+    let mesh = erodem::mesh::Mesh::read(dir.path()).unwrap();
+    let cell_rank: Vec<u32> = mesh.cell_centres().iter().map(|x| u32::from(x.x >= 2e-3)).collect();
+    let (lo, hi) = (Vec3::new(-1e-3, -1e-3, -1e-3), Vec3::new(7e-3, 11e-3, 11e-3));
+    let plain = Partition::new(&mesh, cell_rank.clone(), 1, 2, 0.0, 0.0).unwrap();
+    let mut wide = plain.clone();
+    wide.reach_box(&mesh, 0, lo, hi);
+    let mut rng = common::XorShift(12345);
+    let (mut missed_plain, mut missed_wide, mut inside) = (0, 0, 0);
+    for _ in 0..20_000 {
+        let p = Vec3::new(lo.x + (hi.x - lo.x) * rng.unit(), lo.y + (hi.y - lo.y) * rng.unit(), lo.z + (hi.z - lo.z) * rng.unit());
+        let Some(c) = mesh.locate(&p) else { continue };
+        inside += 1;
+        let sends = |part: &Partition| cell_rank[c] == 0 || part.near_ranks(c as u32).contains(&0);
+        missed_plain += usize::from(!sends(&plain));
+        missed_wide += usize::from(!sends(&wide));
+    }
+    eprintln!("{inside} points of the box in the mesh: {missed_plain} in cells that do not send to rank 0 by the ordinary reach, {missed_wide} with reach_box");
+    assert!(missed_plain > 0, "the test box reaches beyond the ordinary reach");
+    assert_eq!(missed_wide, 0, "every centre in the box is sent to the injecting rank");
+    // Cells wholly beyond the box keep their near ranks.
+    let far = mesh.cell_centres().iter().position(|x| x.x > 12e-3).unwrap();
+    assert_eq!(wide.near_ranks(far as u32), plain.near_ranks(far as u32));
+}

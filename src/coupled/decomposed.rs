@@ -35,11 +35,11 @@ use std::path::Path;
 use super::dem::{Balance, CoupledDem, GatheredOutput, StepHook};
 use super::engine::{CoupledEngine, CouplingFields, EngineError, FluidState};
 use super::parallel::{undecomposed_case, Comm, Decomposition, Exchange, Gathered};
+use crate::contact::{PairKey, WallKey};
 use crate::coupling::source::SourceAccumulator;
+use crate::dem::engine::Injection;
 use crate::dem::partition::{body_record, wire, BodyRecord, ExchangeReport, Partition, RecordKind};
 use crate::dem::{DemConfig, DemRun, ForceUpdate, FoamFluid};
-use crate::contact::{PairKey, WallKey};
-use crate::dem::engine::Injection;
 use crate::math::Vec3;
 
 mod schedule;
@@ -387,7 +387,6 @@ impl CoupledEngine for DecomposedEngine {
                 r
             })
             .collect();
-        let n_records = records.len();
         let mut send = vec![Vec::new(); n];
         send[0] = wire::encode(rank as u32, 0, &records);
         let bodies = self.comm.all_to_all(&send)?;
@@ -397,7 +396,6 @@ impl CoupledEngine for DecomposedEngine {
         let injector = w.injection.as_ref().map(|inj| inj.injector.export_state());
         send[0] = state::pack_extras(w, &self.schedule, injector);
         let extras = self.comm.all_to_all(&send)?;
-        debug_assert!(n_records <= w.bodies.len());
         if rank != 0 {
             return Ok(());
         }
