@@ -462,3 +462,72 @@ fn bad_parallel_set_ups_fail_clearly() {
     }
     assert!(log.contains(&message), "no `{message}`:\n{}", tail(&log, 40));
 }
+
+/// Allrun of the shipped elbow in `case` (fresh) with [`ALLRUN`] and `extra`; the caller holds
+/// [`MPI`].
+fn allrun(case: &Path, extra: &[&str]) -> String {
+    common::copy_shipped("foam-case/elbow", case);
+    let out = Command::new("timeout")
+        .arg(TIMEOUT)
+        .arg(case.join("Allrun"))
+        .args(ALLRUN)
+        .args(extra)
+        .env("ERODEM_ROOT", common::repo_root())
+        .env("ERODEM_LIB", common::test_profile_cdylib())
+        .env("WM_PROJECT_DIR", common::WM_PROJECT_DIR)
+        .env_remove("LD_LIBRARY_PATH")
+        .output()
+        .expect("run Allrun");
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let log = std::fs::read_to_string(case.join("log.demPimpleFoam")).unwrap_or_default();
+    assert!(out.status.success(), "Allrun {ALLRUN:?} {extra:?} failed ({}):\n{text}\nlog.demPimpleFoam ends:\n{}", out.status, tail(&log, 40));
+    text
+}
+
+/// The decomposed particles (`parallel { particles decomposed; }`, docs/parallel.md) on 2 real
+/// MPI ranks against the replicated mode on the same 2 ranks: the elbow of [`ALLRUN`] (about
+/// 42 clumps injected at the inlet by 4 ms), both with Allrun's demProperties but
+/// `weightUpdate subStep` (the decomposed mode refuses `fluidStep`, whose held weights do not
+/// migrate). The same fluid decomposition and solvers; the particle step differs only by the
+/// deposits' sums grouped by rank (round-off in alpha_f, K_sl, S_exp of 1e-16 relative), which
+/// the fluid's converged solves carry into U and p below their tolerance, and the particles
+/// follow the fluid with a relaxation time of 0.17 s (see [`TOL_DX`]). So: the same ids and
+/// counts exactly; positions and velocities within the tolerances of a parallel run against
+/// the serial one, which bound a difference of the fluid up to the solvers' tolerance.
+#[test]
+fn decomposed_particles_on_two_ranks_match_the_replicated_mode() {
+    let Some(r) = runs() else { return };
+    let _mpi = MPI.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let props = std::fs::read_to_string(r.np2.join("constant/demProperties")).unwrap();
+    assert!(props.contains("weightUpdate    fluidStep;"), "Allrun's demProperties changed: {props}");
+    let mut cases = Vec::new();
+    for mode in ["replicated", "decomposed"] {
+        let file = dir.path().join(format!("demProperties.{mode}"));
+        std::fs::write(&file, format!("{}\nparallel {{ particles {mode}; }}\n", props.replace("weightUpdate    fluidStep;", "weightUpdate    subStep;"))).unwrap();
+        let case = dir.path().join(mode);
+        let started = Instant::now();
+        allrun(&case, &["--np", "2", "--dem-properties", file.to_str().unwrap()]);
+        eprintln!("Allrun --np 2, particles {mode}: {:.1} s", started.elapsed().as_secs_f64());
+        cases.push(case);
+    }
+    let (rep, dec) = (&cases[0], &cases[1]);
+    let log = std::fs::read_to_string(dec.join("log.demPimpleFoam")).unwrap();
+    assert!(log.contains("erodem: parallel run on 2 ranks"), "{}", tail(&log, 20));
+    assert!(log.contains("erodem: particles decomposed over 2 ranks") && log.contains("rank 0 injects"), "the decomposed mode: {}", tail(&log, 20));
+    let log = std::fs::read_to_string(rep.join("log.demPimpleFoam")).unwrap();
+    assert!(!log.contains("particles decomposed"), "the replicated mode: {}", tail(&log, 20));
+    assert_eq!(counts(dec), counts(rep), "particle counts of the decomposed mode against the replicated one");
+    for t in WRITES {
+        let (a, b) = (particles(dec, t), particles(rep, t));
+        let (dx, dv) = differences(&format!("decomposed vs replicated at {t}"), &a, &b);
+        eprintln!("decomposed vs replicated, 2 ranks, at {t} s: {} particles, max |dx| {dx:.2e} m, max |dv| {dv:.2e} m/s", a.len());
+        assert!(dx < TOL_DX && dv < TOL_DV, "at {t}: max |dx| {dx:e} m, |dv| {dv:e} m/s against the replicated mode");
+        // Both write the serial restart state.
+        assert!(dec.join(t).join("uniform/erodem/dem.state").is_file(), "{t}: no restart state");
+    }
+    let mesh = erodem::mesh::Mesh::read(rep).unwrap();
+    let (du, dp) = fluid_differences(dec, rep, END, mesh.n_cells());
+    eprintln!("decomposed vs replicated at {END} s: fluid max |dU| {du:.2e} m/s, max |dp| {dp:.2e} m2/s2");
+    assert!(du < 1e-2, "fluid U differs by {du:e} m/s");
+}

@@ -156,6 +156,11 @@ impl DecomposedEngine {
             None => None,
         };
         let idle_injection = if injector_rank.is_some_and(|r| r != rank as u32) { dem.run_and_fluid_mut().0.world.injection.take() } else { None };
+        let cells: Vec<usize> = decomposition.cells.iter().map(Vec::len).collect();
+        dem.log(format_args!(
+            "erodem: particles decomposed over {n_ranks} ranks (docs/parallel.md): each rank advances the bodies of its cells (cells per rank {cells:?}){}",
+            injector_rank.map_or(String::new(), |r| format!("; rank {r} injects"))
+        ));
         Ok(Self {
             dem,
             decomposition,

@@ -627,7 +627,7 @@ impl CoupledDem {
     }
 
     /// A log line on stderr, unless the engine is quiet ([`CoupledEngine::set_quiet`]).
-    fn log(&self, line: std::fmt::Arguments<'_>) {
+    pub(super) fn log(&self, line: std::fmt::Arguments<'_>) {
         if !self.quiet {
             crate::output::log_line(line);
         }
