@@ -208,6 +208,12 @@ impl CoupledDem {
         &self.run
     }
 
+    /// The DEM run and the fluid hook, mutable: for the decomposed mode's own changes of the
+    /// world (the injecting rank, the exchange after a restart).
+    pub(super) fn run_and_fluid_mut(&mut self) -> (&mut DemRun, &mut FoamFluid) {
+        (&mut self.run, &mut self.fluid)
+    }
+
     /// The multi-rate state (`coupling.multiRate on`), `None` on the exact path.
     pub fn multi_rate(&self) -> Option<&MultiRate> {
         self.multi_rate.as_ref()
@@ -601,7 +607,8 @@ impl CoupledDem {
     /// [`Self::write_output`] of the bodies, statistics and erosion totals `all` gathered from
     /// the ranks of a decomposed run, in place of this world's own (which are back when it
     /// returns, also on error).
-    pub(super) fn write_gathered(&mut self, time_name: &str, all: &mut GatheredOutput) -> Result<(), EngineError> {
+    /// Returns the time the erosion accumulation started (s), for the restart state.
+    pub(super) fn write_gathered(&mut self, time_name: &str, all: &mut GatheredOutput) -> Result<f64, EngineError> {
         let w = &mut self.run.world;
         std::mem::swap(&mut w.bodies, &mut all.bodies);
         std::mem::swap(&mut w.stats, &mut all.stats);
@@ -611,7 +618,7 @@ impl CoupledDem {
         std::mem::swap(&mut w.bodies, &mut all.bodies);
         std::mem::swap(&mut w.stats, &mut all.stats);
         std::mem::swap(&mut w.erosion, &mut all.erosion);
-        r.map(|_| ())
+        r
     }
 
     /// The totals of the last fluid step's balance line (over all ranks in a decomposed run).
@@ -675,7 +682,7 @@ impl CoupledDem {
     }
 
     /// A log line on stderr, unless the engine is quiet ([`CoupledEngine::set_quiet`]).
-    fn log(&self, line: std::fmt::Arguments<'_>) {
+    pub(super) fn log(&self, line: std::fmt::Arguments<'_>) {
         if !self.quiet {
             crate::output::log_line(line);
         }

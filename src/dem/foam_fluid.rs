@@ -405,6 +405,10 @@ impl BodyForces for FoamFluid {
             return None;
         }
         let cell = self.mesh.locate(p)?;
+        // A decomposed run's halo: fields not held here are not sampled.
+        if self.fluid_cells.as_deref().is_some_and(|f| !f.sampleable[cell]) {
+            return None;
+        }
         Some(self.fields.u.vector_at(self.fields.stencil(), cell, p))
     }
 

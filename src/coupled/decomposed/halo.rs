@@ -28,7 +28,11 @@
 //! argument holds with B for the next sub-step: every rank's halo is built around its own
 //! cells, not around its bodies, and is fixed for the run (computed once from the mesh).
 //! A body in no cell samples and deposits nothing. Rank 0's halo also holds the inlet patch's
-//! cells, whose velocities its write times read (`CoupledDem::inlet_cells`).
+//! cells, whose velocities its write times read (`CoupledDem::inlet_cells`), and the injecting
+//! rank's holds every cell meeting the injector's deferral box with the cells of its stencil,
+//! so that `injection { velocity fluid; }` samples held fields wherever it places a body
+//! (inside that box, `Injector::deferral_box`); a sample outside what a rank holds is `None`
+//! from `FoamFluid::velocity_at`, never a stale value.
 //!
 //! The proof rests on the drift check; the code does not rely on it: a body sampled in a cell
 //! whose stencil is not all held, or depositing into a cell not held, is an error naming the
@@ -122,11 +126,25 @@ fn bounding_radii(mesh: &Mesh) -> Vec<f64> {
         .collect()
 }
 
+/// The cells whose bounding spheres meet the box [lo, hi] (m): where the injector can place
+/// a body (`Injector::deferral_box`).
+pub fn cells_meeting_box(mesh: &Mesh, lo: Vec3, hi: Vec3) -> Vec<u32> {
+    let centres = mesh.cell_centres();
+    bounding_radii(mesh)
+        .iter()
+        .enumerate()
+        .filter(|&(c, &r)| (lo - centres[c]).sup(&(centres[c] - hi)).sup(&Vec3::zeros()).norm() <= r)
+        .map(|(c, _)| c as u32)
+        .collect()
+}
+
 impl HaloPlan {
     /// The plan of rank `rank` on `mesh` (undecomposed) with its sampling `stencil`, cells
     /// owned by `cell_rank` and listed per rank by `decomposition`; rank 0's halo also holds
-    /// the cells `rank0_cells` (what its write times read: the inlet's cells).
-    pub fn new(mesh: &Mesh, stencil: &SamplingStencil, decomposition: &Decomposition, cell_rank: &[u32], rank: usize, reach: HaloReach, rank0_cells: &[u32]) -> Self {
+    /// the cells `rank0_cells` (what its write times read: the inlet's cells), and rank
+    /// `sampled.0`'s the cells `sampled.1` with their stencils (the injecting rank's injection
+    /// cells, [`cells_meeting_box`]), so that it can sample there.
+    pub fn new(mesh: &Mesh, stencil: &SamplingStencil, decomposition: &Decomposition, cell_rank: &[u32], rank: usize, reach: HaloReach, rank0_cells: &[u32], sampled: Option<(usize, &[u32])>) -> Self {
         let n = mesh.n_cells();
         let n_ranks = decomposition.n_ranks();
         let centres = mesh.cell_centres();
@@ -177,6 +195,14 @@ impl HaloPlan {
         }
         for &e in rank0_cells {
             halo.set(e as usize, 0);
+        }
+        if let Some((r, cells)) = sampled {
+            for &e in cells {
+                halo.set(e as usize, r);
+                for d in stencil.limiter_cells(e as usize) {
+                    halo.set(d as usize, r);
+                }
+            }
         }
         let mut send = vec![Vec::new(); n_ranks];
         let mut recv = vec![Vec::new(); n_ranks];
