@@ -146,8 +146,8 @@ impl CoupledDem {
     pub fn new(case: &Path, n_cells: usize) -> Result<Self, EngineError> {
         let config = DemConfig::read(case).map_err(|e| EngineError::Config(e.to_string()))?;
         let path = case.join("constant").join("demProperties");
-        let models = match config.fluid {
-            FluidSpec::OpenFoam { models } => models,
+        let (models, velocity) = match config.fluid {
+            FluidSpec::OpenFoam { models, velocity } => (models, velocity),
             FluidSpec::Uniform { .. } | FluidSpec::None => {
                 return Err(EngineError::Config(format!(
                     "{}: `engine dem;` takes its fluid from OpenFOAM: `fluid {{ type openfoam; forces {{ ... }} }}` (or no `type`); `uniform` and `none` are for `erodem dem` only",
@@ -163,7 +163,8 @@ impl CoupledDem {
                 run.mesh.n_cells()
             )));
         }
-        let fluid = FoamFluid::new(run.mesh.clone(), models, config.coupling.force_update).map_err(|e| EngineError::Config(e.to_string()))?;
+        let mut fluid = FoamFluid::new(run.mesh.clone(), models, config.coupling.force_update).map_err(|e| EngineError::Config(e.to_string()))?;
+        fluid.fields.set_velocity(&run.mesh, velocity).map_err(|e| EngineError::Config(format!("{}: fluid.velocity: {e}", path.display())))?;
         let shapes = run.world.templates.iter().map(|t| t.shape).collect();
         Ok(Self {
             case: case.to_path_buf(),

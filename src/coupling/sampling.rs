@@ -13,6 +13,7 @@
 
 use rayon::prelude::*;
 
+use super::face_reconstruction::{FaceReconstruction, SampledVelocity};
 use super::inputs::FluidSample;
 use crate::math::{Mat3, Vec3};
 use crate::mesh::Mesh;
@@ -291,6 +292,14 @@ impl CellField {
     /// Replaces the cell values (checked: length `nc × n_cells`, finite) and recomputes the
     /// gradients and bounds.
     pub fn update(&mut self, field: &'static str, stencil: &SamplingStencil, values: &[f64]) -> Result<(), SamplingError> {
+        self.check(field, stencil, values)?;
+        self.values.copy_from_slice(values);
+        stencil.gradients(&self.values, self.nc, &mut self.lin, &mut self.point_bounds);
+        Ok(())
+    }
+
+    /// Checks `values` as [`Self::update`] would take them: length `nc × n_cells`, finite.
+    pub fn check(&self, field: &'static str, stencil: &SamplingStencil, values: &[f64]) -> Result<(), SamplingError> {
         let n = stencil.n_cells();
         if values.len() != self.nc * n {
             return Err(SamplingError::Length { field, got: values.len(), n_cells: n, per_cell: self.nc, expected: self.nc * n });
@@ -298,8 +307,6 @@ impl CellField {
         if let Some(index) = values.iter().position(|v| !v.is_finite()) {
             return Err(SamplingError::NonFinite { field, index, cell: index / self.nc, value: values[index] });
         }
-        self.values.copy_from_slice(values);
-        stencil.gradients(&self.values, self.nc, &mut self.lin, &mut self.point_bounds);
         Ok(())
     }
 
@@ -384,6 +391,9 @@ pub struct FluidFields {
     pub du_dt: CellField,
     /// alpha_f (-).
     pub alpha: CellField,
+    /// With `velocity faceReconstructed`: the reconstruction that `u` is computed by from the
+    /// handed-over U, and its buffer; `None`: `u` is the handed-over U.
+    reconstruction: Option<(FaceReconstruction, Vec<f64>)>,
 }
 
 impl FluidFields {
@@ -399,7 +409,32 @@ impl FluidFields {
             du_dt: CellField::zeros(3, s),
             alpha: CellField::zeros(1, s),
             stencil,
+            reconstruction: None,
         })
+    }
+
+    /// Chooses the velocity `u` holds from the next [`update`](Self::update) on: the cell U as
+    /// handed over, or its reconstruction from face-interpolated U
+    /// ([`FaceReconstruction`], built here once for `mesh`, the mesh of [`Self::new`]).
+    pub fn set_velocity(&mut self, mesh: &Mesh, mode: SampledVelocity) -> Result<(), SamplingError> {
+        self.reconstruction = match mode {
+            SampledVelocity::Cell => None,
+            SampledVelocity::FaceReconstructed => {
+                let r = FaceReconstruction::new(mesh)?;
+                assert_eq!(r.n_cells(), self.stencil.n_cells(), "set_velocity: not the mesh of FluidFields::new");
+                Some((r, vec![0.0; 3 * mesh.n_cells()]))
+            }
+        };
+        Ok(())
+    }
+
+    /// The velocity `u` holds.
+    pub fn velocity_mode(&self) -> SampledVelocity {
+        if self.reconstruction.is_some() {
+            SampledVelocity::FaceReconstructed
+        } else {
+            SampledVelocity::Cell
+        }
     }
 
     /// The stencil (mesh geometry of the interpolation).
@@ -412,7 +447,15 @@ impl FluidFields {
     /// checked before it hold the new step's values.
     pub fn update(&mut self, input: &FluidFieldsInput) -> Result<(), SamplingError> {
         let s = &self.stencil;
-        self.u.update("U", s, input.u)?;
+        match &mut self.reconstruction {
+            None => self.u.update("U", s, input.u)?,
+            Some((r, buf)) => {
+                // Checked as the cell field first, so a bad U is named as such.
+                self.u.check("U", s, input.u)?;
+                r.reconstruct(input.u, buf);
+                self.u.update("U", s, buf)?;
+            }
+        }
         self.p.update("p", s, input.p)?;
         self.grad_p.update("gradP", s, input.grad_p)?;
         self.curl_u.update("curlU", s, input.curl_u)?;

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use crate::contact::{ClumpDamping, InteractionParams, Material};
 use crate::coupling::void_fraction::VolumeScheme;
-use crate::coupling::{BuoyancyMode, DragLaw, ForceModels, GanserK1, LiftModel, VoidageCorrection};
+use crate::coupling::{BuoyancyMode, DragLaw, ForceModels, GanserK1, LiftModel, SampledVelocity, VoidageCorrection};
 use crate::erosion::{ArchardWear, FinnieErosion};
 use crate::foam::{read_dictionary, Dictionary, Entry, FoamError, Token};
 use crate::math::{vec3, Quat, Vec3};
@@ -108,6 +108,9 @@ pub enum FluidSpec {
     OpenFoam {
         /// The force models; gravity off (the engine applies m g), `g` = the run's gravity.
         models: ForceModels,
+        /// The cell velocity the bodies sample (`velocity cell|faceReconstructed;`, default
+        /// `cell`; `coupling::face_reconstruction`).
+        velocity: SampledVelocity,
     },
 }
 
@@ -584,7 +587,7 @@ impl DemConfig {
 
         let fluid = match d.opt_sub_dict("fluid")? {
             Some(f) => {
-                f.reject_unknown(&["type", "U", "rho", "mu", "forces"])?;
+                f.reject_unknown(&["type", "U", "rho", "mu", "forces", "velocity"])?;
                 match f.opt_word("type")?.unwrap_or(if coupled { "openfoam" } else { "none" }) {
                     "none" => FluidSpec::None,
                     "openfoam" => {
@@ -593,7 +596,20 @@ impl DemConfig {
                                 return Err(e.error("not read with `type openfoam`: the velocity comes from OpenFOAM's U, rho and mu from transportProperties (rho, nu); remove it").into());
                             }
                         }
-                        FluidSpec::OpenFoam { models: fluid_models(f.opt_sub_dict("forces")?, gravity)? }
+                        let velocity = match f.opt_word("velocity")? {
+                            None => SampledVelocity::Cell,
+                            Some(w) => match SampledVelocity::from_name(w) {
+                                Some(v) => v,
+                                None => {
+                                    let valid = SampledVelocity::NAMES.join(", ");
+                                    return Err(f.entry("velocity")?.error(format!("unknown sampled velocity `{w}`; valid: {valid}")).into());
+                                }
+                            },
+                        };
+                        FluidSpec::OpenFoam { models: fluid_models(f.opt_sub_dict("forces")?, gravity)?, velocity }
+                    }
+                    "uniform" if f.get("velocity").is_some() => {
+                        return Err(f.entry("velocity")?.error("only read with `type openfoam` (the uniform fluid has one velocity, `U`); remove it").into())
                     }
                     "uniform" => FluidSpec::Uniform {
                         u: f.opt_vector("U")?.unwrap_or_else(Vec3::zeros),
@@ -604,7 +620,7 @@ impl DemConfig {
                     w => return Err(f.entry("type")?.error(format!("unknown fluid type `{w}`; valid types: none, uniform, openfoam")).into()),
                 }
             }
-            None if coupled => FluidSpec::OpenFoam { models: fluid_models(None, gravity)? },
+            None if coupled => FluidSpec::OpenFoam { models: fluid_models(None, gravity)?, velocity: SampledVelocity::Cell },
             None => FluidSpec::None,
         };
         if let (Some(inj), FluidSpec::None) = (&injection, &fluid) {
