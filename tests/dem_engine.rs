@@ -178,6 +178,7 @@ fn injection_takes_the_fluid_velocity() {
 /// message naming the key and what to write instead.
 #[test]
 fn coupled_keys_defaults_and_refusals() {
+    use erodem::coupling::SampledVelocity;
     use erodem::dem::{DemConfig, FluidSpec, ForceUpdate};
     let dir = tempfile::tempdir().unwrap();
     let read = |body: &str| {
@@ -227,6 +228,19 @@ fn coupled_keys_defaults_and_refusals() {
     assert!(e.contains("timeStep"), "without subSteps timeStep is required: {e}");
     let e = read("engine dem;\ncoupling { subSteps 2; }\nfluid { type openfoam; U (1 0 0); }").unwrap_err();
     assert!(e.contains("not read with `type openfoam`"), "{e}");
+
+    // The sampled velocity: the cell U by default, the face reconstruction on request.
+    let velocity = |c: &DemConfig| match c.fluid {
+        FluidSpec::OpenFoam { velocity, .. } => velocity,
+        _ => panic!("not an openfoam fluid"),
+    };
+    assert_eq!(velocity(&read("engine dem;\ncoupling { subSteps 2; }").unwrap()), SampledVelocity::Cell);
+    let c = read("engine dem;\ncoupling { subSteps 2; }\nfluid { velocity faceReconstructed; }").unwrap();
+    assert_eq!(velocity(&c), SampledVelocity::FaceReconstructed);
+    let e = read("engine dem;\ncoupling { subSteps 2; }\nfluid { velocity faces; }").unwrap_err();
+    assert!(e.contains("fluid.velocity") && e.contains("cell, faceReconstructed") && e.contains("line"), "{e}");
+    let e = read("timeStep 1e-5; endTime 1;\nfluid { type uniform; U (1 0 0); velocity cell; }").unwrap_err();
+    assert!(e.contains("only read with `type openfoam`"), "{e}");
 
     // The engine refuses a uniform fluid (needs a mesh: the cavity, 400 cells).
     let Some(foam) = common::openfoam("coupled_keys_defaults_and_refusals") else { return };

@@ -328,7 +328,8 @@ fn figures_study_and_errors_on_real_dem_runs() {
 /// `erodem_post.oddeven` (docs/validation.md, packedBed's odd-even finding) on fields written
 /// here with a known answer: 3 columns × 8 layers, U_z = c + b z + a (-1)^k and p = linear in z,
 /// so every inner layer's alternating part is a for U_z (the linear part cancels exactly) and 0
-/// for p. Printed to 5 decimals (1e-5 m/s), so a = 2e-3 must read 0.00200. Without the cell
+/// for p, and 0 for the face-reconstructed U_z. Printed to 5 decimals (1e-5 m/s), so a = 2e-3
+/// must read 0.00200. Without the cell
 /// centres it fails naming the file and the command that writes them.
 #[test]
 fn oddeven_finds_a_known_alternating_component() {
@@ -380,5 +381,11 @@ fn oddeven_finds_a_known_alternating_component() {
         // columns: k z alpha U_z alphaU_z a_mean a_rms a_p
         assert_eq!((row[5], row[6]), ("0.00200", "0.00200"), "layer {}: {text}", row[0]);
         assert!(row[7].parse::<f64>().unwrap().abs() < 1e-12, "p has no alternating part: {text}");
+    }
+    // a_rec, the face-reconstructed U_z's: (U_{k-1} + 2 U_k + U_{k+1}) / 4 = c + b z in layers
+    // 1-6 (the mode cancels, the linear part is kept), so layers 2-5 read 0 to round-off
+    // (1e-15 m/s of values of 1e-2); layers 1 and 6 see the end layers' one-sided value.
+    for row in &rows[2..6] {
+        assert!(row[8].parse::<f64>().unwrap().abs() < 1e-15, "layer {}: a_rec {}: {text}", row[0], row[8]);
     }
 }

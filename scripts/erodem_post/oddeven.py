@@ -10,7 +10,11 @@ copied to the other times). Cells are grouped into layers by the z of their cent
 columns by x, y. Per layer k, from the bottom: the layer means of alpha, U_z and alpha U_z,
 and of a_k = (-1)^k (2 U_k - U_{k-1} - U_{k+1}) / 4 over the columns (mean and rms): a for a
 profile c + a (-1)^k, 0 for any linear one; the same of p (kinematic). The first and the last
-layer have no a.
+layer have no a. a_rec: the same a of the face-reconstructed U_z (what the particles sample with
+`fluid { velocity faceReconstructed; }`, docs/sampling.md): on layers whose side faces are
+vertical and whose centres are midway between their faces, its z component is per column the
+mean of the two z faces' linear interpolations, (U_{k-1} + 2 U_k + U_{k+1}) / 4, with the cell's
+own U_z on the bottom and top faces (inlet, outlet).
 """
 import os
 import re
@@ -90,14 +94,23 @@ def layers(case, time):
         return a
 
     a, ap = alternating(uz), alternating(pp)
+    a_rec = alternating(reconstructed_z(uz))
     rows = []
     for k in range(len(zs)):
         inner = 0 < k < len(zs) - 1
         rows.append((k, zs[k], al[:, k].mean(), uz[:, k].mean(), (al * uz)[:, k].mean(),
                      a[:, k].mean() if inner else float("nan"),
                      np.sqrt((a[:, k] ** 2).mean()) if inner else float("nan"),
-                     ap[:, k].mean() if inner else float("nan")))
+                     ap[:, k].mean() if inner else float("nan"),
+                     a_rec[:, k].mean() if inner else float("nan")))
     return grid.shape[0], rows
+
+
+def reconstructed_z(f):
+    """Per column (rows of f, layers along axis 1) the mean of the two z faces' values, the
+    faces between layers the mean of their two cells, the bottom and top faces the cell's own."""
+    faces = np.concatenate([f[:, :1], (f[:, 1:] + f[:, :-1]) / 2, f[:, -1:]], axis=1)
+    return (faces[:, 1:] + faces[:, :-1]) / 2
 
 
 def main(argv):
@@ -112,9 +125,9 @@ def main(argv):
             print(f"{PROG}: error: {e}", file=sys.stderr)
             return 1
         print(f"# {case} time {time}: {ncols} columns x {len(rows)} layers")
-        print("# k z[mm] alpha U_z[m/s] alphaU_z[m/s] a_mean[m/s] a_rms[m/s] a_p[m2/s2]")
-        for k, z, al, uz, auz, am, ar, ap in rows:
-            print(f"{k:2d} {z * 1e3:7.2f} {al:6.3f} {uz:9.5f} {auz:9.5f} {am:9.5f} {ar:9.5f} {ap:10.3e}")
+        print("# k z[mm] alpha U_z[m/s] alphaU_z[m/s] a_mean[m/s] a_rms[m/s] a_p[m2/s2] a_rec[m/s]")
+        for k, z, al, uz, auz, am, ar, ap, arec in rows:
+            print(f"{k:2d} {z * 1e3:7.2f} {al:6.3f} {uz:9.5f} {auz:9.5f} {am:9.5f} {ar:9.5f} {ap:10.3e} {arec:10.3e}")
     return 0
 
 
