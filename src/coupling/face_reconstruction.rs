@@ -217,7 +217,7 @@ mod tests {
         let u: Vec<f64> = (0..m.n_cells()).flat_map(|_| [0.2, 0.0, 1.0]).collect();
         let mut out = vec![0.0; u.len()];
         r.reconstruct(&u, &mut out);
-        let c = 0 + n[0] * (1 + n[1]); // i = 0, j = 1, k = 1: at the wall x = 0 only
+        let c = n[0] * (1 + n[1]); // i = 0, j = 1, k = 1: at the wall x = 0 only
         assert!((out[3 * c] - 0.1).abs() < 1e-14, "{:?}", &out[3 * c..3 * c + 3]);
         assert!((out[3 * c + 2] - 1.0).abs() < 1e-14, "{:?}", &out[3 * c..3 * c + 3]);
     }
