@@ -635,6 +635,13 @@ fn what_the_decomposed_mode_does_not_do_is_refused_naming_the_key() {
         ("forceUpdate", new("", "forceUpdate fluidStep;"), "`coupling.forceUpdate fluidStep` with"),
         ("weightUpdate", new("", "weightUpdate fluidStep;"), "`coupling.weightUpdate fluidStep` with"),
         ("smoothing", new("", "voidFractionSmoothing 2e-3;"), "`coupling.voidFractionSmoothing` with"),
+        ("faceReconstructed with the halo", {
+            let text = std::fs::read_to_string(dir.path().join("constant/demProperties")).unwrap();
+            std::fs::write(dir.path().join("constant/demProperties"), text.replace("fluid { type openfoam; forces {", "fluid { type openfoam; velocity faceReconstructed; forces {")).unwrap();
+            let r = engine_for_rank(&p0, 0, 2, Box::new(HubExchange { hub: hub.clone(), rank: 0 })).err().map_or("built".to_string(), |e| e.to_string());
+            std::fs::write(dir.path().join("constant/demProperties"), text).unwrap();
+            r
+        }, "`fluid.velocity faceReconstructed` with"),
     ];
     for (what, message, says) in &cases {
         eprintln!("{what}: {message}");

@@ -134,6 +134,15 @@ impl DecomposedEngine {
         if c.weight_update == ForceUpdate::FluidStep {
             return Err(refuse(&path, "coupling.weightUpdate fluidStep", "not built yet (the held weights do not migrate); use subStep"));
         }
+        if config.parallel_fluid == ParallelFluid::Halo
+            && matches!(config.fluid, crate::dem::config::FluidSpec::OpenFoam { velocity: crate::coupling::face_reconstruction::SampledVelocity::FaceReconstructed, .. })
+        {
+            return Err(refuse(
+                &path,
+                "fluid.velocity faceReconstructed",
+                "not with the fluid halo (the reconstruction of a halo cell's stencil needs a second layer of cells); use `parallel { fluid gathered; }` or `velocity cell;`",
+            ));
+        }
         if c.void_fraction_smoothing > 0.0 {
             return Err(refuse(&path, "coupling.voidFractionSmoothing", "not built yet (the smoothing spreads solid across the subdomains); set it to 0"));
         }
