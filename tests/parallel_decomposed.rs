@@ -10,11 +10,12 @@
 
 mod common;
 
+use common::hub::{Hub, HubExchange};
+
 use std::path::Path;
-use std::sync::{Arc, Barrier, Mutex};
 
 use erodem::coupled::decomposed::{DecomposedEngine, HaloReach};
-use erodem::coupled::parallel::{engine_for_rank, Exchange};
+use erodem::coupled::parallel::engine_for_rank;
 use erodem::coupled::{CoupledDem, CoupledEngine, CouplingFields, FluidState};
 use erodem::dem::DemRun;
 
@@ -23,30 +24,6 @@ const DT: f64 = 1e-4;
 const OMEGA: f64 = 200.0;
 const CENTRE: [f64; 2] = [0.05, 0.05];
 
-/// The in-process all-to-all of N threads: `mail[from][to]`.
-struct Hub {
-    n: usize,
-    barrier: Barrier,
-    mail: Mutex<Vec<Vec<Vec<u8>>>>,
-}
-
-struct HubExchange {
-    hub: Arc<Hub>,
-    rank: usize,
-}
-
-impl Exchange for HubExchange {
-    fn all_to_all(&mut self, send: &[&[u8]]) -> Result<Vec<Vec<u8>>, String> {
-        if send.len() != self.hub.n {
-            return Err(format!("{} buffers for {} ranks", send.len(), self.hub.n));
-        }
-        self.hub.mail.lock().unwrap()[self.rank] = send.iter().map(|b| b.to_vec()).collect();
-        self.hub.barrier.wait();
-        let recv = (0..self.hub.n).map(|r| self.hub.mail.lock().unwrap()[r][self.rank].clone()).collect();
-        self.hub.barrier.wait();
-        Ok(recv)
-    }
-}
 
 /// The frozen fluid in the undecomposed numbering: inside 12 mm of the centre a solid-body
 /// vortex (u = Omega × r, DU/Dt = -Omega² r, grad p = Omega² r, curl U = 2 Omega), outside a
@@ -160,7 +137,7 @@ struct RankRun {
 
 /// The N ranks of `case` over `steps` fluid steps of `f`, each engine first given to `setup`.
 fn rank_runs(case: &Path, n: usize, steps: usize, f: &Fluid, setup: &(dyn Fn(&mut DecomposedEngine) + Sync)) -> Vec<RankRun> {
-    let hub = Arc::new(Hub { n, barrier: Barrier::new(n), mail: Mutex::new(vec![Vec::new(); n]) });
+    let hub = Hub::new(n);
     std::thread::scope(|s| {
         let handles: Vec<_> = (0..n)
             .map(|rank| {
@@ -367,7 +344,7 @@ fn a_body_sampled_outside_a_halo_too_thin_is_an_error_naming_it_and_the_cell() {
     let centres: Vec<[f64; 3]> = mesh.cell_centres().iter().map(|x| [x.x, x.y, x.z]).collect();
     let f = fluid(&centres);
     let n = 2;
-    let hub = Arc::new(Hub { n, barrier: Barrier::new(n), mail: Mutex::new(vec![Vec::new(); n]) });
+    let hub = Hub::new(n);
     // A reach of -10 mm: only the cells whose bounding spheres (6.1 mm radius, centres 5 mm
     // apart) overlap by more than 10 mm, i.e. each rank's own cells; the stencil layer off.
     let thin = HaloReach { sample: -0.01, deposit: -0.01, stencil_layer: false };
@@ -416,7 +393,7 @@ fn a_body_depositing_outside_the_halo_is_an_error_naming_it_and_the_cell() {
     let centres: Vec<[f64; 3]> = mesh.cell_centres().iter().map(|x| [x.x, x.y, x.z]).collect();
     let f = fluid(&centres);
     let n = 2;
-    let hub = Arc::new(Hub { n, barrier: Barrier::new(n), mail: Mutex::new(vec![Vec::new(); n]) });
+    let hub = Hub::new(n);
     let errors: Vec<(usize, String)> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..n)
             .map(|rank| {
@@ -531,7 +508,7 @@ fn a_decomposed_run_writes_on_rank_0_the_serial_output() {
             serial.write(&name(k + 1)).unwrap();
         }
     }
-    let hub = Arc::new(Hub { n, barrier: Barrier::new(n), mail: Mutex::new(vec![Vec::new(); n]) });
+    let hub = Hub::new(n);
     let case = dir.path();
     let owned: Vec<usize> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..n)
@@ -612,7 +589,7 @@ fn what_the_decomposed_mode_does_not_do_is_refused_naming_the_key() {
     let body = "  { position (0.03 0.03 0.005); }";
     write_case(dir.path(), body, "", [2, 1]);
     foam.run(dir.path(), "decomposePar", &["-force"]);
-    let hub = Arc::new(Hub { n: 1, barrier: Barrier::new(1), mail: Mutex::new(vec![Vec::new()]) });
+    let hub = Hub::new(1);
     let p0 = dir.path().join("processor0");
     let new = |extra: &str, coupling: &str| -> String {
         let text = std::fs::read_to_string(dir.path().join("constant/demProperties")).unwrap();

@@ -11,11 +11,11 @@
 
 mod common;
 
+use common::hub::{Hub, HubExchange};
+
 use std::path::Path;
-use std::sync::{Arc, Barrier, Mutex};
 
 use erodem::coupled::decomposed::DecomposedEngine;
-use erodem::coupled::parallel::Exchange;
 use erodem::coupled::{CoupledDem, CoupledEngine, CouplingFields, FluidState};
 use erodem::dem::DemRun;
 
@@ -23,36 +23,6 @@ const DT: f64 = 1e-4;
 /// The fluid's velocity along the channel (m/s).
 const U: f64 = 2.0;
 
-/// The in-process all-to-all of N threads: `mail[from][to]`.
-struct Hub {
-    n: usize,
-    barrier: Barrier,
-    mail: Mutex<Vec<Vec<Vec<u8>>>>,
-}
-
-impl Hub {
-    fn new(n: usize) -> Arc<Hub> {
-        Arc::new(Hub { n, barrier: Barrier::new(n), mail: Mutex::new(vec![Vec::new(); n]) })
-    }
-}
-
-struct HubExchange {
-    hub: Arc<Hub>,
-    rank: usize,
-}
-
-impl Exchange for HubExchange {
-    fn all_to_all(&mut self, send: &[&[u8]]) -> Result<Vec<Vec<u8>>, String> {
-        if send.len() != self.hub.n {
-            return Err(format!("{} buffers for {} ranks", send.len(), self.hub.n));
-        }
-        self.hub.mail.lock().unwrap()[self.rank] = send.iter().map(|b| b.to_vec()).collect();
-        self.hub.barrier.wait();
-        let recv = (0..self.hub.n).map(|r| self.hub.mail.lock().unwrap()[r][self.rank].clone()).collect();
-        self.hub.barrier.wait();
-        Ok(recv)
-    }
-}
 
 /// The frozen fluid: U along x with a per-cell ripple (so that a wrongly mapped cell would
 /// change the forces) and a weak shear, no pressure gradient.

@@ -13,9 +13,10 @@
 
 mod common;
 
+use common::hub::Hub;
+
 use std::ffi::{c_void, CString};
 use std::path::Path;
-use std::sync::{Barrier, Mutex};
 
 use erodem::ffi::api::{
     erodem_engine_free, erodem_engine_info, erodem_engine_new, erodem_engine_new_parallel, erodem_engine_step, erodem_engine_write,
@@ -101,13 +102,6 @@ fn fluid(centres: &[[f64; 3]], k: usize) -> Fluid {
     f
 }
 
-/// The in-process all-to-all of N threads: `mail[from][to]`.
-struct Hub {
-    n: usize,
-    barrier: Barrier,
-    mail: Mutex<Vec<Vec<Vec<u8>>>>,
-}
-
 /// What a rank's callback gets as `ctx`.
 struct Rank<'a> {
     hub: &'a Hub,
@@ -129,10 +123,7 @@ unsafe extern "C" fn exchange(ctx: *mut c_void, send: *const *const u8, send_len
             }
         })
         .collect();
-    me.hub.mail.lock().unwrap()[me.rank] = outgoing;
-    me.hub.barrier.wait();
-    me.received = (0..n).map(|r| me.hub.mail.lock().unwrap()[r][me.rank].clone()).collect();
-    me.hub.barrier.wait();
+    me.received = me.hub.swap(me.rank, outgoing);
     for (r, b) in me.received.iter().enumerate() {
         unsafe {
             *recv.add(r) = b.as_ptr();
@@ -210,7 +201,7 @@ fn cell_proc_addressing(case: &Path, rank: usize) -> Vec<usize> {
 /// steps each (then a collective write at `write`, when given); per rank: its cells
 /// (undecomposed ids), the fields it returned at each step, its last info.
 fn run_ranks(n: usize, path: &Path, centres: &[[f64; 3]], write: Option<&str>) -> Vec<(Vec<usize>, Vec<Out>, erodem_info)> {
-    let hub = Hub { n, barrier: Barrier::new(n), mail: Mutex::new(vec![Vec::new(); n]) };
+    let hub = Hub::new(n);
     std::thread::scope(|s| {
         let handles: Vec<_> = (0..n)
             .map(|rank| {
@@ -293,7 +284,7 @@ fn bad_parallel_set_ups_are_refused_with_their_reason() {
     let Some(foam) = common::openfoam("bad_parallel_set_ups_are_refused_with_their_reason") else { return };
     let dcase = case(2);
     foam.run(dcase.path(), "decomposePar", &["-force"]);
-    let hub = Hub { n: 1, barrier: Barrier::new(1), mail: Mutex::new(vec![Vec::new()]) };
+    let hub = Hub::new(1);
     let mut me = Rank { hub: &hub, rank: 0, received: Vec::new() };
     let ctx: *mut c_void = (&mut me as *mut Rank).cast();
     let new = |dir: &Path, rank: u32, n_ranks: u32, exchange: erodem_exchange_fn| -> (erodem_result, String) {

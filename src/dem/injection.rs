@@ -213,7 +213,12 @@ impl Injector {
     /// radius and the gap inside the patch). A body kept out of it is never overlapped by a new
     /// one (the multi-rate engine keeps bodies whose path enters it on the fine step).
     pub fn keep_out_box(&self) -> (Vec3, Vec3) {
-        let grow = Vec3::repeat(2.0 * self.settings.bounding_radius + self.settings.gap);
+        self.patch_box(2.0 * self.settings.bounding_radius + self.settings.gap)
+    }
+
+    /// The bounding box (lo, hi) [m] of the patch's triangles grown by `grow` [m] on every side.
+    fn patch_box(&self, grow: f64) -> (Vec3, Vec3) {
+        let grow = Vec3::repeat(grow);
         let (mut lo, mut hi) = (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY));
         for t in &self.tris {
             for p in [t.a, t.b, t.c] {
@@ -232,15 +237,7 @@ impl Injector {
     /// twice the gap and `drift`. The decomposed mode sends the bodies of the cells meeting it
     /// to the injecting rank (`coupled::decomposed`).
     pub fn deferral_box(&self, drift: f64) -> (Vec3, Vec3) {
-        let grow = Vec3::repeat(3.0 * self.settings.bounding_radius + 2.0 * self.settings.gap + drift);
-        let (mut lo, mut hi) = (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY));
-        for t in &self.tris {
-            for p in [t.a, t.b, t.c] {
-                lo = lo.inf(&p);
-                hi = hi.sup(&p);
-            }
-        }
-        (lo - grow, hi + grow)
+        self.patch_box(3.0 * self.settings.bounding_radius + 2.0 * self.settings.gap + drift)
     }
 
     /// The inlet patch's name.

@@ -89,6 +89,24 @@ struct Bodies {
     torque: Vec<[f64; 3]>,
 }
 
+impl Bodies {
+    /// The state file's record of `b`.
+    fn of(b: &crate::particles::BodySet) -> Self {
+        let vecs = |v: &[Vec3]| v.iter().map(a3).collect::<Vec<_>>();
+        Bodies {
+            ids: b.ids.clone(),
+            next_id: b.next_id(),
+            template: b.template.clone(),
+            position: vecs(&b.position),
+            orientation: b.orientation.iter().map(|q| [q.coords.x, q.coords.y, q.coords.z, q.coords.w]).collect(),
+            velocity: vecs(&b.velocity),
+            omega_body: vecs(&b.omega_body),
+            force: vecs(&b.force),
+            torque: vecs(&b.torque),
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct Contacts {
     /// (body_i, body_j, sphere_i, sphere_j), displacement.
@@ -244,17 +262,7 @@ fn capture(run: &DemRun) -> StateFile {
         locate_due: run.pipeline.locate_due(),
         outflow_from: vecs(run.pipeline.outflow_schedule().0),
         bodies_added_or_removed: run.pipeline.outflow_schedule().1,
-        bodies: Bodies {
-            ids: b.ids.clone(),
-            next_id: b.next_id(),
-            template: b.template.clone(),
-            position: vecs(&b.position),
-            orientation: b.orientation.iter().map(|q| [q.coords.x, q.coords.y, q.coords.z, q.coords.w]).collect(),
-            velocity: vecs(&b.velocity),
-            omega_body: vecs(&b.omega_body),
-            force: vecs(&b.force),
-            torque: vecs(&b.torque),
-        },
+        bodies: Bodies::of(b),
         cell: w.cell.clone(),
         wall_touch: w.wall_touch.clone(),
         // Sized to the bodies, as the next step makes it (a caller may have replaced `bodies`).
@@ -334,17 +342,7 @@ pub fn write_gathered_state(run: &DemRun, g: &GatheredState, dir: &Path) -> Resu
     s.locate_due = g.locate_due;
     s.outflow_from = vecs(&g.outflow_from);
     s.bodies_added_or_removed = false;
-    s.bodies = Bodies {
-        ids: b.ids.clone(),
-        next_id: b.next_id(),
-        template: b.template.clone(),
-        position: vecs(&b.position),
-        orientation: b.orientation.iter().map(|q| [q.coords.x, q.coords.y, q.coords.z, q.coords.w]).collect(),
-        velocity: vecs(&b.velocity),
-        omega_body: vecs(&b.omega_body),
-        force: vecs(&b.force),
-        torque: vecs(&b.torque),
-    };
+    s.bodies = Bodies::of(b);
     s.cell = g.cell.clone();
     s.wall_touch = g.wall_touch.clone();
     s.bend_state = g.bend_state.clone();

@@ -14,6 +14,7 @@ pub mod coupling_lib;
 pub mod elbow_flow;
 pub mod fields;
 pub mod hertz;
+pub mod hub;
 pub mod transient_elbow;
 #[allow(unused_imports)] // each test crate uses a different part of common
 pub use check_mesh::{parse_vector, CheckMesh};
