@@ -552,7 +552,7 @@ impl CoupledEngine for DecomposedEngine {
         let (rank, n) = (self.comm.rank, self.comm.n_ranks);
         let w = &self.dem.run().world;
         let owned: Vec<bool> = (0..w.bodies.len()).map(|i| !w.is_ghost(i)).collect();
-        let mut histories = state::histories_by_id(w, &owned);
+        let mut histories = crate::dem::partition::histories_by_id(w, &owned);
         let records: Vec<BodyRecord> = (0..w.bodies.len())
             .filter(|&i| owned[i])
             .map(|i| {
@@ -626,7 +626,7 @@ impl CoupledEngine for DecomposedEngine {
         totals::keep_share(&mut w.stats, &mut w.erosion, rank as usize, self.injector_rank.map(|r| r as usize));
         // What the adoption drops: the histories and the outflow centres, by id.
         let all = vec![true; w.bodies.len()];
-        let histories = state::histories_by_id(w, &all);
+        let histories = crate::dem::partition::histories_by_id(w, &all);
         let (from, pending) = run.pipeline.outflow_schedule();
         let centres: std::collections::HashMap<u64, Vec3> = if from.len() == w.bodies.len() { w.bodies.ids.iter().copied().zip(from.iter().copied()).collect() } else { Default::default() };
         let due = run.pipeline.locate_due();

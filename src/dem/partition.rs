@@ -147,13 +147,7 @@ impl Partition {
         }
         // Cell bounding spheres: centre and farthest point, a hair larger against rounding.
         let centres = mesh.cell_centres();
-        let radius: Vec<f64> = (0..n)
-            .map(|c| {
-                let x = centres[c];
-                let far = mesh.cell_faces(c).iter().flat_map(|&f| mesh.faces().face(f as usize)).map(|&p| (mesh.points()[p as usize] - x).norm()).fold(0.0, f64::max);
-                far * (1.0 + 1e-9) + 1e-15
-            })
-            .collect();
+        let radius = cell_bounding_radii(mesh);
         let reach = (2.0 * max_bounding_radius + skin) * (1.0 + 1e-9);
         let rmax = radius.iter().cloned().fold(0.0, f64::max);
         let h = (2.0 * rmax + reach).max(f64::MIN_POSITIVE);
@@ -217,13 +211,13 @@ impl Partition {
         let n = self.cell_rank.len();
         let centres = mesh.cell_centres();
         let mut near: Vec<Vec<u32>> = (0..n).map(|c| self.near_ranks(c as u32).to_vec()).collect();
+        let radii = cell_bounding_radii(mesh);
         for (c, list) in near.iter_mut().enumerate() {
             if self.cell_rank[c] == rank || list.contains(&rank) {
                 continue;
             }
             let x = centres[c];
-            let far = mesh.cell_faces(c).iter().flat_map(|&f| mesh.faces().face(f as usize)).map(|&p| (mesh.points()[p as usize] - x).norm()).fold(0.0, f64::max);
-            let radius = far * (1.0 + 1e-9) + 1e-15;
+            let radius = radii[c];
             // Distance from the centre to the box.
             let d = (lo - x).sup(&(x - hi)).sup(&Vec3::zeros()).norm();
             if d <= radius {
@@ -321,20 +315,7 @@ impl Partition {
         self.leaving = leaving;
         if !self.leaving.is_empty() {
             // The migrants' histories, by global id (index order is id order).
-            let (pairs, walls) = w.contacts.histories_of(&migrant);
-            let ids = &w.bodies.ids;
-            let mut by_id: BTreeMap<u64, (Vec<PairRecord>, Vec<WallRecord>)> = BTreeMap::new();
-            for (k, d) in pairs {
-                let rec = PairRecord { id_lo: ids[k.body_i as usize], id_hi: ids[k.body_j as usize], sphere_lo: k.sphere_i, sphere_hi: k.sphere_j, displacement: d };
-                for body in [k.body_i, k.body_j] {
-                    if migrant[body as usize] {
-                        by_id.entry(ids[body as usize]).or_default().0.push(rec);
-                    }
-                }
-            }
-            for (k, m) in walls {
-                by_id.entry(ids[k.body as usize]).or_default().1.push(WallRecord { sphere: k.sphere, feature: k.feature, memory: m });
-            }
+            let by_id = histories_by_id(w, &migrant);
             for r in sends.iter_mut().flat_map(|s| s.iter_mut()).filter(|r| r.kind == RecordKind::Migrant) {
                 if let Some((p, wl)) = by_id.get(&r.id) {
                     (r.pairs, r.walls) = (p.clone(), wl.clone());
@@ -507,4 +488,37 @@ fn set_state(w: &mut DemWorld, i: usize, r: &BodyRecord) {
     let ghost = r.kind == RecordKind::Ghost;
     w.ghost[i] = ghost;
     w.wall_touch[i] = !ghost && r.wall_touch;
+}
+
+/// The contact histories of the marked bodies as a migrant record carries them (by global
+/// ids): each pair under both of its bodies that are marked, each wall contact under its body.
+pub fn histories_by_id(w: &DemWorld, marked: &[bool]) -> BTreeMap<u64, (Vec<PairRecord>, Vec<WallRecord>)> {
+    let (pairs, walls) = w.contacts.histories_of(marked);
+    let ids = &w.bodies.ids;
+    let mut by_id: BTreeMap<u64, (Vec<PairRecord>, Vec<WallRecord>)> = BTreeMap::new();
+    for (k, d) in pairs {
+        let rec = PairRecord { id_lo: ids[k.body_i as usize], id_hi: ids[k.body_j as usize], sphere_lo: k.sphere_i, sphere_hi: k.sphere_j, displacement: d };
+        for body in [k.body_i, k.body_j] {
+            if marked[body as usize] {
+                by_id.entry(ids[body as usize]).or_default().0.push(rec);
+            }
+        }
+    }
+    for (k, m) in walls {
+        by_id.entry(ids[k.body as usize]).or_default().1.push(WallRecord { sphere: k.sphere, feature: k.feature, memory: m });
+    }
+    by_id
+}
+
+/// Each cell's bounding sphere radius about its centre (m): the farthest of its points, a hair
+/// larger against rounding. The reach of ghosts, the injector's box and the fluid halo use it.
+pub fn cell_bounding_radii(mesh: &Mesh) -> Vec<f64> {
+    let centres = mesh.cell_centres();
+    (0..mesh.n_cells())
+        .map(|c| {
+            let x = centres[c];
+            let far = mesh.cell_faces(c).iter().flat_map(|&f| mesh.faces().face(f as usize)).map(|&p| (mesh.points()[p as usize] - x).norm()).fold(0.0, f64::max);
+            far * (1.0 + 1e-9) + 1e-15
+        })
+        .collect()
 }

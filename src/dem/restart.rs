@@ -89,6 +89,20 @@ struct Bodies {
     torque: Vec<[f64; 3]>,
 }
 
+impl Erosion {
+    /// The state file's record of the per-face wall totals `e`.
+    fn of(e: &crate::erosion::WallErosion) -> Self {
+        Erosion {
+            archard_volume: e.archard_volume.clone(),
+            impact_volume: e.impact_volume.clone(),
+            normal_energy: e.normal_energy.clone(),
+            tangential_energy: e.tangential_energy.clone(),
+            impacts: e.impacts.clone(),
+            untracked_samples: e.untracked_samples,
+        }
+    }
+}
+
 impl Bodies {
     /// The state file's record of `b`.
     fn of(b: &crate::particles::BodySet) -> Self {
@@ -284,14 +298,7 @@ fn capture(run: &DemRun) -> StateFile {
             unbuilt: c.unbuilt,
             renumbered: c.renumbered,
         },
-        erosion: Erosion {
-            archard_volume: e.archard_volume.clone(),
-            impact_volume: e.impact_volume.clone(),
-            normal_energy: e.normal_energy.clone(),
-            tangential_energy: e.tangential_energy.clone(),
-            impacts: e.impacts.clone(),
-            untracked_samples: e.untracked_samples,
-        },
+        erosion: Erosion::of(e),
         stats: w.stats.clone(),
         drag_sum: w.stats.drag_sum,
         drag_samples: w.stats.drag_samples,
@@ -359,15 +366,7 @@ pub fn write_gathered_state(run: &DemRun, g: &GatheredState, dir: &Path) -> Resu
         unbuilt: Vec::new(),
         renumbered: false,
     };
-    let e = &g.erosion;
-    s.erosion = Erosion {
-        archard_volume: e.archard_volume.clone(),
-        impact_volume: e.impact_volume.clone(),
-        normal_energy: e.normal_energy.clone(),
-        tangential_energy: e.tangential_energy.clone(),
-        impacts: e.impacts.clone(),
-        untracked_samples: e.untracked_samples,
-    };
+    s.erosion = Erosion::of(&g.erosion);
     s.stats = g.stats.clone();
     (s.drag_sum, s.drag_samples, s.bend_drag_sum, s.bend_drag_samples) = (g.stats.drag_sum, g.stats.drag_samples, g.stats.bend_drag_sum, g.stats.bend_drag_samples);
     s.signature.injection = g.injector.is_some();

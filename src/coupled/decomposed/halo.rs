@@ -47,6 +47,7 @@ use std::collections::HashMap;
 
 use crate::coupled::parallel::Decomposition;
 use crate::coupling::sampling::SamplingStencil;
+use crate::dem::partition::cell_bounding_radii as bounding_radii;
 use crate::dem::FluidCells;
 use crate::math::Vec3;
 use crate::mesh::Mesh;
@@ -113,18 +114,6 @@ impl RankSets {
     }
 }
 
-/// Cell bounding spheres: centre and farthest point, a hair larger against rounding (the same
-/// as `dem::partition`'s).
-fn bounding_radii(mesh: &Mesh) -> Vec<f64> {
-    let centres = mesh.cell_centres();
-    (0..mesh.n_cells())
-        .map(|c| {
-            let x = centres[c];
-            let far = mesh.cell_faces(c).iter().flat_map(|&f| mesh.faces().face(f as usize)).map(|&p| (mesh.points()[p as usize] - x).norm()).fold(0.0, f64::max);
-            far * (1.0 + 1e-9) + 1e-15
-        })
-        .collect()
-}
 
 /// The cells whose bounding spheres meet the box [lo, hi] (m): where the injector can place
 /// a body (`Injector::deferral_box`).

@@ -3,11 +3,11 @@
 //! id and the injecting rank's injector into the serial engine's state file; a restart reads
 //! that file on every rank and keeps each rank's share.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 
 use super::schedule::OutflowSchedule;
 use crate::contact::{PairKey, WallKey, WallMemory};
-use crate::dem::partition::{BodyRecord, PairRecord, WallRecord};
+use crate::dem::partition::BodyRecord;
 use crate::dem::{DemWorld, GatheredState, InjectorState};
 use crate::math::Vec3;
 
@@ -134,22 +134,3 @@ pub(super) fn gather(
     Ok(g)
 }
 
-/// Body `i`'s contact histories as a migrant record carries them (by global ids), from the
-/// world's histories of the marked bodies.
-pub(super) fn histories_by_id(w: &DemWorld, marked: &[bool]) -> HashMap<u64, (Vec<PairRecord>, Vec<WallRecord>)> {
-    let (pairs, walls) = w.contacts.histories_of(marked);
-    let ids = &w.bodies.ids;
-    let mut by_id: HashMap<u64, (Vec<PairRecord>, Vec<WallRecord>)> = HashMap::new();
-    for (k, d) in pairs {
-        let rec = PairRecord { id_lo: ids[k.body_i as usize], id_hi: ids[k.body_j as usize], sphere_lo: k.sphere_i, sphere_hi: k.sphere_j, displacement: d };
-        for body in [k.body_i, k.body_j] {
-            if marked[body as usize] {
-                by_id.entry(ids[body as usize]).or_default().0.push(rec);
-            }
-        }
-    }
-    for (k, m) in walls {
-        by_id.entry(ids[k.body as usize]).or_default().1.push(WallRecord { sphere: k.sphere, feature: k.feature, memory: m });
-    }
-    by_id
-}
