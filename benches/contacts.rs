@@ -129,7 +129,7 @@ fn neighbour_bench() {
     let m = vec![1.57e-6; x.len()];
     let mat = vec![0u16; x.len()];
     let start: Vec<u32> = (0..=x.len() as u32).collect();
-    let view = BodyView { position: &x, velocity: &v, angular_velocity: &v, mass: &m, material: &mat, bounding_radius: &r, sphere_start: &start, sphere_position: &x, sphere_radius: &r, capsule_axis: &[], capsule_radius: &[], inverse_inertia: &[], rotation: &[] };
+    let view = BodyView { position: &x, velocity: &v, angular_velocity: &v, mass: &m, material: &mat, bounding_radius: &r, sphere_start: &start, sphere_position: &x, sphere_radius: &r, capsule_axis: &[], capsule_radius: &[], inverse_inertia: &[], rotation: &[], orientation: &[] };
     let t0 = Instant::now();
     let c0 = cpu_time();
     for _ in 0..reps {
@@ -158,7 +158,7 @@ fn compute_bench(threads: usize, walls: bool) {
         let t = table();
         let w_tris = if walls { box_walls(40.0 * a, 40.0 * a, 30e-3) } else { Vec::new() };
         let mut sys = ContactSystem::new(w_tris, &[1], &t, ContactParams::default()).expect("system");
-        let view = BodyView { position: &x, velocity: &v, angular_velocity: &w, mass: &m, material: &mat, bounding_radius: &r, sphere_start: &start, sphere_position: &x, sphere_radius: &r, capsule_axis: &[], capsule_radius: &[], inverse_inertia: &[], rotation: &[] };
+        let view = BodyView { position: &x, velocity: &v, angular_velocity: &w, mass: &m, material: &mat, bounding_radius: &r, sphere_start: &start, sphere_position: &x, sphere_radius: &r, capsule_axis: &[], capsule_radius: &[], inverse_inertia: &[], rotation: &[], orientation: &[] };
         let mut f = vec![Vec3::zeros(); n];
         let mut tq = vec![Vec3::zeros(); n];
         let st = sys.compute(&view, 1e-6, &mut f, &mut tq).expect("compute");
@@ -278,7 +278,7 @@ fn clump_bench() {
     }
     let t = table();
     let mut sys = ContactSystem::new(walls, &[1], &t, ContactParams::default()).expect("system");
-    let view = BodyView { position: &centres, velocity: &v, angular_velocity: &w, mass: &m, material: &mat, bounding_radius: &brad, sphere_start: &start, sphere_position: &spheres, sphere_radius: &radii, capsule_axis: &[], capsule_radius: &[], inverse_inertia: &[], rotation: &[] };
+    let view = BodyView { position: &centres, velocity: &v, angular_velocity: &w, mass: &m, material: &mat, bounding_radius: &brad, sphere_start: &start, sphere_position: &spheres, sphere_radius: &radii, capsule_axis: &[], capsule_radius: &[], inverse_inertia: &[], rotation: &[], orientation: &[] };
     let mut f = vec![Vec3::zeros(); n];
     let mut tq = vec![Vec3::zeros(); n];
     let c0 = cpu_time();

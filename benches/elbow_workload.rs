@@ -12,9 +12,10 @@
 //! `ERODEM_BENCH_STEPS` (default 2) timed ones, per thread count of `ERODEM_BENCH_THREADS`
 //! (default 1,2) and per deck of `ERODEM_BENCH_AR` (default 2; `2,1` adds the Ar 1 deck, whose generation takes over an hour on 2 cores).
 //!
-//! Two paths side by side in one run: the exact one (the deck's demProperties), and the
-//! multi-rate one (the same with `multiRate on;` in `coupling`) when the engine accepts that
-//! key. Printed per path and thread count: effective clump-steps/s (clumps × simulated time /
+//! Three paths side by side in one run: the exact one without the contact system's gap
+//! bounds (`ContactSystem::set_pair_gaps(false)`: the path before them), the exact one (the
+//! deck's demProperties; the same bits), and the multi-rate one (the same with `multiRate on;`
+//! in `coupling`) when the engine accepts that key. Printed per path and thread count: effective clump-steps/s (clumps × simulated time /
 //! 1e-6 s per wall second), the process CPU time per fluid step, the split of the wall time
 //! (the pipeline's `TimeSplit` and the engine's deposit), the contacts of the last sub-step
 //! and a checksum (bits of alpha_f, K_sl, S_exp, positions and velocities: equal checksums,
@@ -90,7 +91,10 @@ fn print_deck(deck: &Deck, spec: &DeckSpec) {
 /// Runs one path (`case`) at each thread count; `Err` with the engine's message when it
 /// refuses the case with an error that names `multiRate` (a build without multi-rate
 /// sub-stepping).
-fn run_path(path: &'static str, case: &std::path::Path, deck: &Deck, flow: &elbow_deck::ElbowFlow, steps: usize, threads: &[usize]) -> Result<Vec<Measured>, String> {
+/// `gaps`: the contact system keeps its gap bounds (`ContactSystem::set_pair_gaps`; false is
+/// the path before them, bit for bit the same results).
+#[allow(clippy::too_many_arguments)]
+fn run_path(path: &'static str, case: &std::path::Path, deck: &Deck, flow: &elbow_deck::ElbowFlow, steps: usize, threads: &[usize], gaps: bool) -> Result<Vec<Measured>, String> {
     let mut measured = Vec::new();
     for &n in threads {
         let done = common::pool(n).install(|| {
@@ -100,6 +104,8 @@ fn run_path(path: &'static str, case: &std::path::Path, deck: &Deck, flow: &elbo
                 Err(err) => panic!("{err}"),
             };
             e.restart(&deck.time_name).unwrap_or_else(|err| panic!("{err}"));
+            e.contacts_mut().set_pair_gaps(gaps);
+            let (pairs0, walls0) = (e.run().world.contacts.pair_gap_counts(), e.run().world.contacts.wall_gap_counts());
             let inj0 = e.run().world.stats.injected;
             let bend0 = e.run().world.stats.particles_through_elbow;
             let rebuilds0 = e.run().world.stats.rebuilds;
@@ -133,6 +139,16 @@ fn run_path(path: &'static str, case: &std::path::Path, deck: &Deck, flow: &elbo
                 t.coarse_body_time / body_time * 100.0,
                 t.woken
             );
+            let (pairs, walls) = (e.run().world.contacts.pair_gap_counts(), e.run().world.contacts.wall_gap_counts());
+            let share = |now: (u64, u64), before: (u64, u64)| {
+                let (s, t) = (now.0 - before.0, now.1 - before.1);
+                100.0 * s as f64 / (s + t).max(1) as f64
+            };
+            println!(
+                "    gap bounds: {:.1} % of the clump-pair tests and {:.1} % of the clump wall tests skipped (untimed step included)",
+                share(pairs, pairs0),
+                share(walls, walls0)
+            );
             println!("    checksum {:016x}", t.checksum);
             Ok(rate)
         });
@@ -158,9 +174,15 @@ fn main() {
         let deck = elbow_deck::deck(&spec);
         print_deck(&deck, &spec);
         let flow = elbow_deck::ElbowFlow::read(&deck.case);
-        let mut all = run_path("exact", &deck.case, &deck, &flow, steps, &threads).unwrap_or_else(|err| panic!("{err}"));
+        let mut all = run_path("exact without gap bounds", &deck.case, &deck, &flow, steps, &threads, false).unwrap_or_else(|err| panic!("{err}"));
+        all.extend(run_path("exact", &deck.case, &deck, &flow, steps, &threads, true).unwrap_or_else(|err| panic!("{err}")));
+        for m in all.iter().filter(|m| m.path == "exact") {
+            if let Some(x) = all.iter().find(|x| x.path == "exact without gap bounds" && x.threads == m.threads) {
+                println!("  exact / exact without gap bounds, {} thread(s): {:.2}x (equal checksums: the same bits)", m.threads, m.rate / x.rate);
+            }
+        }
         let multi = deck.variant("multirate", "multiRate       on;");
-        match run_path("multi-rate", &multi, &deck, &flow, steps, &threads) {
+        match run_path("multi-rate", &multi, &deck, &flow, steps, &threads, true) {
             Ok(m) => all.extend(m),
             Err(err) => println!("  multi-rate path: not in this build (the engine: {err})"),
         }

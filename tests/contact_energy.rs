@@ -104,6 +104,7 @@ fn clump_sub_sphere_wall_contact_gives_force_and_torque_about_the_centroid() {
         capsule_radius: &[],
         inverse_inertia: &[],
         rotation: &[],
+        orientation: &[],
     };
     let (mut f, mut tq) = (vec![Vec3::zeros()], vec![Vec3::zeros()]);
     let st = sys.compute(&view, 1e-6, &mut f, &mut tq).expect("compute");
@@ -144,6 +145,7 @@ fn clump_clump_sub_sphere_contact_conserves_momentum_and_angular_momentum_rates(
         capsule_radius: &[],
         inverse_inertia: &[],
         rotation: &[],
+        orientation: &[],
     };
     let (mut f, mut tq) = (vec![Vec3::zeros(); 2], vec![Vec3::zeros(); 2]);
     // Two steps so the tangential spring has history.
@@ -182,6 +184,7 @@ fn too_small_bounding_radius_is_reported() {
         capsule_radius: &[],
         inverse_inertia: &[],
         rotation: &[],
+        orientation: &[],
     };
     let (mut f, mut tq) = (vec![Vec3::zeros()], vec![Vec3::zeros()]);
     let err = sys.compute(&view, 1e-6, &mut f, &mut tq).unwrap_err();

@@ -79,6 +79,48 @@ fn shortcuts_equal_placing_and_testing_every_sphere() {
     assert_eq!(lazy.world.stats.rebuilds, eager.world.stats.rebuilds);
 }
 
+/// The gap bounds of clump pairs and of clumps near walls (`contact::system::pair_gaps`): a
+/// pair whose sub-spheres were found apart is not tested again while its relative motion
+/// (translation, and rotation × the bounding radii) stays below the smallest gap found, and a
+/// clump found off every wall likewise with its own motion. The reference keeps no bounds and
+/// tests every pair whose hulls overlap and every clump with wall candidates at every step; the
+/// two must agree bit for bit, since a skipped pair or clump has no touching sub-sphere and
+/// forces, histories and counts come only from those.
+/// Checked with the capsule filter and with bounding spheres alone (`set_unfiltered`: the
+/// bound of a sphere outside the other's hull is then its gap to the bounding sphere).
+#[test]
+fn gap_bounds_change_no_bit() {
+    for place_all in [false, true] {
+        let (mut with, mut without) = (run(place_all), run(place_all));
+        without.world.contacts.set_pair_gaps(false);
+        for step in 0..3000 {
+            let a = with.step().unwrap();
+            let b = without.step().unwrap();
+            assert_eq!(a.contacts.particle_contacts, b.contacts.particle_contacts, "step {step}");
+        }
+        let (x, y) = (&with.world.bodies, &without.world.bodies);
+        assert!(x.position == y.position && x.velocity == y.velocity, "place_all {place_all}: positions or velocities differ");
+        assert!(x.orientation == y.orientation && x.omega_body == y.omega_body, "place_all {place_all}: orientations or spins differ");
+        assert_eq!(with.world.stats.particle_particle_collisions, without.world.stats.particle_particle_collisions);
+        assert_eq!(with.world.stats.particle_wall_collisions, without.world.stats.particle_wall_collisions);
+        let (skipped, tested) = with.world.contacts.pair_gap_counts();
+        let (skipped_ref, tested_ref) = without.world.contacts.pair_gap_counts();
+        println!("place_all {place_all}: {skipped} pair tests skipped by their bounds, {tested} made; reference {tested_ref} made");
+        // The reference tests every overlapping pair; the bounds skipped a share of them (the
+        // clumps fly at up to 1.5 m/s and spin at up to 200 rad/s, so most bounds last a few
+        // steps only: this deck checks the bits, not the gain).
+        assert_eq!(skipped_ref, 0);
+        assert_eq!(skipped + tested, tested_ref, "the same overlapping pairs");
+        assert!(skipped * 4 > tested_ref, "only {skipped} of {tested_ref} skipped");
+        let (w_skipped, w_tested) = with.world.contacts.wall_gap_counts();
+        let (w_skipped_ref, w_tested_ref) = without.world.contacts.wall_gap_counts();
+        println!("place_all {place_all}: {w_skipped} wall tests skipped by their bounds, {w_tested} made; reference {w_tested_ref} made");
+        assert_eq!(w_skipped_ref, 0);
+        assert_eq!(w_skipped + w_tested, w_tested_ref, "the same clumps with wall candidates");
+        assert!(w_skipped * 4 > w_tested_ref, "only {w_skipped} of {w_tested_ref} wall tests skipped");
+    }
+}
+
 /// `neighbourSkin` changes only how often the lists are rebuilt: 3e-4 m and the default 1e-4 m
 /// (0.1 d) give bit-identical trajectories, with about 3 times fewer rebuilds; a bad value is
 /// refused naming the key.

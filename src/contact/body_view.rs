@@ -1,7 +1,7 @@
 //! The bodies as the contact pipeline reads them: flat per-body arrays plus their sub-spheres.
 
 use super::error::ContactError;
-use crate::math::{Mat3, Vec3};
+use crate::math::{Mat3, Quat, Vec3};
 
 /// Read-only view of the bodies (clumps or single spheres) for one step. Body `i` owns the
 /// sub-spheres `sphere_start[i]..sphere_start[i+1]`.
@@ -42,6 +42,10 @@ pub struct BodyView<'a> {
     /// and world axes coincide for the inertia (isotropic bodies). Read only for the bodies
     /// whose sub-spheres the contacts read.
     pub rotation: &'a [Mat3],
+    /// Per body, the orientation the sub-spheres were placed with. Empty: the contact system
+    /// keeps no gap bounds between clump pairs and tests their sub-spheres at every step
+    /// (`system::pair_gaps`). Read only for the bodies whose sub-spheres the contacts read.
+    pub orientation: &'a [Quat],
 }
 
 impl BodyView<'_> {
@@ -77,6 +81,9 @@ impl BodyView<'_> {
         }
         if !self.rotation.is_empty() {
             shape("rotation", self.rotation.len(), n)?;
+        }
+        if !self.orientation.is_empty() {
+            shape("orientation", self.orientation.len(), n)?;
         }
         Ok(())
     }

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 
 use super::history::{HistoryTable, PairKey, WallKey, WallMemory};
 use super::kernel::{hertz_mindlin, rotate_into_tangent_plane, KernelInput, KernelOutput};
-use super::body_view::{hulls_overlap, sphere_in_capsule, BodyView, Capsules};
+use super::body_view::{hulls_overlap, point_segment_distance2, sphere_in_capsule, BodyView, Capsules};
 use super::error::ContactError;
 use super::events::{StepStats, WallContactEvent};
 use super::group_damping::{damping_mass, ClumpDamping, StiffnessGroup};
@@ -21,13 +21,18 @@ use super::material::{harmonic, MaterialTable, PairCoefficients};
 use super::neighbour::{add_pairs, build_pair_list_and_grid, build_wall_lists, wall_row, BuiltGrid, PairGrid, PairList, WallGrid, WallLists};
 use super::params::ContactParams;
 use super::triangle::closest_point_on_triangle;
-use super::wall_contact::{sphere_wall_touches, WallTouch};
+use super::wall_contact::{sphere_wall_gap, sphere_wall_touches, WallTouch};
 use super::wall_mesh::WallMesh;
 use crate::math::Vec3;
 use crate::mesh::WallTriangle;
 
 
 mod lists;
+mod pair_gaps;
+mod walls;
+
+pub use pair_gaps::{motion_bound, rotation_chord};
+use pair_gaps::{PairGap, PairGaps, WallGap};
 
 /// Largest wall candidate list prefiltered on the stack for a clump.
 const WALL_NEAR_CAP: usize = 64;
@@ -68,6 +73,9 @@ struct WallChunk {
     sums: Vec<(u32, Vec3, Vec3)>,
     scratch: Vec<WallTouch>,
     pending: Vec<PendingWall>,
+    /// Clumps with wall candidates: skipped by their gap bound, and tested.
+    skipped: u64,
+    tested: u64,
 }
 
 /// Particle-particle scratch of a chunk of candidate pairs, kept from step to step: the
@@ -79,6 +87,9 @@ struct PairChunk {
     hist: Vec<(PairKey, Vec3)>,
     sums: Vec<PairSum>,
     new_pairs: usize,
+    /// Pairs whose hulls overlapped: skipped by their gap bound, and tested.
+    skipped: u64,
+    tested: u64,
     lens: Vec<u32>,
     touches: Vec<SphereTouch>,
 }
@@ -209,6 +220,8 @@ pub struct ContactSystem {
     /// Per body, whether it is a ghost (a copy of a body another rank owns,
     /// [`ContactSystem::set_ghosts`]); empty: none is.
     ghost: Vec<bool>,
+    /// Gap bounds of the candidate pairs (`pair_gaps`).
+    gaps: PairGaps,
 }
 
 impl ContactSystem {
@@ -262,6 +275,8 @@ impl ContactSystem {
             prebuilt: None,
             checked_current: false,
             ghost: Vec::new(),
+            // For benchmarks of whole runs only: the path without gap bounds.
+            gaps: PairGaps::new(std::env::var_os("ERODEM_NO_PAIR_GAPS").is_some_and(|v| v == "1")),
         })
     }
 
@@ -362,6 +377,15 @@ impl ContactSystem {
         // settled 32,000 bed: memory traffic); the buffer's histories, all of them in key order,
         // then become the table.
         let serial = rayon::current_num_threads() == 1;
+        // Gap bounds of clump pairs (`pair_gaps`), kept beside the list in its order.
+        let use_gaps = !self.gaps.off && !b.orientation.is_empty();
+        let mut gaps = if use_gaps {
+            self.gaps.pairs.sync(&self.pairs.pairs, plan == ListPlan::Current);
+            std::mem::take(&mut self.gaps.pairs.entries)
+        } else {
+            self.gaps.clear();
+            Vec::new()
+        };
         if serial {
             pair_chunks.resize_with(1, PairChunk::default);
             let buf = &mut pair_chunks[0];
@@ -369,8 +393,8 @@ impl ContactSystem {
             buf.sums.clear();
             buf.new_pairs = 0;
             let mut cursor = 0;
-            for &(i, j) in &self.pairs.pairs {
-                self.body_pair(b, i as usize, j as usize, dt, &mut cursor, buf);
+            for (k, &(i, j)) in self.pairs.pairs.iter().enumerate() {
+                self.body_pair(b, i as usize, j as usize, dt, &mut cursor, buf, gaps.get_mut(k));
                 if let Some(s) = buf.sums.pop() {
                     let (i, j) = (s.i as usize, s.j as usize);
                     force[i] += s.force;
@@ -381,7 +405,8 @@ impl ContactSystem {
             }
         } else {
             pair_chunks.resize_with(self.pairs.pairs.len().div_ceil(PAIR_CHUNK), PairChunk::default);
-            self.pairs.pairs.par_chunks(PAIR_CHUNK).zip(pair_chunks.par_iter_mut()).for_each(|(chunk, buf)| {
+            type Work<'a> = ((&'a [(u32, u32)], &'a mut PairChunk), &'a mut [PairGap]);
+            let run = |((chunk, buf), gap): Work| {
                 buf.hist.clear();
                 buf.sums.clear();
                 buf.new_pairs = 0;
@@ -389,10 +414,23 @@ impl ContactSystem {
                     Some(&(i, j)) => self.pair_history.lower_bound(&PairKey { body_i: i, body_j: j, sphere_i: 0, sphere_j: 0 }),
                     None => 0,
                 };
-                for &(i, j) in chunk {
-                    self.body_pair(b, i as usize, j as usize, dt, &mut cursor, buf);
+                for (k, &(i, j)) in chunk.iter().enumerate() {
+                    self.body_pair(b, i as usize, j as usize, dt, &mut cursor, buf, gap.get_mut(k));
                 }
-            });
+            };
+            let chunks = self.pairs.pairs.par_chunks(PAIR_CHUNK).zip(pair_chunks.par_iter_mut());
+            if use_gaps {
+                chunks.zip(gaps.par_chunks_mut(PAIR_CHUNK)).for_each(run);
+            } else {
+                chunks.for_each(|c| run((c, &mut [])));
+            }
+        }
+        if use_gaps {
+            self.gaps.pairs.entries = gaps;
+        }
+        for c in pair_chunks.iter_mut() {
+            self.gaps.skipped += std::mem::take(&mut c.skipped);
+            self.gaps.tested += std::mem::take(&mut c.tested);
         }
         let t2 = std::time::Instant::now();
         let mut wall_chunks = std::mem::take(&mut self.wall_chunks);
@@ -401,7 +439,13 @@ impl ContactSystem {
         } else {
             // Fixed chunks of the bodies that have wall candidates, in ascending order.
             wall_chunks.resize_with(self.wall_bodies.len().div_ceil(WALL_CHUNK), WallChunk::default);
-            self.wall_bodies.par_chunks(WALL_CHUNK).zip(wall_chunks.par_iter_mut()).for_each(|(chunk, out)| {
+            let mut gaps = if use_gaps {
+                self.gaps.walls.sync(&self.wall_bodies, plan == ListPlan::Current);
+                std::mem::take(&mut self.gaps.walls.entries)
+            } else {
+                Vec::new()
+            };
+            let run = |((chunk, out), gap): ((&[u32], &mut WallChunk), &mut [WallGap])| {
                 out.events.clear();
                 out.hist.clear();
                 out.sums.clear();
@@ -409,12 +453,23 @@ impl ContactSystem {
                     Some(&i) => self.wall_history.lower_bound(&WallKey { body: i, sphere: 0, feature: 0 }),
                     None => 0,
                 };
-                for &i in chunk {
+                for (k, &i) in chunk.iter().enumerate() {
                     if !self.is_ghost(i as usize) {
-                        self.body_walls(b, i as usize, dt, &mut cursor, out);
+                        self.body_walls(b, i as usize, dt, &mut cursor, out, gap.get_mut(k));
                     }
                 }
-            });
+            };
+            let chunks = self.wall_bodies.par_chunks(WALL_CHUNK).zip(wall_chunks.par_iter_mut());
+            if use_gaps {
+                chunks.zip(gaps.par_chunks_mut(WALL_CHUNK)).for_each(run);
+                self.gaps.walls.entries = gaps;
+            } else {
+                chunks.for_each(|c| run((c, &mut [])));
+            }
+            for c in wall_chunks.iter_mut() {
+                self.gaps.wall_skipped += std::mem::take(&mut c.skipped);
+                self.gaps.wall_tested += std::mem::take(&mut c.tested);
+            }
         }
         let t3 = std::time::Instant::now();
         // Scatter the touching pairs in ascending pair order: every body receives its pairs'
@@ -489,7 +544,10 @@ impl ContactSystem {
     }
 
     /// The contacts of candidate pair (i, j): their sum, if any, is pushed to `buf.sums`.
-    fn body_pair(&self, b: &BodyView, i: usize, j: usize, dt: f64, cursor: &mut usize, buf: &mut PairChunk) {
+    /// The contacts of candidate pair (i, j); `gap`: its gap bound (`pair_gaps`), tested
+    /// before and renewed after its sub-spheres are (clump pairs only).
+    #[allow(clippy::too_many_arguments)]
+    fn body_pair(&self, b: &BodyView, i: usize, j: usize, dt: f64, cursor: &mut usize, buf: &mut PairChunk, gap: Option<&mut PairGap>) {
         let (si, sj) = (b.spheres(i), b.spheres(j));
         if si.len() == 1 && sj.len() == 1 {
             // Two single spheres (the dense decks): the spheres' own distance test decides
@@ -521,8 +579,29 @@ impl ContactSystem {
         if !hulls_overlap(b.position, b.bounding_radius, capsules, i, j) {
             return;
         }
+        // The sub-spheres cannot touch while the pair's motion since its gap bound stays below
+        // it (`pair_gaps`: no result changes).
+        let orient = gap.map(|g| (g, &b.orientation[i], &b.orientation[j]));
+        if let Some((g, qi, qj)) = &orient {
+            if g.holds(&xi, &xj, qi, qj, rbi, rbj) {
+                buf.skipped += 1;
+                return;
+            }
+        }
+        buf.tested += 1;
+        let track = orient.is_some();
+        // With a bound to renew: the smallest sub-sphere gap (from `skin` down: larger gaps
+        // need not be known to the last bit), from the sphere pairs compared and, for a sphere
+        // outside the other body's hull, its gap to that hull (a sphere b inside hull H gives
+        // |p_a - p_b| - r_a - r_b >= dist(p_a, H) - r_a: the hull holds b's sphere).
+        let mut lower = self.params.skin;
+        let mut touching = false;
+        let outside_gap = |p: &Vec3, r: f64, k: usize, x: &Vec3, rb: f64| match capsules {
+            Some(c) => point_segment_distance2(p, x, &c.axis[k]).sqrt() - c.radius[k] - r,
+            None => (p - x).norm() - rb - r,
+        };
         let ctx = PairContext { b, i, j, c: self.coeff(b.material[i], b.material[j]), m_star: harmonic(b.mass[i], b.mass[j]), dt };
-        let PairChunk { hist, sums, new_pairs, lens, touches } = buf;
+        let PairChunk { hist, sums, new_pairs, lens, touches, .. } = buf;
         touches.clear();
         // Multi-sphere bodies: only spheres of j inside i's bounding sphere can touch i (the
         // lens where the bounding spheres overlap); list them once instead of testing all pairs.
@@ -534,13 +613,22 @@ impl ContactSystem {
             Some(c) => sphere_in_capsule(p, r, x, &c.axis[k], c.radius[k]),
             None => (p - x).norm_squared() < (rb + r) * (rb + r),
         };
+        let renew = |g: Option<(&mut PairGap, &crate::math::Quat, &crate::math::Quat)>, lower: f64| {
+            if let Some((g, qi, qj)) = g {
+                g.store(&xi, &xj, qi, qj, rbi, rbj, lower);
+            }
+        };
         if use_lens {
             for bb in sj.clone() {
-                if inside(&b.sphere_position[bb], b.sphere_radius[bb], i, &xi, rbi) {
+                let (p, r) = (b.sphere_position[bb], b.sphere_radius[bb]);
+                if inside(&p, r, i, &xi, rbi) {
                     lens.push(bb as u32);
+                } else if track {
+                    lower = lower.min(outside_gap(&p, r, i, &xi, rbi));
                 }
             }
             if lens.is_empty() {
+                renew(orient, lower);
                 return;
             }
         }
@@ -549,6 +637,9 @@ impl ContactSystem {
             let (pa, ra) = (b.sphere_position[a], b.sphere_radius[a]);
             // Only spheres of i inside j's hull can touch j.
             if !inside(&pa, ra, j, &xj, rbj) {
+                if track {
+                    lower = lower.min(outside_gap(&pa, ra, j, &xj, rbj));
+                }
                 continue;
             }
             let count = if use_lens { n_lens } else { sj.len() };
@@ -558,11 +649,17 @@ impl ContactSystem {
                 let bb = if use_lens { lens[k] as usize } else { sj.start + k };
                 let rs = ra + b.sphere_radius[bb];
                 let d2 = (pa - b.sphere_position[bb]).norm_squared();
-                if d2 < rs * rs && d2 != 0.0 {
-                    touches.push(sphere_touch(b, a, bb, (a - si.start) as u32, (bb - sj.start) as u32, rs, d2));
+                if d2 < rs * rs {
+                    touching = true;
+                    if d2 != 0.0 {
+                        touches.push(sphere_touch(b, a, bb, (a - si.start) as u32, (bb - sj.start) as u32, rs, d2));
+                    }
+                } else if track && d2 < (rs + lower) * (rs + lower) {
+                    lower = lower.min(d2.sqrt() - rs);
                 }
             }
         }
+        renew(orient, if touching { f64::NEG_INFINITY } else { lower });
         if touches.is_empty() {
             return;
         }
@@ -634,166 +731,6 @@ impl ContactSystem {
         let (len_i, len_j) = if pa == xi && pb == xj { (ra - 0.5 * t.overlap, rb - 0.5 * t.overlap) } else { (arm_i.norm(), arm_j.norm()) };
         sum.torque_i += arm_i.cross(&k.force) + k.rolling_torque_per_arm * len_i;
         sum.torque_j += arm_j.cross(&(-k.force)) - k.rolling_torque_per_arm * len_j;
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn body_walls(&self, b: &BodyView, i: usize, dt: f64, cursor: &mut usize, out: &mut WallChunk) {
-        let WallChunk { events, hist, sums, scratch, pending } = out;
-        let all_cands = self.wall_lists.of(i);
-        let xi = b.position[i];
-        let (vi, wi) = (b.velocity[i], b.angular_velocity[i]);
-        let s = b.spheres(i);
-        // Multi-sphere bodies: keep only the triangles within the bounding sphere now, so the
-        // sub-spheres of a clump near (but not at) a wall cost one test per triangle, not 143.
-        // Initialised only on that path: a single sphere (the dense decks) does not clear it.
-        let mut near: [u32; WALL_NEAR_CAP];
-        let cands: &[u32] = if s.len() > 1 && all_cands.len() <= WALL_NEAR_CAP {
-            near = [0u32; WALL_NEAR_CAP];
-            let mut n_near = 0;
-            let rb = b.bounding_radius[i];
-            for &t in all_cands {
-                let (q, _) = closest_point_on_triangle(&xi, &self.wall.triangles[t as usize].vertices);
-                if (q - xi).norm_squared() < rb * rb {
-                    near[n_near] = t;
-                    n_near += 1;
-                }
-            }
-            &near[..n_near]
-        } else {
-            all_cands
-        };
-        if cands.is_empty() {
-            return;
-        }
-        pending.clear();
-        let (mut body_force, mut body_torque) = (Vec3::zeros(), Vec3::zeros());
-        for a in s.clone() {
-            let local = (a - s.start) as u32;
-            sphere_wall_touches(&self.wall, cands, &b.sphere_position[a], b.sphere_radius[a], scratch);
-            if scratch.is_empty() {
-                continue;
-            }
-            // Old contacts of this sphere; each may hand its history over once.
-            let lo = WallKey { body: i as u32, sphere: local, feature: 0 };
-            let hi = WallKey { body: i as u32, sphere: local, feature: u32::MAX };
-            let old = self.wall_history.range_from(cursor, &lo, &hi);
-            let mut claimed = [false; 8];
-            let (old_start, old_len) = (old.start, old.len().min(8));
-            // First pass: exact feature matches claim their old contact. At most 8 touches keep
-            // their history (more than 8 walls on one sphere is not a real configuration).
-            let mut disp_of: [Option<Vec3>; 8] = [None; 8];
-            scratch.truncate(8);
-            let mut n_claimed = 0;
-            for (t, touch) in scratch.iter().enumerate() {
-                for (k, claim) in claimed.iter_mut().enumerate().take(old_len) {
-                    let (key, mem) = self.wall_history.at(old_start + k);
-                    if key.feature == touch.feature {
-                        *claim = true;
-                        disp_of[t] = Some(mem.displacement);
-                        n_claimed += 1;
-                    }
-                }
-            }
-            // Second pass: a new feature inherits from the unclaimed old contact of closest normal
-            // (features are distinct on both sides, so with every old contact claimed there is
-            // nothing left to inherit and the pass is skipped).
-            if n_claimed < old_len {
-                for (t, touch) in scratch.iter().enumerate() {
-                    if disp_of[t].is_some() {
-                        continue;
-                    }
-                    let mut best: Option<(usize, f64)> = None;
-                    for (k, &taken) in claimed.iter().enumerate().take(old_len) {
-                        let (_, mem) = self.wall_history.at(old_start + k);
-                        let cos = mem.normal.dot(&touch.normal);
-                        if !taken && cos > self.params.handover_cos && best.is_none_or(|(_, c)| cos > c) {
-                            best = Some((k, cos));
-                        }
-                    }
-                    if let Some((k, _)) = best {
-                        claimed[k] = true;
-                        disp_of[t] = Some(rotate_into_tangent_plane(self.wall_history.at(old_start + k).1.displacement, &touch.normal));
-                    }
-                }
-            }
-            for (t, touch) in scratch.iter().enumerate() {
-                pending.push(PendingWall { sphere: a as u32, local, touch: *touch, disp: disp_of[t], stiffness: 0.0 });
-            }
-        }
-        if pending.is_empty() {
-            return;
-        }
-        // Second pass, in the same (body, sphere) order: forces with the damping of the body's
-        // group of wall contacts (`group_damping`). A body's wall touches can be of several
-        // wall materials: each counts with its own E*.
-        let coeff = |p: &PendingWall| self.coeff(b.material[i], self.wall_class[p.touch.triangle as usize]);
-        // A single sphere at its centre has its arms along the normals: no rotational term.
-        let centred = s.len() == 1 && b.sphere_position[s.start] == xi;
-        let group = (self.params.clump_damping == ClumpDamping::Group && pending.len() > 1).then(|| {
-            let mut g = StiffnessGroup::new(xi);
-            for p in pending.iter_mut() {
-                p.stiffness = 2.0 * coeff(p).e_star * (b.sphere_radius[p.sphere as usize] * p.touch.overlap).sqrt();
-                g.add(&p.touch.point, &p.touch.normal, p.stiffness);
-            }
-            g
-        });
-        let first_hist = hist.len();
-        for p in pending.iter() {
-            let (touch, a) = (&p.touch, p.sphere as usize);
-            let tri = &self.wall.triangles[touch.triangle as usize];
-            let c = coeff(p);
-            let m_star = match (&group, self.params.clump_damping) {
-                (_, ClumpDamping::PerSphere) => b.mass[i],
-                (None, _) if centred => b.mass[i],
-                (None, _) => 1.0 / (1.0 / b.mass[i] + b.rotational_inverse_mass(i, &touch.point, &touch.normal)),
-                (Some(g), _) => {
-                    let (k, centre) = g.along(&touch.normal);
-                    let rot = if centred { 0.0 } else { b.rotational_inverse_mass(i, &centre, &touch.normal) };
-                    damping_mass(1.0 / b.mass[i] + rot, p.stiffness, k)
-                }
-            };
-            let arm = touch.point - xi;
-            let v_rel = vi + wi.cross(&arm);
-            let mut disp = p.disp.unwrap_or_else(Vec3::zeros);
-            let k: KernelOutput = hertz_mindlin(
-                c,
-                &KernelInput {
-                    normal: touch.normal,
-                    overlap: touch.overlap,
-                    r_star: b.sphere_radius[a],
-                    m_star,
-                    relative_velocity: v_rel,
-                    relative_omega: wi,
-                    rolling_omega_eps: self.params.rolling_omega_eps,
-                    dt,
-                },
-                &mut disp,
-            );
-            body_force += k.force;
-            body_torque += arm.cross(&k.force) + k.rolling_torque_per_arm * arm.norm();
-            hist.push((WallKey { body: i as u32, sphere: p.local, feature: touch.feature }, WallMemory { displacement: disp, normal: touch.normal }));
-            events.push(WallContactEvent {
-                body: i as u32,
-                sphere: p.local,
-                triangle: touch.triangle,
-                face: tri.face,
-                patch: tri.patch,
-                point: touch.point,
-                normal: touch.normal,
-                overlap: touch.overlap,
-                normal_force: k.normal_force,
-                tangential_force: k.tangential_force,
-                normal_velocity: k.normal_velocity,
-                tangential_velocity: k.tangential_velocity,
-                new_contact: p.disp.is_none(),
-            });
-        }
-        // Keys in (sphere, feature) order, so the table stays sorted (spheres come in order,
-        // the features of one sphere in the order the dedup found them).
-        if pending.len() > 1 {
-            hist[first_hist..].sort_unstable_by_key(|e| e.0);
-        }
-        sums.push((i as u32, body_force, body_torque));
     }
 }
 

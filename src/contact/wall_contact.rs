@@ -35,6 +35,31 @@ pub struct WallTouch {
 /// Tangent-plane tolerance of the dedup rule, relative to the sphere radius.
 const HIDE_TOL: f64 = 1e-7;
 
+/// For a sphere at `centre` [m] of `radius` [m] that touches none of the `candidates` (by
+/// [`sphere_wall_touches`]' rule): a lower bound [m] of how far it must move before it touches
+/// one. That rule needs the centre's plane distance h in (0, radius) and the distance to the
+/// triangle below the radius; h changes by at most the motion, and so does the distance. So a
+/// centre behind the plane (h <= 0) must move at least -h, one at h >= radius at least
+/// h - radius, and one within reach of the plane (but off the triangle) at least its distance to
+/// the triangle less the radius.
+pub fn sphere_wall_gap(mesh: &WallMesh, candidates: &[u32], centre: &Vec3, radius: f64) -> f64 {
+    let mut lower = f64::INFINITY;
+    for &ti in candidates {
+        let t = &mesh.triangles[ti as usize];
+        let h = (centre - t.vertices[0]).dot(&t.normal);
+        let g = if h <= 0.0 {
+            -h
+        } else if h >= radius {
+            h - radius
+        } else {
+            let (q, _) = closest_point_on_triangle(centre, &t.vertices);
+            ((centre - q).norm() - radius).max(0.0)
+        };
+        lower = lower.min(g);
+    }
+    lower
+}
+
 /// Finds the deduplicated wall contacts of a sphere at `centre` with `radius` among the
 /// triangles `candidates`, appending them to `out` (cleared first) in a deterministic order.
 pub fn sphere_wall_touches(mesh: &WallMesh, candidates: &[u32], centre: &Vec3, radius: f64, out: &mut Vec<WallTouch>) {

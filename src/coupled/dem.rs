@@ -209,6 +209,12 @@ impl CoupledDem {
         &self.run
     }
 
+    /// The contact system, mutable: for benchmarks and tests that switch its shortcuts off
+    /// (`ContactSystem::set_pair_gaps`), the reference path.
+    pub fn contacts_mut(&mut self) -> &mut crate::contact::ContactSystem {
+        &mut self.run.world.contacts
+    }
+
     /// The DEM run and the fluid hook, mutable: for the decomposed mode's own changes of the
     /// world (the injecting rank, the exchange after a restart).
     pub(super) fn run_and_fluid_mut(&mut self) -> (&mut DemRun, &mut FoamFluid) {

@@ -723,7 +723,7 @@ impl DemPipeline {
         }
         let t2 = Instant::now();
         let stats = {
-            let BodySet { position, velocity, force, torque, .. } = &mut w.bodies;
+            let BodySet { position, velocity, force, torque, orientation, .. } = &mut w.bodies;
             let view = BodyView {
                 position,
                 velocity,
@@ -739,6 +739,7 @@ impl DemPipeline {
                 // Valid for every body the contacts read (placed bodies have their matrix).
                 inverse_inertia: &self.inverse_inertia,
                 rotation: if self.centred_spheres { &[] } else { &self.rotation },
+                orientation: if self.centred_spheres { &[] } else { orientation },
             };
             w.contacts.set_ghosts(&w.ghost);
             w.contacts.compute(&view, dt, force, torque)?

@@ -102,6 +102,7 @@ impl Spheres {
             capsule_radius: &[],
             inverse_inertia: &[],
             rotation: &[],
+            orientation: &[],
         };
         self.sys.compute(&view, dt, &mut self.f, &mut self.t).expect("consistent arrays")
     }

@@ -51,6 +51,7 @@ impl ContactSystem {
         self.renumbered = false;
         self.prebuilt = None;
         self.checked_current = false;
+        self.gaps.clear();
     }
 
     /// Renumbers the bodies after the caller removed, added or reordered some:
@@ -138,6 +139,8 @@ impl ContactSystem {
         }
         self.fresh.clear();
         self.renumbered = true;
+        // The bounds' pairs are of the old numbers (and a flipped pair's relative centre changes sign).
+        self.gaps.clear();
         self.prebuilt = None;
         self.checked_current = false;
     }
