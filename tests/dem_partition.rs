@@ -314,13 +314,45 @@ fn corrupt_buffers_are_errors() {
     // Decoding and encoding again gives the same bytes.
     let m = wire::decode(&good).expect("decodes");
     assert_eq!(wire::encode(m.from, m.to, &m.records), good, "round trip");
-    for len in 0..good.len() {
-        assert!(wire::decode(&good[..len]).is_err(), "a buffer cut to {len} of {} bytes decoded", good.len());
-    }
-    for k in 0..good.len() {
-        let mut b = good.clone();
-        b[k] ^= 0x5a;
-        assert!(wire::decode(&b).is_err(), "byte {k} changed and the buffer decoded");
+    let every_cut_and_byte_is_an_error = |good: &[u8]| {
+        for len in 0..good.len() {
+            assert!(wire::decode(&good[..len]).is_err(), "a buffer cut to {len} of {} bytes decoded", good.len());
+        }
+        for k in 0..good.len() {
+            let mut b = good.to_vec();
+            b[k] ^= 0x5a;
+            assert!(wire::decode(&b).is_err(), "byte {k} changed and the buffer decoded");
+        }
+    };
+    every_cut_and_byte_is_an_error(&good);
+    // A migrant with held cell weights (`weightUpdate fluidStep`): round trip, every cut and
+    // byte change an error; held weights in a ghost, or cells not ascending, are refused.
+    let mut held = m.clone();
+    let k = held.records.iter().position(|r| r.kind == wire::RecordKind::Migrant).expect("a migrant");
+    let hw = |cell: u32, weight: f64| wire::HeldWeight { cell, weight, velocity: erodem::math::Vec3::new(0.5, -0.25, 1e-3 * cell as f64) };
+    held.records[k].held.weights = Some(vec![hw(3, 0.25), hw(4, 0.5), hw(17, 0.25)]);
+    let with_held = wire::encode(held.from, held.to, &held.records);
+    assert_eq!(wire::decode(&with_held).expect("decodes"), held, "round trip of held weights");
+    assert_eq!(with_held.len(), good.len() + 4 + 3 * 36, "a count and 36 bytes per held cell");
+    every_cut_and_byte_is_an_error(&with_held);
+    let refused = |records: &[wire::BodyRecord]| wire::decode(&wire::encode(held.from, held.to, records)).unwrap_err().to_string();
+    let mut descending = held.records.clone();
+    descending[k].held.weights = Some(vec![hw(4, 0.5), hw(3, 0.5)]);
+    assert!(refused(&descending).contains("held weight cells = 3 after 4"), "{}", refused(&descending));
+    if let Some(g) = held.records.iter().position(|r| r.kind == wire::RecordKind::Ghost) {
+        // Written as a ghost the held state is left out; a ghost whose held byte is set is refused.
+        let mut ghost = held.records.clone();
+        ghost[g].held.weights = Some(vec![hw(1, 1.0)]);
+        let mut b = wire::encode(held.from, held.to, &ghost);
+        assert_eq!(wire::decode(&b).unwrap().records[g].held, wire::Held::default(), "a ghost carries no held state");
+        let at = 24 + held.records[..g].iter().map(|r| wire::encode(0, 0, std::slice::from_ref(r)).len() - 32).sum::<usize>() + 3;
+        b[at] = 1;
+        let n = b.len() - 8;
+        let sum = wire::checksum(&b[..n]);
+        b[n..].copy_from_slice(&sum.to_le_bytes());
+        let e = wire::decode(&b).unwrap_err().to_string();
+        assert!(e.contains("held = 1"), "{e}");
+        println!("a ghost with the held byte set: {e}");
     }
     let msg = |b: &[u8]| wire::decode(b).unwrap_err().to_string();
     let m = msg(&good[..good.len() - 3]);

@@ -249,9 +249,13 @@ fn check(n: usize, steps: usize, serial: &(Vec<CouplingFields>, Vec<Snapshot>, C
                 }
             }
             // The balances over all ranks: the force on the fluid is minus that on the bodies and
-            // the solid volume is the bodies' (round-off: 1e-12).
+            // the solid volume is the bodies' (round-off: 1e-12). The momentum sums' round-off is
+            // of the size of their terms, not of the net force, which can pass through zero (the
+            // vortex's clump with held weights: 2.2e-9 N at step 64, 1/250 of its largest, where
+            // the serial run's own balance is 1.1e-12 of it): 1e-12 of the run's largest.
             let (err, scale, solid, bodies) = r.balances[k];
-            assert!(err <= 1e-12 * scale, "N = {n}, rank {rank}, step {k}: momentum balance {err:e} of {scale:e}");
+            let run_scale = r.balances.iter().map(|b| b.1).fold(scale, f64::max);
+            assert!(err <= 1e-12 * run_scale, "N = {n}, rank {rank}, step {k}: momentum balance {err:e} of {scale:e} (largest of the run {run_scale:e})");
             assert!((solid - bodies).abs() <= 1e-12 * bodies, "N = {n}, rank {rank}, step {k}: solid volume {solid:e} vs bodies {bodies:e}");
             assert!(bodies > 0.0);
         }
@@ -263,15 +267,17 @@ fn check(n: usize, steps: usize, serial: &(Vec<CouplingFields>, Vec<Snapshot>, C
     migrations
 }
 
-#[test]
-fn a_clump_circling_where_four_subdomains_meet_follows_the_serial_trajectory() {
-    let Some(foam) = common::openfoam("a_clump_circling_where_four_subdomains_meet_follows_the_serial_trajectory") else { return };
+/// The clump on the vortex's circle about the corner where the four subdomains of simple
+/// (2 2 1) meet, with `coupling` added to the case's `coupling { }`; returns the migrations.
+fn clump_circling(name: &str, coupling: &str) -> u64 {
+    let Some(foam) = common::openfoam(name) else { return 0 };
     let dir = common::corpus_cavity();
     // On the vortex's circle of radius 3 mm about the corner of the four subdomains of
     // simple (2 2 1), moving with the fluid (0.6 m/s): a lap in 31 ms crosses the four
     // processor faces.
     let v = OMEGA * 3e-3;
     write_case(dir.path(), &format!("  {{ position (0.053 0.05 0.005); velocity (0 {v} 0); axis (1 1 0); }}"), "", [2, 2]);
+    add_coupling(dir.path(), coupling);
     foam.run(dir.path(), "decomposePar", &["-force"]);
     let steps = 400;
     let (serial, ranks) = run(dir.path(), 4, steps);
@@ -280,8 +286,30 @@ fn a_clump_circling_where_four_subdomains_meet_follows_the_serial_trajectory() {
     let quadrant = |s: &Snapshot| s.first().map(|b| (f64::from_bits(b.1[0]) > 0.05, f64::from_bits(b.1[1]) > 0.05));
     let mut visited: Vec<(bool, bool)> = serial.1.iter().filter_map(quadrant).collect();
     visited.dedup();
-    eprintln!("one clump, 4 ranks, {steps} fluid steps of 20 sub-steps: {migrations} migrations, quadrants in turn {visited:?}; every step bit for bit the serial state");
+    eprintln!("one clump, 4 ranks, `coupling {{ {coupling} }}`, {steps} fluid steps of 20 sub-steps: {migrations} migrations, quadrants in turn {visited:?}; every step bit for bit the serial state");
     assert!(migrations >= 4, "the clump crosses processor faces several times: {migrations} migrations");
+    migrations
+}
+
+/// `extra` added to the `coupling { }` of the case's demProperties.
+fn add_coupling(dir: &Path, extra: &str) {
+    let props = dir.join("constant/demProperties");
+    let text = std::fs::read_to_string(&props).unwrap();
+    std::fs::write(&props, text.replace("voidFraction divided; }", &format!("voidFraction divided; {extra} }}"))).unwrap();
+}
+
+#[test]
+fn a_clump_circling_where_four_subdomains_meet_follows_the_serial_trajectory() {
+    clump_circling("a_clump_circling_where_four_subdomains_meet_follows_the_serial_trajectory", "");
+}
+
+/// `weightUpdate fluidStep`: the clump's cell weights, made at the start of each fluid step,
+/// are held through the sub-steps; a migration in the middle of a step hands them (with the
+/// fluid velocity of their cells, for u_w) to the new owner, whose K_sl and S_exp then equal
+/// the serial ones (`check`: 1e-12 of the field's largest magnitude).
+#[test]
+fn a_clump_circling_with_weights_held_through_the_fluid_step_gives_the_serial_fields() {
+    clump_circling("a_clump_circling_with_weights_held_through_the_fluid_step_gives_the_serial_fields", "weightUpdate fluidStep;");
 }
 
 #[test]
@@ -610,7 +638,8 @@ fn what_the_decomposed_mode_does_not_do_is_refused_naming_the_key() {
         ("injection split", new("injection { patch movingWall; massFlowRate 1e-3; velocity (0 -1 0); }", ""), "the cells of the inlet patch `movingWall` belong to ranks [0, 1]"),
         ("multiRate", new("", "multiRate on;"), "`coupling.multiRate` with"),
         ("forceUpdate", new("", "forceUpdate fluidStep;"), "`coupling.forceUpdate fluidStep` with"),
-        ("weightUpdate", new("", "weightUpdate fluidStep;"), "`coupling.weightUpdate fluidStep` with"),
+        // Built: the held weights migrate (the clump test above).
+        ("weightUpdate", new("", "weightUpdate fluidStep;"), "built"),
         ("smoothing", new("", "voidFractionSmoothing 2e-3;"), "`coupling.voidFractionSmoothing` with"),
         ("faceReconstructed with the halo", {
             let text = std::fs::read_to_string(dir.path().join("constant/demProperties")).unwrap();
@@ -622,6 +651,10 @@ fn what_the_decomposed_mode_does_not_do_is_refused_naming_the_key() {
     ];
     for (what, message, says) in &cases {
         eprintln!("{what}: {message}");
+        if *says == "built" {
+            assert_eq!(message, "built", "{what}: no longer refused");
+            continue;
+        }
         assert!(message.contains(says) && message.contains("constant/demProperties"), "{what}: the message should name the file and say `{says}`: {message}");
     }
     // An unknown mode names the key and the valid ones.

@@ -97,6 +97,11 @@ boundary
 /// demProperties: clumps of 8 spheres (1 mm cylinders of aspect ratio 2) injected at the inlet
 /// at U, about one per fluid step, gravity across the channel; `outlets (outlet)`.
 fn write_dem(case: &Path) {
+    write_dem_with(case, "");
+}
+
+/// [`write_dem`] with `coupling` added to `coupling { }`.
+fn write_dem_with(case: &Path, coupling: &str) {
     std::fs::write(
         case.join("constant/demProperties"),
         format!(
@@ -105,7 +110,7 @@ engine dem;
 gravity (0 -50 0);
 particles {{ shape cylinder; diameter 1e-3; aspectRatio 2; clumpSpheres 8; density 2500; }}
 fluid {{ type openfoam; forces {{ drag SchillerNaumann; virtualMass yes; lift RubinowKeller; pressureGradient yes; buoyancy explicit; }} }}
-coupling {{ subSteps 20; voidFraction divided; }}
+coupling {{ subSteps 20; voidFraction divided; {coupling} }}
 parallel {{ particles decomposed; }}
 injection {{ patch inlet; massFlowRate 0.05; velocity ({U} -0.5 0); seed 11; }}
 outlets (outlet);
@@ -219,10 +224,23 @@ fn check(label: &str, outs: &[CouplingFields], snaps: &[Snapshot], ranks: &[Rank
 
 #[test]
 fn injected_bodies_migrate_and_leave_through_the_outlet_as_in_the_serial_run() {
-    let Some(foam) = common::openfoam("injected_bodies_migrate_and_leave_through_the_outlet_as_in_the_serial_run") else { return };
+    injected_bodies_migrate("injected_bodies_migrate_and_leave_through_the_outlet_as_in_the_serial_run", "");
+}
+
+/// `weightUpdate fluidStep`: every injected body migrates out of rank 0's inlet layer, most of
+/// them in the middle of a fluid step, with the cell weights held since its start (and the
+/// fluid velocity of their cells); the fields equal the serial ones (`check`).
+#[test]
+fn injected_bodies_with_weights_held_through_the_fluid_step_give_the_serial_fields() {
+    injected_bodies_migrate("injected_bodies_with_weights_held_through_the_fluid_step_give_the_serial_fields", "weightUpdate fluidStep;");
+}
+
+/// The channel on 3 ranks against the serial run, with `coupling` added to `coupling { }`.
+fn injected_bodies_migrate(name: &str, coupling: &str) {
+    let Some(foam) = common::openfoam(name) else { return };
     let dir = channel(&foam);
     let case = dir.path();
-    write_dem(case);
+    write_dem_with(case, coupling);
     let n = 3;
     decompose(&foam, case, n);
     let mesh = erodem::mesh::Mesh::read(case).unwrap();
@@ -231,7 +249,8 @@ fn injected_bodies_migrate_and_leave_through_the_outlet_as_in_the_serial_run() {
     let steps = 220;
     let (outs, snaps, reference) = serial(case, &f, mesh.n_cells(), steps);
     let runs = ranks(case, &f, n, 0, steps, &|_| {});
-    check("N = 3", &outs, &snaps, &runs);
+    let label = format!("N = 3, `coupling {{ {coupling} }}`");
+    check(&label, &outs, &snaps, &runs);
     let s = &reference.run().world.stats;
     let worlds: Vec<_> = runs.iter().map(|r| &r.engine.dem().run().world).collect();
     let sum = |g: &dyn Fn(&erodem::dem::DemStatistics) -> u64| worlds.iter().map(|w| g(&w.stats)).sum::<u64>();

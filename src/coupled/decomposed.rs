@@ -34,13 +34,13 @@
 
 use std::path::Path;
 
-use super::dem::{Balance, CoupledDem, GatheredOutput, StepHook};
+use super::dem::{Balance, CoupledDem, GatheredOutput, HeldWeights, StepHook};
 use super::engine::{CoupledEngine, CouplingFields, EngineError, FluidState};
 use super::parallel::{undecomposed_case, Comm, Decomposition, Exchange, Gathered, HEADER, PER_CELL};
 use crate::contact::{PairKey, WallKey};
 use crate::coupling::source::SourceAccumulator;
 use crate::dem::engine::Injection;
-use crate::dem::partition::{body_record, wire, BodyRecord, ExchangeReport, Partition, RecordKind};
+use crate::dem::partition::{body_record, wire, BodyRecord, ExchangeReport, Held, Partition, RecordKind};
 use crate::dem::{DemConfig, DemRun, ForceUpdate, FoamFluid, ParallelFluid};
 use crate::math::Vec3;
 
@@ -130,9 +130,6 @@ impl DecomposedEngine {
         }
         if c.force_update == ForceUpdate::FluidStep {
             return Err(refuse(&path, "coupling.forceUpdate fluidStep", "not built yet (the held forces do not migrate); use subStep"));
-        }
-        if c.weight_update == ForceUpdate::FluidStep {
-            return Err(refuse(&path, "coupling.weightUpdate fluidStep", "not built yet (the held weights do not migrate); use subStep"));
         }
         if config.parallel_fluid == ParallelFluid::Halo
             && matches!(config.fluid, crate::dem::config::FluidSpec::OpenFoam { velocity: crate::coupling::face_reconstruction::SampledVelocity::FaceReconstructed, .. })
@@ -310,13 +307,22 @@ impl Hook<'_> {
     /// One exchange of migrants and ghosts (pack, all-to-all, unpack); the fluid hook learns
     /// the new ghosts. After a step (`start` = None) the ranks decide in it whether the next
     /// step checks the outflow (`schedule`); the first exchange (after the priming or a
-    /// restart) starts the schedule with `start`, the pipeline's own decision then.
-    fn exchange(&mut self, run: &mut DemRun, fluid: &mut FoamFluid, start: Option<bool>) -> Result<(), EngineError> {
+    /// restart) starts the schedule with `start`, the pipeline's own decision then. `weights`:
+    /// the held cell weights (`weightUpdate fluidStep`), which each migrant carries to its new
+    /// owner, who continues with them.
+    fn exchange(&mut self, run: &mut DemRun, fluid: &mut FoamFluid, start: Option<bool>, mut weights: Option<HeldWeights<'_>>) -> Result<(), EngineError> {
         let flags = if start.is_none() && self.schedule.local_due(&run.world) { wire::FLAG_OUTFLOW_DUE } else { 0 };
-        let send = self.partition.pack_flagged(&mut run.world, &run.params, flags).map_err(|e| self.particle(e))?;
+        let held = |id: u64| Held { weights: weights.as_ref().and_then(|w| w.get(id)) };
+        let send = self.partition.pack_held(&mut run.world, &run.params, flags, &held).map_err(|e| self.particle(e))?;
         let recv = self.comm.all_to_all(&send)?;
         let recv: Vec<&[u8]> = recv.iter().map(Vec::as_slice).collect();
         let report = self.partition.unpack(&mut run.world, &mut run.pipeline, &recv).map_err(|e| self.particle(e))?;
+        let arrived = self.partition.take_arrived_held();
+        if let Some(w) = weights.as_mut() {
+            for (id, h) in arrived {
+                w.put(id, h.weights);
+            }
+        }
         self.totals.add(&report);
         fluid.set_ghosts(&run.world.bodies.ids, &run.world.ghost);
         self.owned = run.world.owned_bodies() as u64;
@@ -346,11 +352,12 @@ impl StepHook for Hook<'_> {
         }
         self.partition.adopt(&mut run.world, &mut run.pipeline);
         let due = run.pipeline.locate_due();
-        self.exchange(run, fluid, Some(due))
+        // No weights held yet: the step's first weights are made after the priming.
+        self.exchange(run, fluid, Some(due), None)
     }
 
-    fn after_sub_step(&mut self, run: &mut DemRun, fluid: &mut FoamFluid) -> Result<(), EngineError> {
-        self.exchange(run, fluid, None)
+    fn after_sub_step(&mut self, run: &mut DemRun, fluid: &mut FoamFluid, weights: Option<HeldWeights<'_>>) -> Result<(), EngineError> {
+        self.exchange(run, fluid, None, weights)
     }
 
     fn combine(&mut self, sources: &mut SourceAccumulator, solid: &mut [f64]) -> Result<(), EngineError> {
@@ -641,7 +648,8 @@ impl CoupledEngine for DecomposedEngine {
             pending: &mut self.pending,
             schedule: &mut self.schedule,
         };
-        hook.exchange(run, fluid, Some(due))?;
+        // No weights held after a restart: the first step makes them (`CoupledDem::prime_weights`).
+        hook.exchange(run, fluid, Some(due), None)?;
         self.schedule.restore(centres, pending);
         let w = &mut run.world;
         let ids = &w.bodies.ids;

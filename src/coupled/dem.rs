@@ -30,6 +30,9 @@ use crate::dem::{build_world, read_state, write_state, ForceUpdate, CouplingSpec
 use crate::math::Vec3;
 use crate::mesh::Mesh;
 
+mod held;
+pub(super) use held::HeldWeights;
+
 /// The bodies (in id order), statistics and erosion totals of all ranks of a decomposed run,
 /// gathered on rank 0 for a write time (`coupled::decomposed`).
 pub(super) struct GatheredOutput {
@@ -59,8 +62,9 @@ pub(super) trait StepHook {
     fn primed(&mut self, _run: &mut DemRun, _fluid: &mut FoamFluid) -> Result<(), EngineError> {
         Ok(())
     }
-    /// After each DEM sub-step's deposits: migrants and ghosts.
-    fn after_sub_step(&mut self, _run: &mut DemRun, _fluid: &mut FoamFluid) -> Result<(), EngineError> {
+    /// After each DEM sub-step's deposits: migrants and ghosts. `weights`: the held cell
+    /// weights with `weightUpdate fluidStep` (a migrant carries its own to its new owner).
+    fn after_sub_step(&mut self, _run: &mut DemRun, _fluid: &mut FoamFluid, _weights: Option<HeldWeights<'_>>) -> Result<(), EngineError> {
         Ok(())
     }
     /// After the last sub-step, before the fields are formed: the sources and solid volume of
@@ -114,6 +118,9 @@ pub struct CoupledDem {
     spare_weights: Vec<Option<CellWeights>>,
     matched: Vec<Option<usize>>,
     held: Vec<Option<usize>>,
+    /// Per cell: its velocity this fluid step came with a migrant's held weights (a decomposed
+    /// run; [`HeldWeights::put`]), cleared at the next fluid step.
+    carried: Vec<bool>,
     /// Sum over the sub-steps of the last fluid step of the implicit virtual-mass forces
     /// -m_a dv/dt on the bodies that deposited (N; part of `coupled_force_sum`).
     added_mass_force_sum: Vec3,
@@ -189,6 +196,7 @@ impl CoupledDem {
             spare_weights: Vec::new(),
             matched: Vec::new(),
             held: Vec::new(),
+            carried: vec![false; n_cells],
             added_mass_force_sum: Vec3::zeros(),
             deposit_seconds: 0.0,
             multi_rate: config.coupling.multi_rate.then(|| MultiRate::new(config.coupling.relaxation_fraction)),
@@ -281,6 +289,7 @@ impl CoupledDem {
         for (c, u) in self.cell_velocity.iter_mut().enumerate() {
             *u = Vec3::new(fluid.u[3 * c], fluid.u[3 * c + 1], fluid.u[3 * c + 2]);
         }
+        self.carried.iter_mut().for_each(|c| *c = false);
         self.start_time.get_or_insert(fluid.time);
         let n = self.sub_steps(fluid.dt);
         let run = &mut self.run;
@@ -317,7 +326,14 @@ impl CoupledDem {
             self.deposit(k + 1 == n)?;
             self.deposit_seconds += t.elapsed().as_secs_f64();
             self.drain_messages();
-            hook.after_sub_step(&mut self.run, &mut self.fluid)?;
+            let held = (self.coupling.weight_update == ForceUpdate::FluidStep).then(|| HeldWeights {
+                ids: &mut self.weight_ids,
+                weights: &mut self.weights,
+                cell_velocity: &mut self.cell_velocity,
+                carried: &mut self.carried,
+                held_cells: self.fluid.fluid_cells_shared(),
+            });
+            hook.after_sub_step(&mut self.run, &mut self.fluid, held)?;
             if let Some(mr) = &mut self.multi_rate {
                 mr.check(&self.run.world, k as usize);
             }
@@ -453,7 +469,7 @@ impl CoupledDem {
         for (i, wt) in weights.iter().enumerate() {
             let (Some(wt), Some(r)) = (wt, record(i)) else { continue };
             if let Some(f) = held {
-                if let Some(&(c, _)) = wt.cells.iter().find(|&&(c, _)| !f.held[c as usize]) {
+                if let Some(&(c, _)) = wt.cells.iter().find(|&&(c, _)| !f.held[c as usize] && !self.carried[c as usize]) {
                     let x = b.position[i];
                     return Err(EngineError::Particle(format!(
                         "rank {}: particle {} at ({:e}, {:e}, {:e}) m deposits into cell {c}, outside this rank's fluid halo (docs/parallel.md, \"The fluid halo\"): a bug of the halo's reach, or use `parallel {{ fluid gathered; }}`",

@@ -203,6 +203,11 @@ impl FoamFluid {
         self.fluid_cells.as_deref()
     }
 
+    /// [`Self::fluid_cells`], shared (for a holder that outlives a borrow of the hook).
+    pub fn fluid_cells_shared(&self) -> Option<std::sync::Arc<FluidCells>> {
+        self.fluid_cells.clone()
+    }
+
     fn is_ghost(&self, id: u64) -> bool {
         !self.ghost_ids.is_empty() && self.ghost_ids.binary_search(&id).is_ok()
     }

@@ -22,7 +22,7 @@ use super::engine::{DemParams, DemPipeline, DemWorld, DetachedBodies};
 use crate::contact::{PairKey, WallKey};
 use crate::math::Vec3;
 use crate::mesh::Mesh;
-pub use wire::{BodyRecord, Message, PairRecord, RecordKind, WallRecord, WireError};
+pub use wire::{BodyRecord, Held, HeldWeight, Message, PairRecord, RecordKind, WallRecord, WireError};
 
 /// Body `i` of `w` as a record of `kind` in cell `cell`: its whole rigid-body state, without
 /// contact histories (a migrant's are added by the caller).
@@ -43,6 +43,7 @@ pub fn body_record(w: &DemWorld, i: usize, kind: RecordKind, cell: u32) -> BodyR
         torque: b.torque[i],
         pairs: Vec::new(),
         walls: Vec::new(),
+        held: wire::Held::default(),
     }
 }
 
@@ -122,6 +123,9 @@ pub struct Partition {
     flags: u16,
     /// `DemStatistics::steps` at the last unpack.
     last_exchange: Option<u64>,
+    /// The held coupling state of the migrants the last unpack received, by id
+    /// ([`Partition::take_arrived_held`]).
+    arrived_held: Vec<(u64, Held)>,
 }
 
 impl Partition {
@@ -180,7 +184,7 @@ impl Partition {
             near.extend((0..n_ranks).filter(|&r| found[r as usize]));
             near_start.push(near.len() as u32);
         }
-        Ok(Self { rank, n_ranks, cell_rank, near_start, near, max_bounding_radius, skin, leaving: Vec::new(), all_ranks: (0..n_ranks).collect(), packed: false, flags: 0, last_exchange: None })
+        Ok(Self { rank, n_ranks, cell_rank, near_start, near, max_bounding_radius, skin, leaving: Vec::new(), all_ranks: (0..n_ranks).collect(), packed: false, flags: 0, last_exchange: None, arrived_held: Vec::new() })
     }
 
     /// This rank.
@@ -258,6 +262,13 @@ impl Partition {
     /// [`Partition::pack`] with `flags` in every message's header (`wire::FLAG_OUTFLOW_DUE`);
     /// [`Partition::unpack`] reports them or-ed over the ranks.
     pub fn pack_flagged(&mut self, w: &mut DemWorld, p: &DemParams, flags: u16) -> Result<Vec<Vec<u8>>, PartitionError> {
+        self.pack_held(w, p, flags, &|_| Held::default())
+    }
+
+    /// [`Partition::pack_flagged`] with each migrant's held coupling state `held(id)` (the
+    /// coupled engine's `fluidStep` weights and forces, which the new owner continues; the
+    /// receiver's [`Partition::take_arrived_held`] returns them).
+    pub fn pack_held(&mut self, w: &mut DemWorld, p: &DemParams, flags: u16, held: &dyn Fn(u64) -> Held) -> Result<Vec<Vec<u8>>, PartitionError> {
         self.flags = flags;
         if let Some(s) = self.last_exchange.filter(|&s| w.stats.steps > s + 1) {
             return Err(PartitionError::Skipped { steps: w.stats.steps - s });
@@ -320,10 +331,17 @@ impl Partition {
                 if let Some((p, wl)) = by_id.get(&r.id) {
                     (r.pairs, r.walls) = (p.clone(), wl.clone());
                 }
+                r.held = held(r.id);
             }
         }
         self.packed = true;
         Ok(sends.iter().enumerate().map(|(k, recs)| wire::encode_flagged(self.rank, k as u32, flags, recs)).collect())
+    }
+
+    /// The held coupling state of the migrants the last [`Partition::unpack`] received, by id
+    /// ascending (empty ones included; taken: a second call returns none).
+    pub fn take_arrived_held(&mut self) -> Vec<(u64, Held)> {
+        std::mem::take(&mut self.arrived_held)
     }
 
     /// Step 3 of the module doc, with `recv[k]` the buffer rank k sent this rank. The buffers
@@ -368,6 +386,9 @@ impl Partition {
                 let own_sphere_ok = r.pairs.iter().all(|p| if p.id_lo == r.id { p.sphere_lo < n_spheres } else { p.sphere_hi < n_spheres }) && r.walls.iter().all(|h| h.sphere < n_spheres);
                 if !own_sphere_ok {
                     return bad(format!("has a contact history of particle {} naming a sub-sphere beyond its {n_spheres}", r.id));
+                }
+                if let Some(c) = r.held.weights.iter().flatten().map(|h| h.cell).find(|&c| c as usize >= n_cells) {
+                    return bad(format!("has held cell weights of particle {} in cell {c}, of {n_cells} cells", r.id));
                 }
                 if let Some(i) = index_of(&w.bodies.ids, r.id) {
                     if !w.ghost[i] && !leaving.contains_key(&r.id) {
@@ -443,6 +464,7 @@ impl Partition {
         // here are not in contact in the next step (the ghost rule) and are dropped.
         let migrants: Vec<&BodyRecord> = incoming.values().filter(|r| r.kind == RecordKind::Migrant).collect();
         report.migrated_in = migrants.len();
+        self.arrived_held = migrants.iter().map(|r| (r.id, r.held.clone())).collect();
         if !migrants.is_empty() {
             let ids = &w.bodies.ids;
             let mut marked = vec![false; ids.len()];

@@ -5,13 +5,18 @@
 //! ```text
 //! header   magic "EDMP" | version u16 | flags u16 | from u32 | to u32 | records u32 | payload bytes u32
 //! payload  records, each:
-//!          kind u8 (1 ghost, 2 migrant) | bend_state u8 | wall_touch u8 | 0 u8 | template u32 | cell u32 | id u64
+//!          kind u8 (1 ghost, 2 migrant) | bend_state u8 | wall_touch u8 | held u8 | template u32 | cell u32 | id u64
 //!          position 3 f64 | orientation 4 f64 (i j k w) | velocity 3 f64 | omega_body 3 f64 | force 3 f64 | torque 3 f64
 //!          migrant only: pairs u32 | walls u32
 //!            pairs × (id_lo u64 | id_hi u64 | sphere_lo u32 | sphere_hi u32 | displacement 3 f64)
 //!            walls × (sphere u32 | feature u32 | displacement 3 f64 | normal 3 f64)
+//!            held bit 0 (cell weights held through the fluid step): weights u32
+//!              weights × (cell u32 | weight f64 | cell's fluid velocity 3 f64)
 //! trailer  FNV-1a 64 of header and payload, u64
 //! ```
+//!
+//! `held` is 0 in a ghost (a ghost deposits nothing, so it needs no held state). Version 2
+//! added it (version 1 had a 0 byte there and no held state).
 
 use crate::contact::WallMemory;
 use crate::math::{Quat, Vec3};
@@ -19,12 +24,16 @@ use crate::math::{Quat, Vec3};
 /// First bytes of every message.
 pub const MAGIC: [u8; 4] = *b"EDMP";
 /// The format version this code writes and reads.
-pub const VERSION: u16 = 1;
+pub const VERSION: u16 = 2;
 /// [`Message::flags`]: the sender's bodies call for the outflow check before the next step
 /// (`coupled::decomposed`: the ranks agree on the serial outflow schedule through it).
 pub const FLAG_OUTFLOW_DUE: u16 = 1;
 /// The flags this version knows; others are an error.
 const KNOWN_FLAGS: u16 = FLAG_OUTFLOW_DUE;
+/// [`BodyRecord::held`] bits: the record carries [`Held::weights`].
+const HELD_WEIGHTS: u8 = 1;
+/// The held bits this version knows; others are an error.
+const KNOWN_HELD: u8 = HELD_WEIGHTS;
 const HEADER_BYTES: usize = 24;
 const TRAILER_BYTES: usize = 8;
 
@@ -56,8 +65,30 @@ pub struct WallRecord {
     pub memory: WallMemory,
 }
 
+/// One cell of a migrant's held cell weights, with the fluid velocity of that cell in the
+/// current fluid step (u_w, `coupling::source`, needs it; the receiver may not hold the cell's
+/// fields: docs/parallel.md, "Held weights and forces").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeldWeight {
+    /// The cell, undecomposed numbering (as every rank's mesh and weights are).
+    pub cell: u32,
+    pub weight: f64,
+    /// The cell's fluid velocity in the current fluid step (m/s).
+    pub velocity: Vec3,
+}
+
+/// A migrant's coupling state held through the fluid step, which its new owner continues
+/// (`coupled::decomposed`): empty without `fluidStep` updates.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Held {
+    /// `coupling.weightUpdate fluidStep`: the cell weights the body deposits with until the
+    /// fluid step's last sub-step, cells ascending; `None`: none held (weighted afresh).
+    pub weights: Option<Vec<HeldWeight>>,
+}
+
 /// One body in a message: its whole rigid-body state (forces and torques of the step that
-/// ended, which the next half-kick uses), and for a migrant its contact histories.
+/// ended, which the next half-kick uses), and for a migrant its contact histories and its held
+/// coupling state.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BodyRecord {
     pub kind: RecordKind,
@@ -74,6 +105,8 @@ pub struct BodyRecord {
     pub torque: Vec3,
     pub pairs: Vec<PairRecord>,
     pub walls: Vec<WallRecord>,
+    /// A migrant's held coupling state (a ghost's is empty).
+    pub held: Held,
 }
 
 /// A decoded message.
@@ -134,7 +167,9 @@ pub fn encode_flagged(from: u32, to: u32, flags: u16, records: &[BodyRecord]) ->
     out.extend_from_slice(&0u32.to_le_bytes());
     let v3 = |out: &mut Vec<u8>, v: &Vec3| v.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
     for r in records {
-        out.extend_from_slice(&[r.kind as u8, r.bend_state, r.wall_touch as u8, 0]);
+        let migrant = r.kind == RecordKind::Migrant;
+        let held = if migrant && r.held.weights.is_some() { HELD_WEIGHTS } else { 0 };
+        out.extend_from_slice(&[r.kind as u8, r.bend_state, r.wall_touch as u8, held]);
         out.extend_from_slice(&r.template.to_le_bytes());
         out.extend_from_slice(&r.cell.to_le_bytes());
         out.extend_from_slice(&r.id.to_le_bytes());
@@ -158,6 +193,14 @@ pub fn encode_flagged(from: u32, to: u32, flags: u16, records: &[BodyRecord]) ->
                 out.extend_from_slice(&w.feature.to_le_bytes());
                 v3(&mut out, &w.memory.displacement);
                 v3(&mut out, &w.memory.normal);
+            }
+            if let Some(ws) = r.held.weights.as_ref().filter(|_| held & HELD_WEIGHTS != 0) {
+                out.extend_from_slice(&(ws.len() as u32).to_le_bytes());
+                for w in ws {
+                    out.extend_from_slice(&w.cell.to_le_bytes());
+                    out.extend_from_slice(&w.weight.to_le_bytes());
+                    v3(&mut out, &w.velocity);
+                }
             }
         }
     }
@@ -270,7 +313,10 @@ pub fn decode(buf: &[u8]) -> Result<Message, WireError> {
             1 => true,
             x => return Err(r.bad("wall_touch", x, "0 or 1")),
         };
-        r.u8("padding")?;
+        let held_bits = r.u8("held")?;
+        if held_bits & !KNOWN_HELD != 0 || (kind == RecordKind::Ghost && held_bits != 0) {
+            return Err(r.bad("held", held_bits, "bit 0 (held weights) in a migrant, 0 in a ghost"));
+        }
         let template = r.u32("template")?;
         let cell = r.u32("cell")?;
         let id = r.u64("id")?;
@@ -286,7 +332,7 @@ pub fn decode(buf: &[u8]) -> Result<Message, WireError> {
         let omega_body = r.vec3("omega_body")?;
         let force = r.vec3("force")?;
         let torque = r.vec3("torque")?;
-        let (mut pairs, mut walls) = (Vec::new(), Vec::new());
+        let (mut pairs, mut walls, mut held) = (Vec::new(), Vec::new(), Held::default());
         if kind == RecordKind::Migrant {
             let (np, nw) = (r.u32("pair history count")? as usize, r.u32("wall history count")? as usize);
             let left = r.buf.len() - r.pos;
@@ -313,8 +359,24 @@ pub fn decode(buf: &[u8]) -> Result<Message, WireError> {
                 let normal = r.vec3("wall history normal")?;
                 walls.push(WallRecord { sphere, feature, memory: WallMemory { displacement, normal } });
             }
+            if held_bits & HELD_WEIGHTS != 0 {
+                let n = r.u32("held weight count")? as usize;
+                let left = r.buf.len() - r.pos;
+                if n.saturating_mul(36) > left {
+                    return Err(WireError::Short { record: k, what: "held weights", offset: r.pos, need: n.saturating_mul(36), have: left });
+                }
+                let mut ws: Vec<HeldWeight> = Vec::with_capacity(n);
+                for _ in 0..n {
+                    let w = HeldWeight { cell: r.u32("held weight cell")?, weight: r.f64("held weight")?, velocity: r.vec3("held weight velocity")? };
+                    if ws.last().is_some_and(|p| p.cell >= w.cell) {
+                        return Err(r.bad("held weight cells", format!("{} after {}", w.cell, ws[ws.len() - 1].cell), "ascending, each cell once"));
+                    }
+                    ws.push(w);
+                }
+                held.weights = Some(ws);
+            }
         }
-        records.push(BodyRecord { kind, id, template, cell, bend_state, wall_touch, position, orientation, velocity, omega_body, force, torque, pairs, walls });
+        records.push(BodyRecord { kind, id, template, cell, bend_state, wall_touch, position, orientation, velocity, omega_body, force, torque, pairs, walls, held });
     }
     if r.pos != r.buf.len() {
         return Err(WireError::Trailing { extra: r.buf.len() - r.pos, records: n_records });
