@@ -331,9 +331,13 @@ fn corrupt_buffers_are_errors() {
     let k = held.records.iter().position(|r| r.kind == wire::RecordKind::Migrant).expect("a migrant");
     let hw = |cell: u32, weight: f64| wire::HeldWeight { cell, weight, velocity: erodem::math::Vec3::new(0.5, -0.25, 1e-3 * cell as f64) };
     held.records[k].held.weights = Some(vec![hw(3, 0.25), hw(4, 0.5), hw(17, 0.25)]);
+    // And its held fluid record (`forceUpdate fluidStep`).
+    let v = |a: f64| erodem::math::Vec3::new(a, -2.0 * a, 0.5 * a);
+    let exchange = erodem::coupling::source::BodyExchange { volume: 1.5e-9, drag_coefficient: 2e-5, velocity: v(0.3), fluid_velocity: v(0.4), other_force: v(1e-7) };
+    held.records[k].held.fluid = Some(erodem::dem::BodyRecord::held(held.records[k].id, 17, v(1e-6), 7e-7, 1.1e-6, v(9e-7), exchange));
     let with_held = wire::encode(held.from, held.to, &held.records);
-    assert_eq!(wire::decode(&with_held).expect("decodes"), held, "round trip of held weights");
-    assert_eq!(with_held.len(), good.len() + 4 + 3 * 36, "a count and 36 bytes per held cell");
+    assert_eq!(wire::decode(&with_held).expect("decodes"), held, "round trip of held weights and fluid record");
+    assert_eq!(with_held.len(), good.len() + 4 + 3 * 36 + 156, "a count and 36 bytes per held cell, 156 bytes of held fluid record");
     every_cut_and_byte_is_an_error(&with_held);
     let refused = |records: &[wire::BodyRecord]| wire::decode(&wire::encode(held.from, held.to, records)).unwrap_err().to_string();
     let mut descending = held.records.clone();
@@ -345,6 +349,7 @@ fn corrupt_buffers_are_errors() {
         ghost[g].held.weights = Some(vec![hw(1, 1.0)]);
         let mut b = wire::encode(held.from, held.to, &ghost);
         assert_eq!(wire::decode(&b).unwrap().records[g].held, wire::Held::default(), "a ghost carries no held state");
+        assert_eq!(wire::decode(&b).unwrap().records[k].held, held.records[k].held, "the migrant's held state");
         let at = 24 + held.records[..g].iter().map(|r| wire::encode(0, 0, std::slice::from_ref(r)).len() - 32).sum::<usize>() + 3;
         b[at] = 1;
         let n = b.len() - 8;

@@ -267,6 +267,15 @@ fn check(n: usize, steps: usize, serial: &(Vec<CouplingFields>, Vec<Snapshot>, C
     migrations
 }
 
+/// `forceUpdate fluidStep` and `weightUpdate fluidStep`: the clump's fluid force, computed at
+/// its first sub-step of each fluid step, is held through the others; a migration in the
+/// middle of a step hands it to the new owner with the weights, so the trajectory stays the
+/// serial one bit for bit (`check`).
+#[test]
+fn a_clump_circling_with_forces_held_through_the_fluid_step_follows_the_serial_trajectory() {
+    clump_circling("a_clump_circling_with_forces_held_through_the_fluid_step_follows_the_serial_trajectory", "forceUpdate fluidStep; weightUpdate fluidStep;");
+}
+
 /// The clump on the vortex's circle about the corner where the four subdomains of simple
 /// (2 2 1) meet, with `coupling` added to the case's `coupling { }`; returns the migrations.
 fn clump_circling(name: &str, coupling: &str) -> u64 {
@@ -637,8 +646,8 @@ fn what_the_decomposed_mode_does_not_do_is_refused_naming_the_key() {
         // movingWall's cells lie on both ranks of (2 1 1).
         ("injection split", new("injection { patch movingWall; massFlowRate 1e-3; velocity (0 -1 0); }", ""), "the cells of the inlet patch `movingWall` belong to ranks [0, 1]"),
         ("multiRate", new("", "multiRate on;"), "`coupling.multiRate` with"),
-        ("forceUpdate", new("", "forceUpdate fluidStep;"), "`coupling.forceUpdate fluidStep` with"),
-        // Built: the held weights migrate (the clump test above).
+        // Built: the held forces and weights migrate (the clump tests above).
+        ("forceUpdate", new("", "forceUpdate fluidStep;"), "built"),
         ("weightUpdate", new("", "weightUpdate fluidStep;"), "built"),
         ("smoothing", new("", "voidFractionSmoothing 2e-3;"), "`coupling.voidFractionSmoothing` with"),
         ("faceReconstructed with the halo", {

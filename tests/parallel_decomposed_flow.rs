@@ -235,6 +235,13 @@ fn injected_bodies_with_weights_held_through_the_fluid_step_give_the_serial_fiel
     injected_bodies_migrate("injected_bodies_with_weights_held_through_the_fluid_step_give_the_serial_fields", "weightUpdate fluidStep;");
 }
 
+/// `forceUpdate fluidStep` and `weightUpdate fluidStep`: the held fluid force migrates with
+/// each body too; every state stays the serial one bit for bit (`check`).
+#[test]
+fn injected_bodies_with_forces_held_through_the_fluid_step_follow_the_serial_run() {
+    injected_bodies_migrate("injected_bodies_with_forces_held_through_the_fluid_step_follow_the_serial_run", "forceUpdate fluidStep; weightUpdate fluidStep;");
+}
+
 /// The channel on 3 ranks against the serial run, with `coupling` added to `coupling { }`.
 fn injected_bodies_migrate(name: &str, coupling: &str) {
     let Some(foam) = common::openfoam(name) else { return };

@@ -41,7 +41,7 @@ use crate::contact::{PairKey, WallKey};
 use crate::coupling::source::SourceAccumulator;
 use crate::dem::engine::Injection;
 use crate::dem::partition::{body_record, wire, BodyRecord, ExchangeReport, Held, Partition, RecordKind};
-use crate::dem::{DemConfig, DemRun, ForceUpdate, FoamFluid, ParallelFluid};
+use crate::dem::{DemConfig, DemRun, FoamFluid, ParallelFluid};
 use crate::math::Vec3;
 
 pub mod halo;
@@ -127,9 +127,6 @@ impl DecomposedEngine {
         let c = &config.coupling;
         if c.multi_rate {
             return Err(refuse(&path, "coupling.multiRate", "not built yet; set `multiRate off;`"));
-        }
-        if c.force_update == ForceUpdate::FluidStep {
-            return Err(refuse(&path, "coupling.forceUpdate fluidStep", "not built yet (the held forces do not migrate); use subStep"));
         }
         if config.parallel_fluid == ParallelFluid::Halo
             && matches!(config.fluid, crate::dem::config::FluidSpec::OpenFoam { velocity: crate::coupling::face_reconstruction::SampledVelocity::FaceReconstructed, .. })
@@ -309,18 +306,21 @@ impl Hook<'_> {
     /// step checks the outflow (`schedule`); the first exchange (after the priming or a
     /// restart) starts the schedule with `start`, the pipeline's own decision then. `weights`:
     /// the held cell weights (`weightUpdate fluidStep`), which each migrant carries to its new
-    /// owner, who continues with them.
+    /// owner, who continues with them, as with its held fluid record (`forceUpdate fluidStep`,
+    /// `FoamFluid::held_record`).
     fn exchange(&mut self, run: &mut DemRun, fluid: &mut FoamFluid, start: Option<bool>, mut weights: Option<HeldWeights<'_>>) -> Result<(), EngineError> {
         let flags = if start.is_none() && self.schedule.local_due(&run.world) { wire::FLAG_OUTFLOW_DUE } else { 0 };
-        let held = |id: u64| Held { weights: weights.as_ref().and_then(|w| w.get(id)) };
+        let held = |id: u64| Held { weights: weights.as_ref().and_then(|w| w.get(id)), fluid: fluid.held_record(id) };
         let send = self.partition.pack_held(&mut run.world, &run.params, flags, &held).map_err(|e| self.particle(e))?;
         let recv = self.comm.all_to_all(&send)?;
         let recv: Vec<&[u8]> = recv.iter().map(Vec::as_slice).collect();
         let report = self.partition.unpack(&mut run.world, &mut run.pipeline, &recv).map_err(|e| self.particle(e))?;
-        let arrived = self.partition.take_arrived_held();
-        if let Some(w) = weights.as_mut() {
-            for (id, h) in arrived {
+        for (id, h) in self.partition.take_arrived_held() {
+            if let Some(w) = weights.as_mut() {
                 w.put(id, h.weights);
+            }
+            if let Some(r) = h.fluid {
+                fluid.put_held_record(r);
             }
         }
         self.totals.add(&report);

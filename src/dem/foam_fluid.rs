@@ -54,6 +54,12 @@ pub struct BodyRecord {
 }
 
 impl BodyRecord {
+    /// A record of a body's fluid forces and exchange (as [`FoamFluid::held_record`] gives
+    /// it; a decomposed run's wire format), with no search anchor.
+    pub fn held(id: u64, cell: u32, force: Vec3, added_mass: f64, drag: f64, coupled_force: Vec3, exchange: BodyExchange) -> Self {
+        BodyRecord { id, cell, force, added_mass, drag, coupled_force, exchange, anchor: Vec3::zeros(), clearance: 0.0 }
+    }
+
     /// A record that holds only a body's id and the cell that last held it (`u32::MAX`:
     /// unknown), for [`FoamFluid::with_records`]: the hook searches the body's cell from it.
     pub fn hint(id: u64, cell: u32) -> Self {
@@ -201,6 +207,28 @@ impl FoamFluid {
     /// The cells whose fields are held (`None`: all).
     pub fn fluid_cells(&self) -> Option<&FluidCells> {
         self.fluid_cells.as_deref()
+    }
+
+    /// Body `id`'s record held for the rest of the fluid step (`forceUpdate fluidStep`, after
+    /// the step's first forces; a body in a cell), which a decomposed run's migrant carries
+    /// to its new owner; `None` otherwise (the next call computes the body's forces afresh).
+    pub fn held_record(&self, id: u64) -> Option<BodyRecord> {
+        if !(self.holding && self.force_update == ForceUpdate::FluidStep) {
+            return None;
+        }
+        let k = self.records.binary_search_by_key(&id, |r| r.id).ok()?;
+        Some(self.records[k]).filter(|r| r.cell != u32::MAX)
+    }
+
+    /// Body `id` (a migrant just received) continues the fluid step with the record `r` its
+    /// old owner held ([`Self::held_record`]), replacing this hook's; its cell is searched
+    /// afresh from `r.cell` at the next call (the same cell either way).
+    pub fn put_held_record(&mut self, r: BodyRecord) {
+        let r = BodyRecord { anchor: Vec3::zeros(), clearance: 0.0, ..r };
+        match self.records.binary_search_by_key(&r.id, |x| x.id) {
+            Ok(k) => self.records[k] = r,
+            Err(k) => self.records.insert(k, r),
+        }
     }
 
     /// [`Self::fluid_cells`], shared (for a holder that outlives a borrow of the hook).

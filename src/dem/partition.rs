@@ -387,8 +387,8 @@ impl Partition {
                 if !own_sphere_ok {
                     return bad(format!("has a contact history of particle {} naming a sub-sphere beyond its {n_spheres}", r.id));
                 }
-                if let Some(c) = r.held.weights.iter().flatten().map(|h| h.cell).find(|&c| c as usize >= n_cells) {
-                    return bad(format!("has held cell weights of particle {} in cell {c}, of {n_cells} cells", r.id));
+                if let Some(c) = r.held.weights.iter().flatten().map(|h| h.cell).chain(r.held.fluid.iter().map(|f| f.cell)).find(|&c| c as usize >= n_cells) {
+                    return bad(format!("has held cell weights or forces of particle {} in cell {c}, of {n_cells} cells", r.id));
                 }
                 if let Some(i) = index_of(&w.bodies.ids, r.id) {
                     if !w.ghost[i] && !leaving.contains_key(&r.id) {

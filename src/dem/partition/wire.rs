@@ -12,6 +12,9 @@
 //!            walls × (sphere u32 | feature u32 | displacement 3 f64 | normal 3 f64)
 //!            held bit 0 (cell weights held through the fluid step): weights u32
 //!              weights × (cell u32 | weight f64 | cell's fluid velocity 3 f64)
+//!            held bit 1 (fluid forces held through the fluid step): cell u32 | force 3 f64 |
+//!              added_mass f64 | drag f64 | coupled_force 3 f64 | exchange: volume f64 |
+//!              drag_coefficient f64 | velocity 3 f64 | fluid_velocity 3 f64 | other_force 3 f64
 //! trailer  FNV-1a 64 of header and payload, u64
 //! ```
 //!
@@ -19,6 +22,8 @@
 //! added it (version 1 had a 0 byte there and no held state).
 
 use crate::contact::WallMemory;
+use crate::coupling::source::BodyExchange;
+use crate::dem::BodyRecord as FluidRecord;
 use crate::math::{Quat, Vec3};
 
 /// First bytes of every message.
@@ -30,10 +35,13 @@ pub const VERSION: u16 = 2;
 pub const FLAG_OUTFLOW_DUE: u16 = 1;
 /// The flags this version knows; others are an error.
 const KNOWN_FLAGS: u16 = FLAG_OUTFLOW_DUE;
-/// [`BodyRecord::held`] bits: the record carries [`Held::weights`].
+/// [`BodyRecord::held`] bits: the record carries [`Held::weights`], [`Held::fluid`].
 const HELD_WEIGHTS: u8 = 1;
+const HELD_FLUID: u8 = 2;
 /// The held bits this version knows; others are an error.
-const KNOWN_HELD: u8 = HELD_WEIGHTS;
+const KNOWN_HELD: u8 = HELD_WEIGHTS | HELD_FLUID;
+/// Bytes of a held fluid record: the cell and 19 doubles.
+const HELD_FLUID_BYTES: usize = 4 + 19 * 8;
 const HEADER_BYTES: usize = 24;
 const TRAILER_BYTES: usize = 8;
 
@@ -84,6 +92,9 @@ pub struct Held {
     /// `coupling.weightUpdate fluidStep`: the cell weights the body deposits with until the
     /// fluid step's last sub-step, cells ascending; `None`: none held (weighted afresh).
     pub weights: Option<Vec<HeldWeight>>,
+    /// `coupling.forceUpdate fluidStep`: the fluid forces and exchange computed at the
+    /// body's first sub-step of the fluid step (`FoamFluid::held_record`); `None`: none held.
+    pub fluid: Option<FluidRecord>,
 }
 
 /// One body in a message: its whole rigid-body state (forces and torques of the step that
@@ -168,7 +179,7 @@ pub fn encode_flagged(from: u32, to: u32, flags: u16, records: &[BodyRecord]) ->
     let v3 = |out: &mut Vec<u8>, v: &Vec3| v.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
     for r in records {
         let migrant = r.kind == RecordKind::Migrant;
-        let held = if migrant && r.held.weights.is_some() { HELD_WEIGHTS } else { 0 };
+        let held = if migrant { (if r.held.weights.is_some() { HELD_WEIGHTS } else { 0 }) | (if r.held.fluid.is_some() { HELD_FLUID } else { 0 }) } else { 0 };
         out.extend_from_slice(&[r.kind as u8, r.bend_state, r.wall_touch as u8, held]);
         out.extend_from_slice(&r.template.to_le_bytes());
         out.extend_from_slice(&r.cell.to_le_bytes());
@@ -200,6 +211,19 @@ pub fn encode_flagged(from: u32, to: u32, flags: u16, records: &[BodyRecord]) ->
                     out.extend_from_slice(&w.cell.to_le_bytes());
                     out.extend_from_slice(&w.weight.to_le_bytes());
                     v3(&mut out, &w.velocity);
+                }
+            }
+            if let Some(f) = r.held.fluid.as_ref().filter(|_| held & HELD_FLUID != 0) {
+                out.extend_from_slice(&f.cell.to_le_bytes());
+                v3(&mut out, &f.force);
+                out.extend_from_slice(&f.added_mass.to_le_bytes());
+                out.extend_from_slice(&f.drag.to_le_bytes());
+                v3(&mut out, &f.coupled_force);
+                let e = &f.exchange;
+                out.extend_from_slice(&e.volume.to_le_bytes());
+                out.extend_from_slice(&e.drag_coefficient.to_le_bytes());
+                for v in [&e.velocity, &e.fluid_velocity, &e.other_force] {
+                    v3(&mut out, v);
                 }
             }
         }
@@ -315,7 +339,7 @@ pub fn decode(buf: &[u8]) -> Result<Message, WireError> {
         };
         let held_bits = r.u8("held")?;
         if held_bits & !KNOWN_HELD != 0 || (kind == RecordKind::Ghost && held_bits != 0) {
-            return Err(r.bad("held", held_bits, "bit 0 (held weights) in a migrant, 0 in a ghost"));
+            return Err(r.bad("held", held_bits, "bits 0 (held weights) and 1 (held fluid forces) in a migrant, 0 in a ghost"));
         }
         let template = r.u32("template")?;
         let cell = r.u32("cell")?;
@@ -374,6 +398,25 @@ pub fn decode(buf: &[u8]) -> Result<Message, WireError> {
                     ws.push(w);
                 }
                 held.weights = Some(ws);
+            }
+            if held_bits & HELD_FLUID != 0 {
+                let left = r.buf.len() - r.pos;
+                if HELD_FLUID_BYTES > left {
+                    return Err(WireError::Short { record: k, what: "held fluid forces", offset: r.pos, need: HELD_FLUID_BYTES, have: left });
+                }
+                let cell = r.u32("held fluid cell")?;
+                if cell == u32::MAX {
+                    return Err(r.bad("held fluid cell", cell, "a cell (a body in no cell holds no forces)"));
+                }
+                let (force, added_mass, drag, coupled_force) = (r.vec3("held fluid force")?, r.f64("held added mass")?, r.f64("held drag")?, r.vec3("held coupled force")?);
+                let exchange = BodyExchange {
+                    volume: r.f64("held exchange volume")?,
+                    drag_coefficient: r.f64("held drag coefficient")?,
+                    velocity: r.vec3("held exchange velocity")?,
+                    fluid_velocity: r.vec3("held exchange fluid velocity")?,
+                    other_force: r.vec3("held exchange other force")?,
+                };
+                held.fluid = Some(FluidRecord::held(id, cell, force, added_mass, drag, coupled_force, exchange));
             }
         }
         records.push(BodyRecord { kind, id, template, cell, bend_state, wall_touch, position, orientation, velocity, omega_body, force, torque, pairs, walls, held });
