@@ -112,8 +112,10 @@ Foam::erodemEngine::erodemEngine(const fvMesh& mesh)
         << label(figures.n_particles) << " particles)" << nl << endl;
     if (Pstream::parRun())
     {
+        // How the ranks share the particles (replicated or decomposed) is the engine's
+        // own line (`erodem: particles replicated|decomposed ...`, on stderr).
         Info<< "erodem: parallel run on " << Pstream::nProcs() << " ranks: the fluid is"
-            << " decomposed, every rank advances all particles on the gathered fluid fields"
+            << " decomposed; the particles as the engine's line says"
             << " (docs/parallel.md); rank 0 writes the particle output" << nl << endl;
     }
 }

@@ -302,6 +302,9 @@ impl ReplicatedEngine {
         let decomposition = Decomposition::read(&case, n_ranks, super::case::cell_count(&case)?)?;
         let mut inner = select_engine(&case)?;
         inner.set_quiet(rank != 0);
+        if rank == 0 {
+            crate::output::log_line(format_args!("erodem: particles replicated on {n_ranks} ranks (docs/parallel.md): every rank advances all particles on the gathered fluid fields"));
+        }
         let n_cells = inner.n_cells();
         Ok(Self { inner, decomposition, comm: Comm::new(rank, n_ranks, exchange), gathered: Gathered::new(n_cells), global_out: CouplingFields::new(n_cells) })
     }
