@@ -195,7 +195,12 @@ fn json(path: &Path) -> serde_json::Value {
 
 /// The particle counts of a run at its end: summary.json's and statistics.json's.
 fn counts(case: &Path) -> Vec<(String, serde_json::Value)> {
-    let summary = json(&case.join("postProcessing/erosion").join(END).join("summary.json"));
+    counts_at(case, END)
+}
+
+/// [`counts`] of a run that ends at `end`.
+fn counts_at(case: &Path, end: &str) -> Vec<(String, serde_json::Value)> {
+    let summary = json(&case.join("postProcessing/erosion").join(end).join("summary.json"));
     let stats = json(&case.join("postProcessing/dem/statistics.json"));
     let mut out = Vec::new();
     for k in ["injected", "particles_through_elbow", "left_through_outlets", "lost", "particle_wall_collisions", "particle_particle_collisions"] {
@@ -484,39 +489,37 @@ fn allrun(case: &Path, extra: &[&str]) -> String {
     text
 }
 
-/// The decomposed particles (`parallel { particles decomposed; }`, docs/parallel.md) on 2 real
-/// MPI ranks against the replicated mode on the same 2 ranks: the elbow of [`ALLRUN`] (about
-/// 42 clumps injected at the inlet by 4 ms), both with Allrun's demProperties but
-/// `weightUpdate subStep` (the decomposed mode refuses `fluidStep`, whose held weights do not
-/// migrate). The same fluid decomposition and solvers; the particle step differs only by the
-/// deposits' sums grouped by rank (round-off in alpha_f, K_sl, S_exp of 1e-16 relative), which
-/// the fluid's converged solves carry into U and p below their tolerance, and the particles
-/// follow the fluid with a relaxation time of 0.17 s (see [`TOL_DX`]). So: the same ids and
-/// counts exactly; positions and velocities within the tolerances of a parallel run against
-/// the serial one, which bound a difference of the fluid up to the solvers' tolerance.
+/// The decomposed particles (`Allrun --np 2 --particles decomposed`: `parallel { particles
+/// decomposed; }`, docs/parallel.md) on 2 real MPI ranks against the replicated mode on the
+/// same 2 ranks (the shared `--np 2` run): the elbow of [`ALLRUN`] (about 42 clumps injected at
+/// the inlet by 4 ms), both with Allrun's own demProperties (`weightUpdate fluidStep`). The
+/// same fluid decomposition and solvers; the particle step differs only by the deposits' sums
+/// grouped by rank (round-off in alpha_f, K_sl, S_exp of 1e-16 relative), which the fluid's
+/// converged solves carry into U and p below their tolerance, and the particles follow the
+/// fluid with a relaxation time of 0.17 s (see [`TOL_DX`]). So: the same ids and counts
+/// exactly; positions and velocities within the tolerances of a parallel run against the
+/// serial one, which bound a difference of the fluid up to the solvers' tolerance.
 #[test]
 fn decomposed_particles_on_two_ranks_match_the_replicated_mode() {
     let Some(r) = runs() else { return };
     let _mpi = MPI.lock().unwrap_or_else(|e| e.into_inner());
     let dir = tempfile::tempdir().unwrap();
-    let props = std::fs::read_to_string(r.np2.join("constant/demProperties")).unwrap();
-    assert!(props.contains("weightUpdate    fluidStep;"), "Allrun's demProperties changed: {props}");
-    let mut cases = Vec::new();
-    for mode in ["replicated", "decomposed"] {
-        let file = dir.path().join(format!("demProperties.{mode}"));
-        std::fs::write(&file, format!("{}\nparallel {{ particles {mode}; }}\n", props.replace("weightUpdate    fluidStep;", "weightUpdate    subStep;"))).unwrap();
-        let case = dir.path().join(mode);
-        let started = Instant::now();
-        allrun(&case, &["--np", "2", "--dem-properties", file.to_str().unwrap()]);
-        eprintln!("Allrun --np 2, particles {mode}: {:.1} s", started.elapsed().as_secs_f64());
-        cases.push(case);
-    }
-    let (rep, dec) = (&cases[0], &cases[1]);
+    let (rep, dec) = (&r.np2, &dir.path().join("decomposed"));
+    let started = Instant::now();
+    let out = allrun(dec, &["--np", "2", "--particles", "decomposed"]);
+    eprintln!("Allrun --np 2 --particles decomposed: {:.1} s", started.elapsed().as_secs_f64());
+    assert!(out.contains("particles decomposed over 2 ranks"), "Allrun says the mode: {out}");
+    let props = std::fs::read_to_string(dec.join("constant/demProperties")).unwrap();
+    assert!(props.contains("weightUpdate    fluidStep;") && props.contains("particles       decomposed;"), "Allrun's demProperties with the decomposed mode: {props}");
+    assert!(!std::fs::read_to_string(rep.join("constant/demProperties")).unwrap().contains("parallel"), "the replicated run writes no `parallel` entry");
+    assert_eq!(json(&dec.join("erodem-run.json"))["particles"], "decomposed");
+    assert_eq!(json(&rep.join("erodem-run.json"))["particles"], "replicated");
     let log = std::fs::read_to_string(dec.join("log.demPimpleFoam")).unwrap();
     assert!(log.contains("erodem: parallel run on 2 ranks"), "{}", tail(&log, 20));
     assert!(log.contains("erodem: particles decomposed over 2 ranks") && log.contains("rank 0 injects"), "the decomposed mode: {}", tail(&log, 20));
+    assert!(!log.contains("every rank advances all particles"), "the start-up lines name the decomposed mode only: {}", tail(&log, 20));
     let log = std::fs::read_to_string(rep.join("log.demPimpleFoam")).unwrap();
-    assert!(!log.contains("particles decomposed"), "the replicated mode: {}", tail(&log, 20));
+    assert!(!log.contains("particles decomposed") && log.contains("erodem: particles replicated on 2 ranks"), "the replicated mode: {}", tail(&log, 20));
     assert_eq!(counts(dec), counts(rep), "particle counts of the decomposed mode against the replicated one");
     for t in WRITES {
         let (a, b) = (particles(dec, t), particles(rep, t));
@@ -530,4 +533,137 @@ fn decomposed_particles_on_two_ranks_match_the_replicated_mode() {
     let (du, dp) = fluid_differences(dec, rep, END, mesh.n_cells());
     eprintln!("decomposed vs replicated at {END} s: fluid max |dU| {du:.2e} m/s, max |dp| {dp:.2e} m2/s2");
     assert!(du < 1e-2, "fluid U differs by {du:e} m/s");
+}
+
+/// The migration run's end, write interval and demProperties edits (see
+/// [`decomposed_particles_migrate_across_a_cut_of_the_inlet_leg_as_in_the_replicated_mode`]).
+const MIGRATION_END: &str = "0.012";
+const MIGRATION_WRITES: [&str; 3] = ["0.004", "0.008", "0.012"];
+const MIGRATION_PROPS: [(&str, &str); 4] =
+    [("timeStep        1e-6;", "timeStep        2e-6;"), ("subSteps        500;", "subSteps        250;"), ("endTime         0.004;", "endTime         0.012;"), ("massFlowRate    0.05;", "massFlowRate    0.02;")];
+
+/// A copy of the finished 2-rank run `from` ready to run again from 0 on the decomposition
+/// `rank` (per cell; decomposePar's `manual` method), with `mode` particles and the edits of
+/// [`MIGRATION_PROPS`], to [`MIGRATION_END`]: the later time folders, the output and the
+/// processor folders removed.
+fn redecomposed_copy(foam: &common::OpenFoam, from: &Path, to: &Path, rank: &[usize], mode: &str) {
+    copy_case(from, to);
+    for entry in std::fs::read_dir(to).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if name.starts_with("processor") || WRITES.contains(&name.as_str()) || name == "postProcessing" {
+            std::fs::remove_dir_all(&path).unwrap();
+        }
+    }
+    let list: String = rank.iter().map(|r| format!("{r}\n")).collect();
+    std::fs::write(to.join("constant/cellDecomposition"), format!("FoamFile {{ version 2.0; format ascii; class labelList; object cellDecomposition; }}\n{}\n(\n{list})\n", rank.len())).unwrap();
+    std::fs::write(
+        to.join("system/decomposeParDict"),
+        "FoamFile { version 2.0; format ascii; class dictionary; object decomposeParDict; }\nnumberOfSubdomains 2;\nmethod manual;\nmanualCoeffs { dataFile \"cellDecomposition\"; }\n",
+    )
+    .unwrap();
+    foam.run(to, "decomposePar", &["-force"]);
+    let props = to.join("constant/demProperties");
+    let mut text = std::fs::read_to_string(&props).unwrap();
+    assert!(!text.contains("parallel"), "{}: Allrun's replicated demProperties", props.display());
+    for (old, new) in MIGRATION_PROPS {
+        assert!(text.contains(old), "{}: no `{old}`", props.display());
+        text = text.replace(old, new);
+    }
+    std::fs::write(&props, format!("{text}\nparallel {{ particles {mode}; }}\n")).unwrap();
+    let control = to.join("system/controlDict");
+    let text = std::fs::read_to_string(&control).unwrap() + &format!("\nendTime {MIGRATION_END};\nwriteInterval {};\n", MIGRATION_WRITES[0]);
+    std::fs::write(&control, text).unwrap();
+}
+
+/// The last `erodem: particles N (ranks a/b), migrations so far M` line of a decomposed run's
+/// log: (N, [a, b], M).
+fn last_rank_counts(log: &str) -> (u64, Vec<u64>, u64) {
+    let line = log.lines().rev().find(|l| l.starts_with("erodem: particles ") && l.contains("migrations so far")).unwrap_or_else(|| panic!("no rank counts line: {}", tail(log, 20)));
+    let num = |t: &str| t.trim_matches(|c: char| !c.is_ascii_digit()).parse::<u64>().unwrap_or_else(|e| panic!("`{line}`: {e}"));
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let ranks: Vec<u64> = words[4].trim_end_matches("),").split('/').map(num).collect();
+    (num(words[2]), ranks, num(words.last().unwrap()))
+}
+
+/// Clumps migrating on real MPI ranks: the elbow of [`ALLRUN`] decomposed (`manual`) with
+/// its cut across the inlet leg at the downstream face of the first cell layer (rank 0 that
+/// layer, the inlet patch's cells, so that it injects; rank 1 the rest). The coarse mesh's first
+/// layer is 29.5 mm long, which the clumps, injected at the fluid's velocity (up to 4 m/s),
+/// cross after 7 ms or more: so the run goes to 12 ms, with a DEM step of 2e-6 s (250
+/// sub-steps; a fifth of the clumps' Rayleigh time of 9e-6 s, and a drift of 8e-6 m per step,
+/// within the ghost rule's skin/2 of 5e-5 m) and 0.02 kg/s (about 50 clumps) to keep it short.
+/// `--particles decomposed` against `replicated` on the same decomposition. Checked: migrations happened (the engine's count, summed over the
+/// ranks, from rank 0's log), each id once at each write (`particles`), injected = in the
+/// domain + out + lost at the end, and the decomposed run against the replicated run within
+/// the tolerances of a parallel run against the serial one ([`TOL_DX`], [`TOL_DV`]): the
+/// particle states of the two modes differ only through the fluid, whose fields now differ
+/// by the round-off of the deposits grouped by rank (1e-16 relative: rank 1's bodies deposit
+/// into rank 0's cells and back), which the converged solves carry into U and p below the
+/// solvers' tolerance; that is the difference those tolerances bound (measured values are
+/// printed).
+#[test]
+fn decomposed_particles_migrate_across_a_cut_of_the_inlet_leg_as_in_the_replicated_mode() {
+    let Some(foam) = common::openfoam("decomposed_particles_migrate_across_a_cut_of_the_inlet_leg_as_in_the_replicated_mode") else { return };
+    let Some(r) = runs() else { return };
+    let _mpi = MPI.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = erodem::mesh::Mesh::read(&r.np2).unwrap();
+    let inlet = &mesh.patches()[mesh.patch_index("inlet").unwrap()];
+    let xs: Vec<f64> = inlet.faces().map(|f| mesh.face_centres()[f].x).collect();
+    let (x_in, x_max) = (xs.iter().copied().fold(f64::INFINITY, f64::min), xs.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    assert!(x_max - x_in < 1e-9, "the inlet is a plane of constant x ({x_in} to {x_max})");
+    let first = mesh.cell_centres().iter().map(|c| c.x).fold(f64::INFINITY, f64::min);
+    let cut = x_in + 2.0 * (first - x_in);
+    let rank: Vec<usize> = mesh.cell_centres().iter().map(|c| usize::from(c.x >= cut)).collect();
+    let on_0 = rank.iter().filter(|&&k| k == 0).count();
+    eprintln!("cut at x = {cut:.4} m (inlet at {x_in:.4} m): rank 0 {on_0} cells, rank 1 {}", rank.len() - on_0);
+    assert!(on_0 > 0 && inlet.faces().all(|f| rank[mesh.owner()[f] as usize] == 0), "rank 0 owns the inlet's cells");
+    let mut cases = Vec::new();
+    for mode in ["replicated", "decomposed"] {
+        let case = dir.path().join(mode);
+        redecomposed_copy(&foam, &r.np2, &case, &rank, mode);
+        let (ok, log) = mpirun(&r.solver, &case, 2);
+        assert!(ok, "mpirun -np 2, particles {mode}, the cut at the inlet:\n{}", tail(&log, 40));
+        std::fs::write(case.join("log.demPimpleFoam"), &log).unwrap();
+        cases.push((case, log));
+    }
+    let ((rep, _), (dec, log)) = (&cases[0], &cases[1]);
+    let (total, by_rank, migrations) = last_rank_counts(log);
+    let stats = json(&dec.join("postProcessing/dem/statistics.json"));
+    let get = |k: &str| stats[k].as_u64().unwrap_or_else(|| panic!("statistics.json: no {k}"));
+    eprintln!(
+        "decomposed, cut at the inlet: {migrations} migrations; at the end {total} particles (ranks {by_rank:?}), injected {}, left {}, lost {}",
+        get("injected"),
+        get("left_through_outlets"),
+        get("lost")
+    );
+    assert!(migrations >= 10, "clumps cross the cut: {migrations} migrations");
+    assert!(by_rank[1] > 0, "rank 1 owns clumps at the end: {by_rank:?}");
+    assert_eq!(total, get("particles"), "the ranks' bodies are the written particle count");
+    assert_eq!(get("injected"), get("particles") + get("left_through_outlets") + get("lost"), "injected = in the domain + out + lost");
+    assert_eq!(counts_at(dec, MIGRATION_END), counts_at(rep, MIGRATION_END), "particle counts of the decomposed mode against the replicated one");
+    for t in MIGRATION_WRITES {
+        let (a, b) = (particles(dec, t), particles(rep, t));
+        let (dx, dv) = differences(&format!("cut at the inlet, decomposed vs replicated at {t}"), &a, &b);
+        let downstream = a.values().filter(|p| p.x.x >= cut).count();
+        eprintln!("cut at the inlet, decomposed vs replicated at {t} s: {} particles ({downstream} past the cut), max |dx| {dx:.2e} m, max |dv| {dv:.2e} m/s", a.len());
+        assert!(dx < TOL_DX && dv < TOL_DV, "at {t}: max |dx| {dx:e} m, |dv| {dv:e} m/s against the replicated mode");
+    }
+    let (du, dp) = fluid_differences_decomposed(dec, rep, MIGRATION_END);
+    eprintln!("cut at the inlet, decomposed vs replicated at {MIGRATION_END} s: fluid max |dU| {du:.2e} m/s, max |dp| {dp:.2e} m2/s2 (processor fields)");
+    assert!(du < 1e-2, "fluid U differs by {du:e} m/s");
+}
+
+/// [`fluid_differences`] of two runs not reconstructed, over their processor folders (the same
+/// decomposition).
+fn fluid_differences_decomposed(a: &Path, b: &Path, t: &str) -> (f64, f64) {
+    let mut d = (0.0f64, 0.0f64);
+    for k in 0..2 {
+        let p = format!("processor{k}");
+        let n = erodem::foam::read_labels(&a.join(&p).join("constant/polyMesh/cellProcAddressing")).unwrap().len();
+        let (du, dp) = fluid_differences(&a.join(&p), &b.join(&p), t, n);
+        d = (d.0.max(du), d.1.max(dp));
+    }
+    d
 }

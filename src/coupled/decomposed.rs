@@ -25,12 +25,18 @@
 //!    new one there as its own or a ghost (`Partition::reach_box`); the outflow check at the
 //!    serial run's steps, decided together in the exchange (`schedule`).
 //!
-//! Write times gather the serial output and the serial restart state of all bodies on rank 0
-//! (`state`); a restart reads it on every rank and keeps each rank's share.
+//! 6. with `fluidStep` updates, a body that migrates mid-step takes its held cell weights (with
+//!    their cells' fluid velocities) and its held fluid record to its new owner, which goes on
+//!    with them (`HeldWeights::put`, `FoamFluid::put_held_record`; docs/parallel.md, "Held
+//!    weights and forces").
 //!
-//! Refused (each names its key): `coupling.multiRate on`, `coupling.forceUpdate fluidStep`,
-//! `coupling.weightUpdate fluidStep`, `coupling.voidFractionSmoothing` > 0, and `injection`
-//! whose inlet patch's cells belong to more than one rank.
+//! Write times gather the serial output and the serial restart state of all bodies on rank 0
+//! (`state`); a restart reads it on every rank and keeps each rank's share. Rank 0's line per
+//! fluid step counts the bodies by rank and the migrations so far (summed in the balance's
+//! all-gather).
+//!
+//! Refused (each names its key): `coupling.multiRate on`, `coupling.voidFractionSmoothing` > 0,
+//! and `injection` whose inlet patch's cells belong to more than one rank.
 
 use std::path::Path;
 
@@ -426,14 +432,14 @@ impl StepHook for Hook<'_> {
     /// step prefixed with the rank, then the line of the counts.
     fn sum(&mut self, v: [f64; 8]) -> Result<[f64; 8], EngineError> {
         let pending = std::mem::take(self.pending);
-        let RankSums { totals: t, counts, messages: lines } = sum_over_ranks(self.comm, v, self.owned, &pending)?;
+        let RankSums { totals: t, counts, migrations, messages: lines } = sum_over_ranks(self.comm, v, self.owned, self.totals.migrated_in, &pending)?;
         *self.rank_counts = counts;
         if self.comm.rank == 0 {
             for (r, m) in lines {
                 crate::output::log_line(format_args!("erodem: rank {r}: {m}"));
             }
             let counts: Vec<String> = self.rank_counts.iter().map(u64::to_string).collect();
-            crate::output::log_line(format_args!("erodem: particles {} (ranks {})", self.rank_counts.iter().sum::<u64>(), counts.join("/")));
+            crate::output::log_line(format_args!("erodem: particles {} (ranks {}), migrations so far {migrations}", self.rank_counts.iter().sum::<u64>(), counts.join("/")));
         }
         Ok(t)
     }
@@ -446,17 +452,21 @@ struct RankSums {
     totals: [f64; 8],
     /// The owned bodies by rank.
     counts: Vec<u64>,
+    /// The migrations so far, summed over the ranks (each counted by its receiver).
+    migrations: u64,
     /// The ranks' messages with their ranks, in rank order.
     messages: Vec<(usize, String)>,
 }
 
-/// One all-gather of every rank's balance totals `v`, owned body count `owned` and messages
-/// `messages`: returns the totals summed in rank order, the counts by rank and the messages
-/// with their ranks. Message: 8 f64, the count (u64), the number of messages (u32), each as
-/// its length (u32) and UTF-8 text.
-fn sum_over_ranks(comm: &mut Comm, v: [f64; 8], owned: u64, messages: &[String]) -> Result<RankSums, EngineError> {
+/// One all-gather of every rank's balance totals `v`, owned body count `owned`, migrations
+/// received so far `migrated_in` and messages `messages`: returns the totals summed in rank
+/// order, the counts by rank, the migrations summed and the messages with their ranks.
+/// Message: 8 f64, the count (u64), the migrations (u64), the number of messages (u32), each
+/// as its length (u32) and UTF-8 text.
+fn sum_over_ranks(comm: &mut Comm, v: [f64; 8], owned: u64, migrated_in: u64, messages: &[String]) -> Result<RankSums, EngineError> {
     let mut bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
     bytes.extend_from_slice(&owned.to_le_bytes());
+    bytes.extend_from_slice(&migrated_in.to_le_bytes());
     bytes.extend_from_slice(&(messages.len() as u32).to_le_bytes());
     for m in messages {
         bytes.extend_from_slice(&(m.len() as u32).to_le_bytes());
@@ -466,18 +476,20 @@ fn sum_over_ranks(comm: &mut Comm, v: [f64; 8], owned: u64, messages: &[String])
     let mut t = [0.0; 8];
     let mut counts = Vec::with_capacity(recv.len());
     let mut lines = Vec::new();
+    let mut migrations = 0;
     let me = comm.rank;
     for (r, b) in recv.iter().enumerate() {
         let short = || EngineError::Particle(format!("rank {me}: rank {r} sent {} bytes of balance totals, counts and messages: cut short", b.len()));
-        if b.len() < 76 {
+        if b.len() < 84 {
             return Err(short());
         }
         for (k, x) in t.iter_mut().enumerate() {
             *x += f64::from_le_bytes(b[8 * k..8 * k + 8].try_into().expect("8 bytes"));
         }
         counts.push(u64::from_le_bytes(b[64..72].try_into().expect("8 bytes")));
-        let n = u32::from_le_bytes(b[72..76].try_into().expect("4 bytes"));
-        let mut at = 76;
+        migrations += u64::from_le_bytes(b[72..80].try_into().expect("8 bytes"));
+        let n = u32::from_le_bytes(b[80..84].try_into().expect("4 bytes"));
+        let mut at = 84;
         for _ in 0..n {
             let len = b.get(at..at + 4).ok_or_else(short)?;
             let len = u32::from_le_bytes(len.try_into().expect("4 bytes")) as usize;
@@ -489,7 +501,7 @@ fn sum_over_ranks(comm: &mut Comm, v: [f64; 8], owned: u64, messages: &[String])
             return Err(EngineError::Particle(format!("rank {me}: rank {r} sent {} bytes of balance totals, counts and messages, {at} expected", b.len())));
         }
     }
-    Ok(RankSums { totals: t, counts, messages: lines })
+    Ok(RankSums { totals: t, counts, migrations, messages: lines })
 }
 
 impl CoupledEngine for DecomposedEngine {
@@ -708,7 +720,7 @@ mod tests {
                     s.spawn(move || {
                         let mut comm = Comm::new(rank, 2, Box::new(Rank(hub, rank, cut)));
                         let messages: Vec<String> = if rank == 1 { vec!["t = 1e-3 s: particle 7 lost".into(), "é".into()] } else { Vec::new() };
-                        sum_over_ranks(&mut comm, [1.0 + rank as f64; 8], 10 + rank as u64, &messages)
+                        sum_over_ranks(&mut comm, [1.0 + rank as f64; 8], 10 + rank as u64, 3 + rank as u64, &messages)
                     })
                 })
                 .collect();
@@ -721,9 +733,10 @@ mod tests {
     #[test]
     fn the_balance_all_gather_carries_the_counts_and_the_messages() {
         for r in two_ranks(0) {
-            let RankSums { totals, counts, messages } = r.unwrap();
+            let RankSums { totals, counts, migrations, messages } = r.unwrap();
             assert_eq!(totals, [3.0; 8]);
             assert_eq!(counts, vec![10, 11]);
+            assert_eq!(migrations, 7, "3 + 4 received");
             assert_eq!(messages, vec![(1, "t = 1e-3 s: particle 7 lost".to_string()), (1, "é".to_string())]);
         }
         for cut in [1, 20] {
