@@ -9,7 +9,9 @@
 //! the machine may have 2 cores) and shared by the tests; every test that starts mpirun holds
 //! [`MPI`], and every mpirun has a timeout (a hung rank fails the test instead of hanging it).
 //! The whole file: 45 s on the 2-core machine, 112 s with it loaded by other jobs (after the
-//! build and coupling-lib/Allwmake).
+//! build and coupling-lib/Allwmake), before the two decomposed-particle tests, which add an
+//! Allrun and two 12 ms mpiruns (about 45 s, 58 s and 74 s on the machine loaded by two other
+//! jobs).
 //! The runs get no LD_LIBRARY_PATH: cargo test's (target/release, target/release/deps) once
 //! put whatever liberodem.so lay there before the one Allwmake installed next to
 //! demPimpleFoam, whose rpath was then a RUNPATH (it yields to LD_LIBRARY_PATH): a stale one
