@@ -25,23 +25,29 @@
 //!    new one there as its own or a ghost (`Partition::reach_box`); the outflow check at the
 //!    serial run's steps, decided together in the exchange (`schedule`).
 //!
-//! Write times gather the serial output and the serial restart state of all bodies on rank 0
-//! (`state`); a restart reads it on every rank and keeps each rank's share.
+//! 6. with `fluidStep` updates, a body that migrates mid-step takes its held cell weights (with
+//!    their cells' fluid velocities) and its held fluid record to its new owner, which goes on
+//!    with them (`HeldWeights::put`, `FoamFluid::put_held_record`; docs/parallel.md, "Held
+//!    weights and forces").
 //!
-//! Refused (each names its key): `coupling.multiRate on`, `coupling.forceUpdate fluidStep`,
-//! `coupling.weightUpdate fluidStep`, `coupling.voidFractionSmoothing` > 0, and `injection`
-//! whose inlet patch's cells belong to more than one rank.
+//! Write times gather the serial output and the serial restart state of all bodies on rank 0
+//! (`state`); a restart reads it on every rank and keeps each rank's share. Rank 0's line per
+//! fluid step counts the bodies by rank and the migrations so far (summed in the balance's
+//! all-gather).
+//!
+//! Refused (each names its key): `coupling.multiRate on`, `coupling.voidFractionSmoothing` > 0,
+//! and `injection` whose inlet patch's cells belong to more than one rank.
 
 use std::path::Path;
 
-use super::dem::{Balance, CoupledDem, GatheredOutput, StepHook};
+use super::dem::{Balance, CoupledDem, GatheredOutput, HeldWeights, StepHook};
 use super::engine::{CoupledEngine, CouplingFields, EngineError, FluidState};
 use super::parallel::{undecomposed_case, Comm, Decomposition, Exchange, Gathered, HEADER, PER_CELL};
 use crate::contact::{PairKey, WallKey};
 use crate::coupling::source::SourceAccumulator;
 use crate::dem::engine::Injection;
-use crate::dem::partition::{body_record, wire, BodyRecord, ExchangeReport, Partition, RecordKind};
-use crate::dem::{DemConfig, DemRun, ForceUpdate, FoamFluid, ParallelFluid};
+use crate::dem::partition::{body_record, wire, BodyRecord, ExchangeReport, Held, Partition, RecordKind};
+use crate::dem::{DemConfig, DemRun, FoamFluid, ParallelFluid};
 use crate::math::Vec3;
 
 pub mod halo;
@@ -127,12 +133,6 @@ impl DecomposedEngine {
         let c = &config.coupling;
         if c.multi_rate {
             return Err(refuse(&path, "coupling.multiRate", "not built yet; set `multiRate off;`"));
-        }
-        if c.force_update == ForceUpdate::FluidStep {
-            return Err(refuse(&path, "coupling.forceUpdate fluidStep", "not built yet (the held forces do not migrate); use subStep"));
-        }
-        if c.weight_update == ForceUpdate::FluidStep {
-            return Err(refuse(&path, "coupling.weightUpdate fluidStep", "not built yet (the held weights do not migrate); use subStep"));
         }
         if config.parallel_fluid == ParallelFluid::Halo
             && matches!(config.fluid, crate::dem::config::FluidSpec::OpenFoam { velocity: crate::coupling::face_reconstruction::SampledVelocity::FaceReconstructed, .. })
@@ -310,13 +310,25 @@ impl Hook<'_> {
     /// One exchange of migrants and ghosts (pack, all-to-all, unpack); the fluid hook learns
     /// the new ghosts. After a step (`start` = None) the ranks decide in it whether the next
     /// step checks the outflow (`schedule`); the first exchange (after the priming or a
-    /// restart) starts the schedule with `start`, the pipeline's own decision then.
-    fn exchange(&mut self, run: &mut DemRun, fluid: &mut FoamFluid, start: Option<bool>) -> Result<(), EngineError> {
+    /// restart) starts the schedule with `start`, the pipeline's own decision then. `weights`:
+    /// the held cell weights (`weightUpdate fluidStep`), which each migrant carries to its new
+    /// owner, who continues with them, as with its held fluid record (`forceUpdate fluidStep`,
+    /// `FoamFluid::held_record`).
+    fn exchange(&mut self, run: &mut DemRun, fluid: &mut FoamFluid, start: Option<bool>, mut weights: Option<HeldWeights<'_>>) -> Result<(), EngineError> {
         let flags = if start.is_none() && self.schedule.local_due(&run.world) { wire::FLAG_OUTFLOW_DUE } else { 0 };
-        let send = self.partition.pack_flagged(&mut run.world, &run.params, flags).map_err(|e| self.particle(e))?;
+        let held = |id: u64| Held { weights: weights.as_ref().and_then(|w| w.get(id)), fluid: fluid.held_record(id) };
+        let send = self.partition.pack_held(&mut run.world, &run.params, flags, &held).map_err(|e| self.particle(e))?;
         let recv = self.comm.all_to_all(&send)?;
         let recv: Vec<&[u8]> = recv.iter().map(Vec::as_slice).collect();
         let report = self.partition.unpack(&mut run.world, &mut run.pipeline, &recv).map_err(|e| self.particle(e))?;
+        for (id, h) in self.partition.take_arrived_held() {
+            if let Some(w) = weights.as_mut() {
+                w.put(id, h.weights);
+            }
+            if let Some(r) = h.fluid {
+                fluid.put_held_record(r);
+            }
+        }
         self.totals.add(&report);
         fluid.set_ghosts(&run.world.bodies.ids, &run.world.ghost);
         self.owned = run.world.owned_bodies() as u64;
@@ -346,11 +358,12 @@ impl StepHook for Hook<'_> {
         }
         self.partition.adopt(&mut run.world, &mut run.pipeline);
         let due = run.pipeline.locate_due();
-        self.exchange(run, fluid, Some(due))
+        // No weights held yet: the step's first weights are made after the priming.
+        self.exchange(run, fluid, Some(due), None)
     }
 
-    fn after_sub_step(&mut self, run: &mut DemRun, fluid: &mut FoamFluid) -> Result<(), EngineError> {
-        self.exchange(run, fluid, None)
+    fn after_sub_step(&mut self, run: &mut DemRun, fluid: &mut FoamFluid, weights: Option<HeldWeights<'_>>) -> Result<(), EngineError> {
+        self.exchange(run, fluid, None, weights)
     }
 
     fn combine(&mut self, sources: &mut SourceAccumulator, solid: &mut [f64]) -> Result<(), EngineError> {
@@ -419,14 +432,14 @@ impl StepHook for Hook<'_> {
     /// step prefixed with the rank, then the line of the counts.
     fn sum(&mut self, v: [f64; 8]) -> Result<[f64; 8], EngineError> {
         let pending = std::mem::take(self.pending);
-        let RankSums { totals: t, counts, messages: lines } = sum_over_ranks(self.comm, v, self.owned, &pending)?;
+        let RankSums { totals: t, counts, migrations, messages: lines } = sum_over_ranks(self.comm, v, self.owned, self.totals.migrated_in, &pending)?;
         *self.rank_counts = counts;
         if self.comm.rank == 0 {
             for (r, m) in lines {
                 crate::output::log_line(format_args!("erodem: rank {r}: {m}"));
             }
             let counts: Vec<String> = self.rank_counts.iter().map(u64::to_string).collect();
-            crate::output::log_line(format_args!("erodem: particles {} (ranks {})", self.rank_counts.iter().sum::<u64>(), counts.join("/")));
+            crate::output::log_line(format_args!("erodem: particles {} (ranks {}), migrations so far {migrations}", self.rank_counts.iter().sum::<u64>(), counts.join("/")));
         }
         Ok(t)
     }
@@ -439,17 +452,21 @@ struct RankSums {
     totals: [f64; 8],
     /// The owned bodies by rank.
     counts: Vec<u64>,
+    /// The migrations so far, summed over the ranks (each counted by its receiver).
+    migrations: u64,
     /// The ranks' messages with their ranks, in rank order.
     messages: Vec<(usize, String)>,
 }
 
-/// One all-gather of every rank's balance totals `v`, owned body count `owned` and messages
-/// `messages`: returns the totals summed in rank order, the counts by rank and the messages
-/// with their ranks. Message: 8 f64, the count (u64), the number of messages (u32), each as
-/// its length (u32) and UTF-8 text.
-fn sum_over_ranks(comm: &mut Comm, v: [f64; 8], owned: u64, messages: &[String]) -> Result<RankSums, EngineError> {
+/// One all-gather of every rank's balance totals `v`, owned body count `owned`, migrations
+/// received so far `migrated_in` and messages `messages`: returns the totals summed in rank
+/// order, the counts by rank, the migrations summed and the messages with their ranks.
+/// Message: 8 f64, the count (u64), the migrations (u64), the number of messages (u32), each
+/// as its length (u32) and UTF-8 text.
+fn sum_over_ranks(comm: &mut Comm, v: [f64; 8], owned: u64, migrated_in: u64, messages: &[String]) -> Result<RankSums, EngineError> {
     let mut bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
     bytes.extend_from_slice(&owned.to_le_bytes());
+    bytes.extend_from_slice(&migrated_in.to_le_bytes());
     bytes.extend_from_slice(&(messages.len() as u32).to_le_bytes());
     for m in messages {
         bytes.extend_from_slice(&(m.len() as u32).to_le_bytes());
@@ -459,18 +476,20 @@ fn sum_over_ranks(comm: &mut Comm, v: [f64; 8], owned: u64, messages: &[String])
     let mut t = [0.0; 8];
     let mut counts = Vec::with_capacity(recv.len());
     let mut lines = Vec::new();
+    let mut migrations = 0;
     let me = comm.rank;
     for (r, b) in recv.iter().enumerate() {
         let short = || EngineError::Particle(format!("rank {me}: rank {r} sent {} bytes of balance totals, counts and messages: cut short", b.len()));
-        if b.len() < 76 {
+        if b.len() < 84 {
             return Err(short());
         }
         for (k, x) in t.iter_mut().enumerate() {
             *x += f64::from_le_bytes(b[8 * k..8 * k + 8].try_into().expect("8 bytes"));
         }
         counts.push(u64::from_le_bytes(b[64..72].try_into().expect("8 bytes")));
-        let n = u32::from_le_bytes(b[72..76].try_into().expect("4 bytes"));
-        let mut at = 76;
+        migrations += u64::from_le_bytes(b[72..80].try_into().expect("8 bytes"));
+        let n = u32::from_le_bytes(b[80..84].try_into().expect("4 bytes"));
+        let mut at = 84;
         for _ in 0..n {
             let len = b.get(at..at + 4).ok_or_else(short)?;
             let len = u32::from_le_bytes(len.try_into().expect("4 bytes")) as usize;
@@ -482,7 +501,7 @@ fn sum_over_ranks(comm: &mut Comm, v: [f64; 8], owned: u64, messages: &[String])
             return Err(EngineError::Particle(format!("rank {me}: rank {r} sent {} bytes of balance totals, counts and messages, {at} expected", b.len())));
         }
     }
-    Ok(RankSums { totals: t, counts, messages: lines })
+    Ok(RankSums { totals: t, counts, migrations, messages: lines })
 }
 
 impl CoupledEngine for DecomposedEngine {
@@ -641,7 +660,8 @@ impl CoupledEngine for DecomposedEngine {
             pending: &mut self.pending,
             schedule: &mut self.schedule,
         };
-        hook.exchange(run, fluid, Some(due))?;
+        // No weights held after a restart: the first step makes them (`CoupledDem::prime_weights`).
+        hook.exchange(run, fluid, Some(due), None)?;
         self.schedule.restore(centres, pending);
         let w = &mut run.world;
         let ids = &w.bodies.ids;
@@ -700,7 +720,7 @@ mod tests {
                     s.spawn(move || {
                         let mut comm = Comm::new(rank, 2, Box::new(Rank(hub, rank, cut)));
                         let messages: Vec<String> = if rank == 1 { vec!["t = 1e-3 s: particle 7 lost".into(), "é".into()] } else { Vec::new() };
-                        sum_over_ranks(&mut comm, [1.0 + rank as f64; 8], 10 + rank as u64, &messages)
+                        sum_over_ranks(&mut comm, [1.0 + rank as f64; 8], 10 + rank as u64, 3 + rank as u64, &messages)
                     })
                 })
                 .collect();
@@ -713,9 +733,10 @@ mod tests {
     #[test]
     fn the_balance_all_gather_carries_the_counts_and_the_messages() {
         for r in two_ranks(0) {
-            let RankSums { totals, counts, messages } = r.unwrap();
+            let RankSums { totals, counts, migrations, messages } = r.unwrap();
             assert_eq!(totals, [3.0; 8]);
             assert_eq!(counts, vec![10, 11]);
+            assert_eq!(migrations, 7, "3 + 4 received");
             assert_eq!(messages, vec![(1, "t = 1e-3 s: particle 7 lost".to_string()), (1, "é".to_string())]);
         }
         for cut in [1, 20] {

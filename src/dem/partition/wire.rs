@@ -5,26 +5,43 @@
 //! ```text
 //! header   magic "EDMP" | version u16 | flags u16 | from u32 | to u32 | records u32 | payload bytes u32
 //! payload  records, each:
-//!          kind u8 (1 ghost, 2 migrant) | bend_state u8 | wall_touch u8 | 0 u8 | template u32 | cell u32 | id u64
+//!          kind u8 (1 ghost, 2 migrant) | bend_state u8 | wall_touch u8 | held u8 | template u32 | cell u32 | id u64
 //!          position 3 f64 | orientation 4 f64 (i j k w) | velocity 3 f64 | omega_body 3 f64 | force 3 f64 | torque 3 f64
 //!          migrant only: pairs u32 | walls u32
 //!            pairs × (id_lo u64 | id_hi u64 | sphere_lo u32 | sphere_hi u32 | displacement 3 f64)
 //!            walls × (sphere u32 | feature u32 | displacement 3 f64 | normal 3 f64)
+//!            held bit 0 (cell weights held through the fluid step): weights u32
+//!              weights × (cell u32 | weight f64 | cell's fluid velocity 3 f64)
+//!            held bit 1 (fluid forces held through the fluid step): cell u32 | force 3 f64 |
+//!              added_mass f64 | drag f64 | coupled_force 3 f64 | exchange: volume f64 |
+//!              drag_coefficient f64 | velocity 3 f64 | fluid_velocity 3 f64 | other_force 3 f64
 //! trailer  FNV-1a 64 of header and payload, u64
 //! ```
+//!
+//! `held` is 0 in a ghost (a ghost deposits nothing, so it needs no held state). Version 2
+//! added it (version 1 had a 0 byte there and no held state).
 
 use crate::contact::WallMemory;
+use crate::coupling::source::BodyExchange;
+use crate::dem::BodyRecord as FluidRecord;
 use crate::math::{Quat, Vec3};
 
 /// First bytes of every message.
 pub const MAGIC: [u8; 4] = *b"EDMP";
 /// The format version this code writes and reads.
-pub const VERSION: u16 = 1;
+pub const VERSION: u16 = 2;
 /// [`Message::flags`]: the sender's bodies call for the outflow check before the next step
 /// (`coupled::decomposed`: the ranks agree on the serial outflow schedule through it).
 pub const FLAG_OUTFLOW_DUE: u16 = 1;
 /// The flags this version knows; others are an error.
 const KNOWN_FLAGS: u16 = FLAG_OUTFLOW_DUE;
+/// [`BodyRecord::held`] bits: the record carries [`Held::weights`], [`Held::fluid`].
+const HELD_WEIGHTS: u8 = 1;
+const HELD_FLUID: u8 = 2;
+/// The held bits this version knows; others are an error.
+const KNOWN_HELD: u8 = HELD_WEIGHTS | HELD_FLUID;
+/// Bytes of a held fluid record: the cell and 19 doubles.
+const HELD_FLUID_BYTES: usize = 4 + 19 * 8;
 const HEADER_BYTES: usize = 24;
 const TRAILER_BYTES: usize = 8;
 
@@ -56,8 +73,33 @@ pub struct WallRecord {
     pub memory: WallMemory,
 }
 
+/// One cell of a migrant's held cell weights, with the fluid velocity of that cell in the
+/// current fluid step (u_w, `coupling::source`, needs it; the receiver may not hold the cell's
+/// fields: docs/parallel.md, "Held weights and forces").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeldWeight {
+    /// The cell, undecomposed numbering (as every rank's mesh and weights are).
+    pub cell: u32,
+    pub weight: f64,
+    /// The cell's fluid velocity in the current fluid step (m/s).
+    pub velocity: Vec3,
+}
+
+/// A migrant's coupling state held through the fluid step, which its new owner continues
+/// (`coupled::decomposed`): empty without `fluidStep` updates.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Held {
+    /// `coupling.weightUpdate fluidStep`: the cell weights the body deposits with until the
+    /// fluid step's last sub-step, cells ascending; `None`: none held (weighted afresh).
+    pub weights: Option<Vec<HeldWeight>>,
+    /// `coupling.forceUpdate fluidStep`: the fluid forces and exchange computed at the
+    /// body's first sub-step of the fluid step (`FoamFluid::held_record`); `None`: none held.
+    pub fluid: Option<FluidRecord>,
+}
+
 /// One body in a message: its whole rigid-body state (forces and torques of the step that
-/// ended, which the next half-kick uses), and for a migrant its contact histories.
+/// ended, which the next half-kick uses), and for a migrant its contact histories and its held
+/// coupling state.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BodyRecord {
     pub kind: RecordKind,
@@ -74,6 +116,8 @@ pub struct BodyRecord {
     pub torque: Vec3,
     pub pairs: Vec<PairRecord>,
     pub walls: Vec<WallRecord>,
+    /// A migrant's held coupling state (a ghost's is empty).
+    pub held: Held,
 }
 
 /// A decoded message.
@@ -134,7 +178,9 @@ pub fn encode_flagged(from: u32, to: u32, flags: u16, records: &[BodyRecord]) ->
     out.extend_from_slice(&0u32.to_le_bytes());
     let v3 = |out: &mut Vec<u8>, v: &Vec3| v.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
     for r in records {
-        out.extend_from_slice(&[r.kind as u8, r.bend_state, r.wall_touch as u8, 0]);
+        let migrant = r.kind == RecordKind::Migrant;
+        let held = if migrant { (if r.held.weights.is_some() { HELD_WEIGHTS } else { 0 }) | (if r.held.fluid.is_some() { HELD_FLUID } else { 0 }) } else { 0 };
+        out.extend_from_slice(&[r.kind as u8, r.bend_state, r.wall_touch as u8, held]);
         out.extend_from_slice(&r.template.to_le_bytes());
         out.extend_from_slice(&r.cell.to_le_bytes());
         out.extend_from_slice(&r.id.to_le_bytes());
@@ -158,6 +204,27 @@ pub fn encode_flagged(from: u32, to: u32, flags: u16, records: &[BodyRecord]) ->
                 out.extend_from_slice(&w.feature.to_le_bytes());
                 v3(&mut out, &w.memory.displacement);
                 v3(&mut out, &w.memory.normal);
+            }
+            if let Some(ws) = r.held.weights.as_ref().filter(|_| held & HELD_WEIGHTS != 0) {
+                out.extend_from_slice(&(ws.len() as u32).to_le_bytes());
+                for w in ws {
+                    out.extend_from_slice(&w.cell.to_le_bytes());
+                    out.extend_from_slice(&w.weight.to_le_bytes());
+                    v3(&mut out, &w.velocity);
+                }
+            }
+            if let Some(f) = r.held.fluid.as_ref().filter(|_| held & HELD_FLUID != 0) {
+                out.extend_from_slice(&f.cell.to_le_bytes());
+                v3(&mut out, &f.force);
+                out.extend_from_slice(&f.added_mass.to_le_bytes());
+                out.extend_from_slice(&f.drag.to_le_bytes());
+                v3(&mut out, &f.coupled_force);
+                let e = &f.exchange;
+                out.extend_from_slice(&e.volume.to_le_bytes());
+                out.extend_from_slice(&e.drag_coefficient.to_le_bytes());
+                for v in [&e.velocity, &e.fluid_velocity, &e.other_force] {
+                    v3(&mut out, v);
+                }
             }
         }
     }
@@ -270,7 +337,10 @@ pub fn decode(buf: &[u8]) -> Result<Message, WireError> {
             1 => true,
             x => return Err(r.bad("wall_touch", x, "0 or 1")),
         };
-        r.u8("padding")?;
+        let held_bits = r.u8("held")?;
+        if held_bits & !KNOWN_HELD != 0 || (kind == RecordKind::Ghost && held_bits != 0) {
+            return Err(r.bad("held", held_bits, "bits 0 (held weights) and 1 (held fluid forces) in a migrant, 0 in a ghost"));
+        }
         let template = r.u32("template")?;
         let cell = r.u32("cell")?;
         let id = r.u64("id")?;
@@ -286,7 +356,7 @@ pub fn decode(buf: &[u8]) -> Result<Message, WireError> {
         let omega_body = r.vec3("omega_body")?;
         let force = r.vec3("force")?;
         let torque = r.vec3("torque")?;
-        let (mut pairs, mut walls) = (Vec::new(), Vec::new());
+        let (mut pairs, mut walls, mut held) = (Vec::new(), Vec::new(), Held::default());
         if kind == RecordKind::Migrant {
             let (np, nw) = (r.u32("pair history count")? as usize, r.u32("wall history count")? as usize);
             let left = r.buf.len() - r.pos;
@@ -313,8 +383,43 @@ pub fn decode(buf: &[u8]) -> Result<Message, WireError> {
                 let normal = r.vec3("wall history normal")?;
                 walls.push(WallRecord { sphere, feature, memory: WallMemory { displacement, normal } });
             }
+            if held_bits & HELD_WEIGHTS != 0 {
+                let n = r.u32("held weight count")? as usize;
+                let left = r.buf.len() - r.pos;
+                if n.saturating_mul(36) > left {
+                    return Err(WireError::Short { record: k, what: "held weights", offset: r.pos, need: n.saturating_mul(36), have: left });
+                }
+                let mut ws: Vec<HeldWeight> = Vec::with_capacity(n);
+                for _ in 0..n {
+                    let w = HeldWeight { cell: r.u32("held weight cell")?, weight: r.f64("held weight")?, velocity: r.vec3("held weight velocity")? };
+                    if ws.last().is_some_and(|p| p.cell >= w.cell) {
+                        return Err(r.bad("held weight cells", format!("{} after {}", w.cell, ws[ws.len() - 1].cell), "ascending, each cell once"));
+                    }
+                    ws.push(w);
+                }
+                held.weights = Some(ws);
+            }
+            if held_bits & HELD_FLUID != 0 {
+                let left = r.buf.len() - r.pos;
+                if HELD_FLUID_BYTES > left {
+                    return Err(WireError::Short { record: k, what: "held fluid forces", offset: r.pos, need: HELD_FLUID_BYTES, have: left });
+                }
+                let cell = r.u32("held fluid cell")?;
+                if cell == u32::MAX {
+                    return Err(r.bad("held fluid cell", cell, "a cell (a body in no cell holds no forces)"));
+                }
+                let (force, added_mass, drag, coupled_force) = (r.vec3("held fluid force")?, r.f64("held added mass")?, r.f64("held drag")?, r.vec3("held coupled force")?);
+                let exchange = BodyExchange {
+                    volume: r.f64("held exchange volume")?,
+                    drag_coefficient: r.f64("held drag coefficient")?,
+                    velocity: r.vec3("held exchange velocity")?,
+                    fluid_velocity: r.vec3("held exchange fluid velocity")?,
+                    other_force: r.vec3("held exchange other force")?,
+                };
+                held.fluid = Some(FluidRecord::held(id, cell, force, added_mass, drag, coupled_force, exchange));
+            }
         }
-        records.push(BodyRecord { kind, id, template, cell, bend_state, wall_touch, position, orientation, velocity, omega_body, force, torque, pairs, walls });
+        records.push(BodyRecord { kind, id, template, cell, bend_state, wall_touch, position, orientation, velocity, omega_body, force, torque, pairs, walls, held });
     }
     if r.pos != r.buf.len() {
         return Err(WireError::Trailing { extra: r.buf.len() - r.pos, records: n_records });
