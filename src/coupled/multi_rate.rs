@@ -8,48 +8,66 @@
 //! the N fine steps, and proves that no contact is missed.
 //!
 //! # The rule
-//! At the start of a fluid step (time t0) every body i is at x0, with velocity v0 and the stored
-//! force F0 of its current state (acceleration a0 = F0 / m, the added mass folded in as the
-//! step pipeline does). One Verlet step of any length h <= H from that state puts it at
-//! x(h) = x0 + h v0 + h²/2 a0: the coarse path is known the moment the step begins, and it is
-//! the same path whatever length the step is ended at. Body i goes coarse ("free") when
+//! At the start of a fluid step (time t0) every body i is at x0 in orientation R0, with
+//! velocity v0, the stored force F0 of its current state (acceleration a0 = F0 / m, the added
+//! mass folded in as the step pipeline does) and the stored torque T0. One Verlet step of any
+//! length h <= H from that state puts it at x(h) = x0 + h v0 + h²/2 a0 and turns it by an angle
+//! of at most θ_i(h) (`cover::Spin::angle`: the kick's angular momentum |pi0| + h/2 |T0| through
+//! the integrator's drift rotations, increasing in h): the coarse path is known the moment the
+//! step begins, and it is the same path whatever length the step is ended at.
+//!
+//! Each template has a *cover* (`cover::Cover`): a few balls (body-frame centre c_k, radius
+//! r_k; an Ar 2 clump's eight slabs along its axis, 0.53 mm at most against its 1.10 mm bounding
+//! radius), each sub-sphere inside one. A point at body offset c moves by at most θ |c| from
+//! where R0 puts it when the body turns by θ (chord <= arc), so at every h in [0, h_e] each
+//! sub-sphere of body i is inside one of its *grown* balls, centred at x(h) + R0 c_k with radius
+//! r_k + θ_i(h_e) |c_k|. The bounding sphere (radius rb_i, centre x(h)) holds every sub-sphere
+//! in any orientation too; each test below accepts when either the bounding spheres or the
+//! grown balls clear, the bounding spheres first (the cheap test). Body i goes coarse ("free")
+//! when
 //! 1. the coarse step resolves its response to the fluid: H <= c tau_i with
 //!    tau_i = (m + m_a) / K_i, K_i the drag law's implicit coefficient at x0 in the current
 //!    fields (its Re correction included) and c = `coupling.relaxationFraction` (default 0.05);
-//! 2. its bounding sphere (radius rb_i: every sub-sphere is inside it in every orientation, so
-//!    rotation need not be tracked) stays farther than rb_i from every wall triangle along the
-//!    whole path x(h), h in [0, H], and out of the injector's keep-out box (where new bodies
-//!    appear; `Injector::keep_out_box`);
-//! 3. it had no wall contact in the last step and its bounding sphere overlaps no other body's
-//!    at t0;
-//! 4. for every other free body j: |x_i(h) - x_j(h)| > rb_i + rb_j for all h in [0, H]
-//!    (tested by a lower bound: |d0 + h dv| - H²/2 |da| over h in [0, H], d = x_i - x_j);
-//! 5. for every fine body j: |x_j(t0 + dt) - x_i(dt)| > rb_i + rb_j, with x_j(t0 + dt) the fine
-//!    body's next position, known exactly from its state (x + dt (v + dt/2 F/m), the
-//!    integrator's own kick-drift).
+//! 2. along the whole path, h in [0, H], its bounding sphere or else every ball grown over H
+//!    stays farther than its radius from every wall triangle, and out of the injector's
+//!    keep-out box (where new bodies appear; `Injector::keep_out_box`);
+//! 3. it had no wall contact in the last step, and at t0 (the exact orientations) no ball of
+//!    its cover overlaps one of another body's;
+//! 4. for every other free body j, for all h in [0, H]: the bounding spheres are apart, or else
+//!    every pair of grown balls is apart (each pair's offset paths x_i(h) + R_i0 c_k and
+//!    x_j(h) + R_j0 c_l tested by `paths_apart`: |d0 + h dv| - H²/2 |da| over h in [0, H]);
+//! 5. for every fine body j, at the first DEM step dt: j's next position x_j(t0 + dt) is known
+//!    exactly from its state (x + dt (v + dt/2 F/m), the integrator's own kick-drift) and its
+//!    next orientation is within θ_j(dt) of R_j0 (the same bound: the fine step is one Verlet
+//!    step of length dt); its bounding sphere there is apart from i's at x_i(dt), or else every
+//!    ball of j grown over dt from every ball of i grown over dt.
 //!
 //! A body failing 4 or 5 is made fine, which can only shrink the free set; the tests are
 //! repeated until nothing changes. Every comparison keeps a margin of [`MARGIN`] for round-off.
 //!
 //! # The wake check, and why no contact is missed
-//! After each fine step k (time t_{k+1}), each fine body j's position at t_{k+2} is known
-//! exactly, as in 5. Any free body i with |x_j(t_{k+2}) - x_i((k+2) dt)| <= rb_i + rb_j is
-//! woken: its coarse step is ended at h' = (k+1) dt (one Verlet step of that length from its
-//! start state: it is then at x(h') on its path, with the forces of that state), it deposits
-//! its exchange for those k+1 sub-steps, and it joins the step pipeline as a fine body. A woken
-//! body's own next position is checked against the remaining free bodies in the same way, until
-//! no more wake.
+//! After each fine step k (time t_{k+1}), each fine body j's position at t_{k+2} and a bound
+//! on its orientation are known exactly, as in 5. Any free body i with j's bounding sphere there
+//! within reach of i's at x_i((k+2) dt) and, grown as in 5 (i's balls by θ_i((k+2) dt), j's by
+//! θ_j(dt)), a ball of j touching a ball of i, is woken: its coarse step is ended at
+//! h' = (k+1) dt (one Verlet step of that length from its start state: it is then at x(h') on
+//! its path, with the forces of that state), it deposits its exchange for those k+1
+//! sub-steps, and it joins the step pipeline as a fine body. A woken body's own next position
+//! is checked against the remaining free bodies in the same way, until no more wake.
 //!
-//! Claim: a free body's bounding sphere overlaps nothing at any DEM step time t_k of the fluid
-//! step, so it has no contact to miss, and every contact starts between bodies of the step
-//! pipeline, which resolves it at dt. Proof, by induction over k: walls and the keep-out box by
-//! 2 (the path is tested for all h, the fine step times among them); two free bodies by 4;
-//! a free body i and a fine body j: at t_1 by 5, and at t_{k+2} because the check after step k
-//! woke i unless |x_j(t_{k+2}) - x_i((k+2) dt)| > rb_i + rb_j. A body injected at t_{k+1} is
-//! inside the keep-out box, which no free path enters. A woken body is at x(h') on its path
-//! at t_{k+1}, where by the induction it overlaps nothing, and from there on it is a fine body.
-//! The contact system tests sub-spheres only after their bounding spheres overlap, so bounding
-//! spheres that do not overlap mean no contact. ∎
+//! Claim: no sub-sphere of a free body overlaps a wall triangle or another body's sub-sphere at
+//! any DEM step time t_k of the fluid step, so it has no contact to miss, and every contact
+//! starts between bodies of the step pipeline, which resolves it at dt. Every sub-sphere is
+//! inside its bounding sphere and inside a grown ball at every h, so a bounding sphere or grown
+//! balls that touch nothing mean that no sub-sphere does. Proof, by induction over k: walls
+//! and the keep-out box by 2 (the path is tested for all h, the fine step times among them);
+//! two free bodies by 4; a free body i and a fine body j: at t_1 by 5, and at t_{k+2} because
+//! the check after step k woke i unless the bounding spheres or the grown balls were apart
+//! there. A body injected at t_{k+1} is inside the keep-out box, which no free path enters. A
+//! woken body is at x(h') on its path at t_{k+1}, in the orientation of a step of length h',
+//! where by the induction it overlaps nothing, and from there on it is a fine body. The
+//! contact system makes a contact (and keeps a contact history) only between overlapping
+//! sub-spheres, so none is missed. ∎ `MultiRate::set_verify` tests this claim by brute force.
 //!
 //! # What the coarse step changes
 //! - The fluid force on a free body is evaluated at x0 and at x(H) only; in between it is held
@@ -64,9 +82,14 @@
 //!   values, for each of the N sub-steps; collisions and erosion are unchanged (a free body has
 //!   none).
 
+mod cover;
+mod verify;
+
 use std::collections::HashMap;
 
 use rayon::prelude::*;
+
+use cover::{balls_apart, place, Cover, Placed, Spin};
 
 use crate::contact::neighbour::{cell_of, WallGrid};
 use crate::contact::triangle::{closest_point_on_triangle, point_box_distance2};
@@ -84,6 +107,10 @@ pub const MARGIN: f64 = 1e-9;
 
 /// Longest chord (m) of the pieces a path is cut into for the wall test near a wall.
 const PIECE: f64 = 0.25e-3;
+
+/// The pieces' longest chord (m) for cover balls, when PIECE's fail: a ball over a piece is
+/// larger by half its chord, which near a wall is most of a lying clump's clearance.
+const FINE_PIECE: f64 = 0.05e-3;
 
 /// A body's coarse path from its state at the step's start: x(h) = x0 + h v0 + h²/2 a0.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -155,6 +182,52 @@ pub fn paths_apart(p: &Path, q: &Path, h_end: f64) -> bool {
     let h = if vv > 0.0 { (-d0.dot(&dv) / vv).clamp(0.0, h_end) } else { 0.0 };
     let closest = (d0 + dv * h).norm() - 0.5 * h_end * h_end * da.norm();
     closest > p.rb + q.rb + MARGIN
+}
+
+/// The path of a cover ball placed at `b` on body path `p`, its radius grown by its arm times
+/// `chord` (the rotation bound over the path: cover doc).
+fn ball_path(p: &Path, b: &Placed, chord: f64) -> Path {
+    Path { x0: p.x0 + b.offset, v0: p.v0, a0: p.a0, rb: b.radius + b.arm * chord }
+}
+
+/// A body's two covers: its bounding sphere (one ball at the centre, arm 0: no rotation moves
+/// it) and its placed cover balls. Either holds every sub-sphere at every time of the step, so
+/// two bodies are apart when some choice of one cover each is (the bounding spheres first:
+/// the cheap test; end to end, an elongated clump's bounding sphere reaches less far than its
+/// balls, side by side much farther).
+fn covers<'a>(rb: &'a [Placed; 1], balls: &'a [Placed]) -> [&'a [Placed]; 2] {
+    [rb, balls]
+}
+
+fn bounding(rb: f64) -> [Placed; 1] {
+    [Placed { offset: Vec3::zeros(), radius: rb, arm: 0.0 }]
+}
+
+/// Whether some choice of cover of a and of b passes `apart`.
+fn any_cover(a: [&[Placed]; 2], b: [&[Placed]; 2], apart: impl Fn(&[Placed], &[Placed]) -> bool) -> bool {
+    a.iter().any(|x| b.iter().any(|y| apart(x, y)))
+}
+
+/// Rule 4 with the covers: for some choice of cover each, every pair of grown balls' paths
+/// apart over [0, h_end].
+fn covers_apart(p: &Path, a: [&[Placed]; 2], chord_a: f64, q: &Path, b: [&[Placed]; 2], chord_b: f64, h_end: f64) -> bool {
+    any_cover(a, b, |a, b| {
+        a.iter().all(|x| {
+            let px = ball_path(p, x, chord_a);
+            b.iter().all(|y| paths_apart(&px, &ball_path(q, y, chord_b), h_end))
+        })
+    })
+}
+
+/// Every body's cover balls placed in its current orientation, and each body's range of them.
+fn place_all(b: &BodySet, covers: &[Cover]) -> (Vec<Placed>, Vec<u32>) {
+    let mut balls = Vec::new();
+    let mut start = vec![0u32];
+    for i in 0..b.len() {
+        place(&covers[b.template[i] as usize], b.orientation[i].to_rotation_matrix().matrix(), &mut balls);
+        start.push(balls.len() as u32);
+    }
+    (balls, start)
 }
 
 /// Uniform grid of boxes (sorted (cell, item) entries, and each cell's range of them).
@@ -282,6 +355,10 @@ struct Window {
     /// Free bodies at the window's start (their coarse state is taken from this).
     free: Option<DetachedBodies>,
     paths: Vec<Path>,
+    /// Each free body's rotation bound and placed cover balls (`balls[start[i]..start[i + 1]]`).
+    spins: Vec<Spin>,
+    balls: Vec<Placed>,
+    start: Vec<u32>,
     /// |F_drag| of each free body at the start (N).
     drag0: Vec<f64>,
     woken: Vec<bool>,
@@ -310,14 +387,18 @@ pub struct Advanced {
 pub struct MultiRate {
     fraction: f64,
     walls: Option<Walls>,
+    /// Each template's cover (built with the walls).
+    covers: Vec<Cover>,
     window: Window,
     added_mass: Vec<f64>,
     /// Seconds spent here (classification, wake checks, moving bodies; not the fluid forces).
     pub seconds: f64,
-    /// With [`Self::set_verify`]: after every DEM step, each free body's bounding sphere on its
-    /// path is tested by brute force against every body of the step pipeline and the walls.
+    /// With [`Self::set_verify`]: after every DEM step, each free body's sub-spheres at their
+    /// exact positions are tested by brute force against every sub-sphere of the step pipeline
+    /// and the walls (`verify`).
     verify: bool,
-    /// Free bodies found overlapping something by that test (the module doc proves none).
+    /// Free bodies found overlapping something by that test, off their path or outside their
+    /// grown cover (the module doc proves none).
     pub violations: u64,
     /// Why the bodies of the last fluid step stayed on the DEM step (see [`FineReasons`]).
     pub reasons: FineReasons,
@@ -332,13 +413,13 @@ pub struct MultiRate {
 pub struct FineReasons {
     /// Wall contact in the last step (rule 3).
     pub wall_contact: usize,
-    /// The path comes within the bounding radius of a wall, or enters the injector's keep-out
-    /// box (rule 2).
+    /// Both the bounding sphere and a grown cover ball come within their radius of a wall along
+    /// the path, or enter the injector's keep-out box (rule 2).
     pub walls: usize,
     /// dt_f > c tau_p, or no drag could be evaluated (outside the mesh) (rule 1).
     pub relaxation: usize,
-    /// Another body could be reached within the fluid step (rules 3-5: overlapping bounding
-    /// spheres, paths that may meet, a fine body's next position).
+    /// Another body could be reached within the fluid step (rules 3-5: overlapping covers,
+    /// paths that may meet, a fine body's next position).
     pub neighbours: usize,
 }
 
@@ -366,36 +447,14 @@ fn next_position(b: &BodySet, i: usize, dt: f64) -> Vec3 {
 impl MultiRate {
     /// With relaxation fraction `fraction` (`coupling.relaxationFraction`).
     pub fn new(fraction: f64) -> Self {
-        Self { fraction, walls: None, window: Window::default(), added_mass: Vec::new(), seconds: 0.0, verify: false, violations: 0, reasons: FineReasons::default(), probes: Vec::new(), hit: Vec::new() }
+        Self { fraction, walls: None, covers: Vec::new(), window: Window::default(), added_mass: Vec::new(), seconds: 0.0, verify: false, violations: 0, reasons: FineReasons::default(), probes: Vec::new(), hit: Vec::new() }
     }
 
     /// Turns on the brute-force test of the module doc's claim after every DEM step (for
-    /// tests: it costs free bodies × pipeline bodies per step); violations are counted in
-    /// [`Self::violations`].
+    /// tests: it costs free bodies × (pipeline bodies + sub-spheres) per step); violations are
+    /// counted in [`Self::violations`].
     pub fn set_verify(&mut self, on: bool) {
         self.verify = on;
-    }
-
-    /// The brute-force test (see [`Self::set_verify`]) after DEM step k of the window: every
-    /// free body, at its path point of that time, against every pipeline body's bounding sphere
-    /// and every wall triangle near it.
-    pub fn check(&mut self, world: &DemWorld, k: usize) {
-        let Some(free) = &self.window.free else { return };
-        if !self.verify {
-            return;
-        }
-        let h = self.window.dt * (k + 1) as f64;
-        let mesh = world.contacts.wall_mesh();
-        let walls = self.walls.as_ref().expect("built by begin");
-        for i in (0..free.len()).filter(|&i| !self.window.woken[i]) {
-            let p = &self.window.paths[i];
-            let x = p.at(h);
-            let hits_body = (0..world.bodies.len()).any(|j| (world.bodies.position[j] - x).norm() <= rb_of(world, j) + p.rb);
-            let hits_wall = walls.ball_clear(mesh, &x, p.rb, u32::MAX) != Some(true);
-            if hits_body || hits_wall {
-                self.violations += 1;
-            }
-        }
     }
 
     /// The seconds spent here since the last call (see [`Self::seconds`]), and resets them.
@@ -408,14 +467,21 @@ impl MultiRate {
         self.window.free.as_ref().map_or(0, |f| f.len() - self.window.woken.iter().filter(|&&w| w).count())
     }
 
-    /// Rule 2 for body i's path: the cover balls against the walls and the keep-out box.
-    fn path_clear(&self, mesh: &WallMesh, keep_out: Option<(Vec3, Vec3)>, p: &Path, h: f64, cell: u32, cover: &mut Vec<(Vec3, f64)>) -> bool {
+    /// Rule 2 for one path (a bounding sphere's or a grown cover ball's): balls covering the path
+    /// (`Path::cover`) against the walls and the keep-out box: one ball over the whole path
+    /// first (most bodies are far from every wall), then pieces of at most PIECE, then (with
+    /// `fine`) of at most [`FINE_PIECE`], each level tried only when the one before failed.
+    #[allow(clippy::too_many_arguments)]
+    fn path_clear(&self, mesh: &WallMesh, keep_out: Option<(Vec3, Vec3)>, p: &Path, h: f64, cell: u32, fine: bool, cover: &mut Vec<(Vec3, f64)>) -> bool {
         let Some(walls) = &self.walls else { return false };
-        // One ball over the whole path first (most bodies are far from every wall); near a
-        // wall, pieces of at most PIECE.
-        let pieces_for = |len: f64| ((len / PIECE).ceil() as usize).clamp(1, 256);
         let len = p.length_bound(h);
-        for pieces in [1, pieces_for(len)] {
+        let mut last = 0;
+        for piece in [f64::INFINITY, PIECE, if fine { FINE_PIECE } else { PIECE }] {
+            let pieces = ((len / piece).ceil() as usize).clamp(1, 1024);
+            if pieces <= last {
+                continue;
+            }
+            last = pieces;
             p.cover(h, pieces, cover);
             let clear = cover.iter().all(|(c, r)| {
                 let boxed = keep_out.is_some_and(|(lo, hi)| point_box_distance2(c, &lo, &hi) <= r * r);
@@ -424,11 +490,15 @@ impl MultiRate {
             if clear {
                 return true;
             }
-            if pieces > 1 || len <= PIECE {
-                return false;
-            }
         }
         false
+    }
+
+    /// Rule 2 for a body: its bounding sphere's path clear ([`Self::path_clear`]), or else each
+    /// of its cover balls' paths, grown by the rotation bound's `chord` over the path.
+    #[allow(clippy::too_many_arguments)]
+    fn body_clear(&self, mesh: &WallMesh, keep_out: Option<(Vec3, Vec3)>, p: &Path, balls: &[Placed], chord: f64, h: f64, cell: u32, cover: &mut Vec<(Vec3, f64)>) -> bool {
+        self.path_clear(mesh, keep_out, p, h, cell, false, cover) || balls.iter().all(|b| self.path_clear(mesh, keep_out, &ball_path(p, b, chord), h, cell, true, cover))
     }
 
     /// Starts a fluid step of length `h` with DEM step `dt`: decides which bodies go free
@@ -448,12 +518,21 @@ impl MultiRate {
             // Reach of the grid: the balls of the pieces near a wall.
             let reach = rb_max * (1.0 + 1e-9) + 0.5 * PIECE + 1e-4;
             self.walls = Some(Walls::new(world.contacts.wall_mesh(), reach, mesh_centres));
+            self.covers = world.templates.iter().map(|t| Cover::of(&t.clump)).collect();
         }
         fluid.prepare(shapes)?;
         let keep_out = world.injection.as_ref().map(|i| i.injector.keep_out_box());
         let b = &world.bodies;
         let rb: Vec<f64> = (0..n).map(|i| rb_of(world, i)).collect();
         let paths: Vec<Path> = (0..n).map(|i| path_of(b, i, rb[i])).collect();
+        let spins: Vec<Spin> = (0..n).map(|i| Spin::of(b, i)).collect();
+        let (balls, start) = place_all(b, &self.covers);
+        let bounds: Vec<[Placed; 1]> = rb.iter().map(|&r| bounding(r)).collect();
+        let balls_of = |i: usize| &balls[start[i] as usize..start[i + 1] as usize];
+        let covers_of = |i: usize| covers(&bounds[i], balls_of(i));
+        // What a ball's arm moves by over the whole path, and over the first DEM step.
+        let chord_h: Vec<f64> = spins.iter().map(|s| s.chord(h)).collect();
+        let chord_dt: Vec<f64> = spins.iter().map(|s| s.chord(dt)).collect();
         // Rules 1-3 per body (3's overlap part with the pairs below).
         let mesh = world.contacts.wall_mesh();
         let this = &*self;
@@ -468,7 +547,7 @@ impl MultiRate {
                 if touch[i] {
                     return Ok((1, 0.0));
                 }
-                if !this.path_clear(mesh, keep_out, &paths[i], h, cell[i], cover) {
+                if !this.body_clear(mesh, keep_out, &paths[i], balls_of(i), chord_h[i], h, cell[i], cover) {
                     return Ok((2, 0.0));
                 }
                 Ok(match fluid.relaxation_time(b, i, cell[i])? {
@@ -497,13 +576,16 @@ impl MultiRate {
                 if !free[i] && !free[j] {
                     continue;
                 }
-                let sum = rb[i] + rb[j] + MARGIN;
-                let overlap_now = (b.position[i] - b.position[j]).norm() <= sum;
+                // Some choice of cover each apart (the bounding spheres first): at t0 in the
+                // exact orientations, along the paths grown by the rotation bound over [0, H],
+                // and at the first DEM step grown by the bound over dt.
+                let overlap_now = !any_cover(covers_of(i), covers_of(j), |a, c| balls_apart(&b.position[i], a, 0.0, &b.position[j], c, 0.0, MARGIN));
+                let reach = |f: usize, g: usize| !any_cover(covers_of(f), covers_of(g), |a, c| balls_apart(&paths[f].at(dt), a, chord_dt[f], &next[g], c, chord_dt[g], MARGIN));
                 let conflict = overlap_now
                     || match (free[i], free[j]) {
-                        (true, true) => !paths_apart(&paths[i], &paths[j], h),
-                        (true, false) => (next[j] - paths[i].at(dt)).norm() <= sum,
-                        _ => (next[i] - paths[j].at(dt)).norm() <= sum,
+                        (true, true) => !covers_apart(&paths[i], covers_of(i), chord_h[i], &paths[j], covers_of(j), chord_h[j], h),
+                        (true, false) => reach(i, j),
+                        _ => reach(j, i),
                     };
                 if conflict {
                     free[i] = false;
@@ -522,6 +604,12 @@ impl MultiRate {
         if k > 0 {
             let paths: Vec<Path> = indices.iter().map(|&i| paths[i]).collect();
             self.window.drag0 = indices.iter().map(|&i| drag0[i]).collect();
+            self.window.spins = indices.iter().map(|&i| spins[i]).collect();
+            self.window.start = vec![0];
+            for &i in &indices {
+                self.window.balls.extend_from_slice(balls_of(i));
+                self.window.start.push(self.window.balls.len() as u32);
+            }
             let detached = world.detach_bodies(&indices);
             self.window.grid = BoxGrid::new(4.0 * rb_max, paths.iter().enumerate().map(|(i, p)| (i as u32, p.bounds(h))));
             self.window.woken = vec![false; k];
@@ -537,33 +625,47 @@ impl MultiRate {
     /// window), and those the woken ones could reach in turn; returned for the deposit (each
     /// set ascending by id), and the caller attaches them to the world.
     pub fn wake(&mut self, world: &DemWorld, fluid: &mut FoamFluid, shapes: &[ParticleShape], gravity: Vec3, k: usize) -> Result<Vec<Advanced>, DemError> {
-        let mut out = Vec::new();
+        let mut out: Vec<Advanced> = Vec::new();
         if self.window.free.is_none() {
             return Ok(out);
         }
-        let t0 = std::time::Instant::now();
         let dt = self.window.dt;
         let h_next = dt * (k + 2) as f64;
         if h_next > self.window.h * (1.0 + 1e-12) {
             return Ok(out);
         }
-        let b = &world.bodies;
-        // Where each fine body is after the next DEM step (exact: the integrator's kick-drift).
         // The buffers are reused: this runs after every DEM step.
-        let (mut probes, mut hit) = (std::mem::take(&mut self.probes), std::mem::take(&mut self.hit));
-        probes.clear();
-        probes.extend((0..b.len()).map(|j| (next_position(b, j, dt), rb_of(world, j))));
-        self.seconds += t0.elapsed().as_secs_f64();
+        let (mut probes, mut hit, mut scratch) = (std::mem::take(&mut self.probes), std::mem::take(&mut self.hit), Vec::new());
         loop {
             let t1 = std::time::Instant::now();
+            // The bodies to probe with: the pipeline's, then those just woken, each at its
+            // position after the next DEM step (exact: the integrator's kick-drift).
+            let src: &BodySet = out.last().map_or(&world.bodies, |a| &a.bodies.bodies);
+            probes.clear();
+            probes.extend((0..src.len()).map(|j| (next_position(src, j, dt), rb_template(world, src.template[j]))));
             let win = &self.window;
             hit.clear();
-            for (p, r) in &probes {
+            for (j, (p, r)) in probes.iter().enumerate() {
                 let grow = Vec3::repeat(r + MARGIN);
+                let mut placed = false;
                 win.grid.query(&(p - grow), &(p + grow), |i| {
                     let i = i as usize;
                     let q = &win.paths[i];
-                    if !win.woken[i] && (p - q.at(h_next)).norm() <= r + q.rb + MARGIN {
+                    let x = q.at(h_next);
+                    if win.woken[i] || (p - x).norm() > r + q.rb + MARGIN {
+                        return;
+                    }
+                    // The bounding spheres may touch: the covers decide, the free body's grown
+                    // by its rotation bound over h_next, the probe's over its next DEM step.
+                    if !placed {
+                        scratch.clear();
+                        place(&self.covers[src.template[j] as usize], src.orientation[j].to_rotation_matrix().matrix(), &mut scratch);
+                        placed = true;
+                    }
+                    let mine = &win.balls[win.start[i] as usize..win.start[i + 1] as usize];
+                    let (ci, cj) = (win.spins[i].chord(h_next), Spin::of(src, j).chord(dt));
+                    let (bi, bj) = (bounding(q.rb), bounding(*r));
+                    if !any_cover(covers(&bi, mine), covers(&bj, &scratch), |a, b| balls_apart(&x, a, ci, p, b, cj, MARGIN)) {
                         hit.push(i);
                     }
                 });
@@ -584,10 +686,6 @@ impl MultiRate {
             }
             let start_drag = hit.iter().map(|&i| self.window.drag0[i]).collect();
             let advanced = self.advance(set, start_drag, fluid, shapes, gravity, dt * (k + 1) as f64, (k + 1) as u32)?;
-            // The woken bodies' own next positions, from their new state: whom they reach.
-            let a = &advanced.bodies.bodies;
-            probes.clear();
-            probes.extend((0..a.len()).map(|j| (next_position(a, j, dt), rb_template(world, a.template[j]))));
             out.push(advanced);
         }
     }
