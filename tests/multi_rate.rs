@@ -13,6 +13,7 @@
 mod common;
 
 use common::elbow_flow::{engine, solved_elbow, write_dem_properties, Flow, SHAPE};
+use erodem::contact::triangle::closest_point_on_triangle;
 use erodem::coupled::{CoupledDem, CoupledEngine, CouplingFields};
 use erodem::dem::BodyForces;
 use erodem::math::Vec3;
@@ -53,6 +54,14 @@ fn particles(list: &[(Vec3, Vec3, Vec3, Vec3)]) -> String {
 struct Compared {
     exact: CoupledDem,
     fast: CoupledDem,
+}
+
+/// Clump-steps on the coarse step in the first fluid step of `body`, multi-rate.
+fn first_step_free(dir: &std::path::Path, flow: &Flow, body: &str) -> u64 {
+    write_dem_properties(dir, &format!("{}{body}", coupling(true)));
+    let e = drive(dir, flow, 1, true);
+    assert_eq!(e.multi_rate().unwrap().violations, 0);
+    e.run().world.stats.coarse_body_steps
 }
 
 /// The same case run exactly and multi-rate (with the brute-force check).
@@ -323,4 +332,164 @@ impl Snapshot {
         stats.seconds = Default::default();
         Self { ids: b.ids.clone(), bits, erosion: w.erosion.clone(), counters, stats }
     }
+}
+
+/// The world centres and radii of body `i`'s sub-spheres.
+fn sub_spheres(e: &CoupledDem, i: usize) -> Vec<(Vec3, f64)> {
+    let w = &e.run().world;
+    let b = &w.bodies;
+    let clump = &w.templates[b.template[i] as usize].clump;
+    let r = b.orientation[i].to_rotation_matrix();
+    clump.centres.iter().zip(&clump.radii).map(|(c, &rad)| (b.position[i] + r * c, rad)).collect()
+}
+
+/// Gap (m) between body i's sub-spheres and the walls, by brute force over every triangle.
+fn wall_gap(e: &CoupledDem, i: usize) -> f64 {
+    let mesh = e.run().world.contacts.wall_mesh();
+    sub_spheres(e, i)
+        .iter()
+        .map(|(x, r)| mesh.triangles.iter().map(|t| (closest_point_on_triangle(x, &t.vertices).0 - x).norm()).fold(f64::INFINITY, f64::min) - r)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Gap (m) between the sub-spheres of bodies i and j.
+fn body_gap(e: &CoupledDem, i: usize, j: usize) -> f64 {
+    let (a, b) = (sub_spheres(e, i), sub_spheres(e, j));
+    a.iter().flat_map(|(x, r)| b.iter().map(move |(y, s)| (x - y).norm() - r - s)).fold(f64::INFINITY, f64::min)
+}
+
+/// The fluid velocity of the cell whose centre is nearest `x` (the clumps below start at it,
+/// so that their slip is small and rule 1 lets them go free).
+fn fluid_velocity(dir: &std::path::Path, flow: &Flow, x: &Vec3) -> Vec3 {
+    write_dem_properties(dir, &format!("{}{SHAPE}", coupling(false)));
+    let e = engine(dir, flow.n);
+    let centres = e.run().mesh.cell_centres();
+    let c = (0..centres.len()).min_by(|&a, &b| (centres[a] - x).norm().total_cmp(&(centres[b] - x).norm())).unwrap();
+    flow.cell_velocities()[c]
+}
+
+/// Places the bodies of `list`: builds the engine, measures each `(body, gap, direction)`
+/// request's gap (to the walls, or to another body) and moves the body along `direction` by
+/// the difference, twice (the gaps are then the targets to well under a micrometre).
+fn place(dir: &std::path::Path, flow: &Flow, list: &mut [(Vec3, Vec3, Vec3, Vec3)], targets: &[(usize, Option<usize>, f64, Vec3)]) {
+    for _ in 0..2 {
+        write_dem_properties(dir, &format!("{}{SHAPE}{}", coupling(false), particles(list)));
+        let e = engine(dir, flow.n);
+        for &(i, other, gap, towards) in targets {
+            let now = other.map_or_else(|| wall_gap(&e, i), |j| body_gap(&e, i, j));
+            list[i].0 += towards * (now - gap);
+        }
+    }
+    write_dem_properties(dir, &format!("{}{SHAPE}{}", coupling(false), particles(list)));
+    let e = engine(dir, flow.n);
+    for &(i, other, gap, _) in targets {
+        let now = other.map_or_else(|| wall_gap(&e, i), |j| body_gap(&e, i, j));
+        assert!((now - gap).abs() < 2e-6, "body {i}: gap {now} m, wanted {gap} m");
+    }
+}
+
+/// Lying Ar 2 clumps sliding along the bottom of the inlet leg with their sub-spheres 0.2 mm
+/// above the wall (their bounding spheres reach 0.4 mm into it), at the fluid velocity. Two
+/// tumble at 1500 rad/s about the transverse horizontal axis: within 0.2 rad an end dips into
+/// the wall (the exact path's wall collisions). Their grown cover balls must keep them on the
+/// DEM step; with a rotation bound too small they would go free (their cover balls at rest
+/// clear the wall) and the contact would be missed. The other two do not tumble, or slowly
+/// (50 rad/s): in the first fluid step exactly those two go free, on their covers. Over 12
+/// fluid steps the same wall and particle collisions as the exact path, and nothing found by
+/// the brute-force check.
+#[test]
+fn lying_clump_tumbling_above_a_wall_is_not_missed() {
+    let Some(foam) = common::openfoam("lying_clump_tumbling_above_a_wall_is_not_missed") else { return };
+    let (case, flow) = solved_elbow(&foam, 20);
+    let dir = case.path();
+    let along = Vec3::new(1.0, 0.0, 0.0);
+    let down = Vec3::new(0.0, 0.0, -1.0);
+    let spins = [Vec3::new(0.0, 1500.0, 0.0), Vec3::zeros(), Vec3::new(0.0, 50.0, 0.0), Vec3::new(0.0, -1500.0, 0.0)];
+    let mut list: Vec<_> = spins.iter().enumerate().map(|(k, w)| (Vec3::new(-0.44 + 0.03 * k as f64, 0.0, -0.0152), Vec3::zeros(), along, *w)).collect();
+    for b in list.iter_mut() {
+        b.1 = fluid_velocity(dir, &flow, &b.0);
+    }
+    let targets: Vec<_> = (0..list.len()).map(|i| (i, None, 0.2e-3, down)).collect();
+    place(dir, &flow, &mut list, &targets);
+    // In the first fluid step the tumbling clumps (0 and 3) stay on the DEM step, the others
+    // go free on their covers.
+    let first = first_step_free(dir, &flow, &format!("{SHAPE}{}", particles(&list)));
+    let c = compare(dir, &flow, &format!("{SHAPE}{}", particles(&list)), 12);
+    let (a, b) = (&c.exact.run().world.stats, &c.fast.run().world.stats);
+    eprintln!(
+        "lying tumbling: speeds {:?} m/s, wall collisions exact {} multi-rate {}, woken {}, coarse share {:.3}",
+        list.iter().map(|b| b.1.norm()).collect::<Vec<_>>(),
+        a.particle_wall_collisions,
+        b.particle_wall_collisions,
+        b.woken,
+        share(&c.fast)
+    );
+    assert!(a.particle_wall_collisions >= 2, "the tumbling clumps' ends must touch on the exact path: {a:?}");
+    assert_eq!(b.particle_wall_collisions, a.particle_wall_collisions);
+    assert_eq!(b.particle_particle_collisions, a.particle_particle_collisions);
+    eprintln!("lying tumbling: {first} of 4 clumps free in the first fluid step");
+    assert_eq!(first, 2, "the two clumps that do not tumble fast go free on their covers in the first fluid step, the two that do stay on the DEM step");
+}
+
+/// Two lying Ar 2 clumps side by side, their sub-spheres 0.1 mm apart, carried at the same
+/// velocity along the middle of the inlet leg, one turning at 800 rad/s about the vertical
+/// axis: its ends swing into the other within 0.2 ms (the exact path's collision). A second
+/// pair, side by side 0.1 mm apart without turning, moves along with no contact. The same
+/// collisions as the exact path, and nothing found by the brute-force check.
+#[test]
+fn parallel_clumps_one_turning_into_the_other() {
+    let Some(foam) = common::openfoam("parallel_clumps_one_turning_into_the_other") else { return };
+    let (case, flow) = solved_elbow(&foam, 20);
+    let dir = case.path();
+    let along = Vec3::new(1.0, 0.0, 0.0);
+    let side = Vec3::new(0.0, 1.0, 0.0);
+    let mut list = vec![
+        (Vec3::new(-0.40, -0.55e-3, 0.0), Vec3::zeros(), along, Vec3::new(0.0, 0.0, 800.0)),
+        (Vec3::new(-0.40, 0.55e-3, 0.0), Vec3::zeros(), along, Vec3::zeros()),
+        (Vec3::new(-0.44, -0.55e-3, 0.004), Vec3::zeros(), along, Vec3::zeros()),
+        (Vec3::new(-0.44, 0.55e-3, 0.004), Vec3::zeros(), along, Vec3::zeros()),
+    ];
+    for k in [0, 2] {
+        let u = fluid_velocity(dir, &flow, &list[k].0);
+        list[k].1 = u;
+        list[k + 1].1 = u;
+    }
+    place(dir, &flow, &mut list, &[(0, Some(1), 0.1e-3, side), (2, Some(3), 0.1e-3, side)]);
+    let first = first_step_free(dir, &flow, &format!("{SHAPE}{}", particles(&list)));
+    let c = compare(dir, &flow, &format!("{SHAPE}{}", particles(&list)), 12);
+    let (a, b) = (&c.exact.run().world.stats, &c.fast.run().world.stats);
+    eprintln!("parallel: collisions exact {} multi-rate {}, woken {}, coarse share {:.3}", a.particle_particle_collisions, b.particle_particle_collisions, b.woken, share(&c.fast));
+    assert!(a.particle_particle_collisions >= 1, "the turning clump must touch its neighbour on the exact path: {a:?}");
+    assert_eq!(b.particle_particle_collisions, a.particle_particle_collisions);
+    assert_eq!(b.particle_wall_collisions, a.particle_wall_collisions);
+    // The pair that does not turn goes free on its covers (their bounding spheres overlap by
+    // 1 mm), the turning pair stays on the DEM step.
+    eprintln!("parallel: {first} of 4 clumps free in the first fluid step");
+    assert_eq!(first, 2, "the pair that does not turn goes free in the first fluid step, the turning pair does not");
+}
+
+/// End-on approach: two Ar 2 clumps on the pipe's axis, lying along it, their ends 0.3 mm
+/// apart, the one behind faster by 0.15 m/s: they meet after about 2 ms, in the fourth fluid
+/// step. End to end the cover balls reach 0.3 mm beyond a clump's flat end and the bounding
+/// sphere 0.1 mm, so the bounding spheres (the covers' other choice) let the pair go free in
+/// the first fluid step; they must be back on the DEM step before they touch: the same
+/// collision as the exact path, nothing found by the brute-force check.
+#[test]
+fn end_on_approach_is_not_missed() {
+    let Some(foam) = common::openfoam("end_on_approach_is_not_missed") else { return };
+    let (case, flow) = solved_elbow(&foam, 20);
+    let dir = case.path();
+    let along = Vec3::new(1.0, 0.0, 0.0);
+    let mut list = vec![(Vec3::new(-0.4022, 0.0, 0.0), Vec3::zeros(), along, Vec3::zeros()), (Vec3::new(-0.4, 0.0, 0.0), Vec3::zeros(), along, Vec3::zeros())];
+    let u = fluid_velocity(dir, &flow, &list[1].0);
+    list[0].1 = u + along * 0.075;
+    list[1].1 = u - along * 0.075;
+    place(dir, &flow, &mut list, &[(0, Some(1), 0.3e-3, along)]);
+    let first = first_step_free(dir, &flow, &format!("{SHAPE}{}", particles(&list)));
+    let c = compare(dir, &flow, &format!("{SHAPE}{}", particles(&list)), 12);
+    let (a, b) = (&c.exact.run().world.stats, &c.fast.run().world.stats);
+    eprintln!("end-on: collisions exact {} multi-rate {}, woken {}, coarse share {:.3}", a.particle_particle_collisions, b.particle_particle_collisions, b.woken, share(&c.fast));
+    assert_eq!(a.particle_particle_collisions, 1, "the exact path's collision: {a:?}");
+    assert_eq!(b.particle_particle_collisions, a.particle_particle_collisions);
+    assert_eq!(first, 2, "the bounding spheres let the pair go free in the first fluid step");
 }
