@@ -213,10 +213,15 @@ impl Deck {
     }
 }
 
-/// demProperties text `props` with `line` added at the top of its `coupling` block.
+/// demProperties text `props` with `line` added at the top of its `coupling` block, and any
+/// line of the block that sets the same key removed (the Allrun's demProperties sets
+/// `multiRate off;`, and the dictionary's last entry of a key is the one read).
 fn with_coupling_line(props: &str, line: &str) -> String {
     let at = props.find("coupling\n{\n").expect("demProperties has a `coupling` block") + "coupling\n{\n".len();
-    format!("{}    {line}\n{}", &props[..at], &props[at..])
+    let end = at + props[at..].find("\n}").expect("the `coupling` block ends");
+    let key = line.split_whitespace().next().expect("a key");
+    let block: String = props[at..end].split_inclusive('\n').filter(|l| l.split_whitespace().next() != Some(key)).collect();
+    format!("{}    {line}\n{block}{}", &props[..at], &props[end..])
 }
 
 /// `$CARGO_TARGET_DIR/erodem-bench`, or `erodem-bench` in the target folder that holds this
