@@ -207,9 +207,10 @@ fn spinning_elongated_clumps_are_covered_by_their_bounding_spheres() {
 
 /// Bodies injected next to others: injection at the paper's feed (0.2 kg/s of Ar 2 clumps at
 /// the fluid velocity) into an inlet where slow clumps sit on rings 2, 6 and 10 mm downstream of
-/// the patch, inside the injector's keep-out box (4.2 mm from the patch) and outside it. No free path enters the box,
-/// so the injector sees the same bodies as on the exact path: the same count is injected and
-/// deferred, and the collision counts agree.
+/// the patch, inside the injector's keep-out box (4.2 mm from the patch) and outside it. No
+/// free centre enters the injector's deferral box (3.3 mm from the patch), so the injector
+/// sees the same bodies as on the exact path: the same count is injected and deferred, and the
+/// collision counts agree.
 #[test]
 fn bodies_injected_next_to_others_find_them() {
     let Some(foam) = common::openfoam("bodies_injected_next_to_others_find_them") else { return };

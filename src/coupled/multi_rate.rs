@@ -29,8 +29,11 @@
 //!    tau_i = (m + m_a) / K_i, K_i the drag law's implicit coefficient at x0 in the current
 //!    fields (its Re correction included) and c = `coupling.relaxationFraction` (default 0.05);
 //! 2. along the whole path, h in [0, H], its bounding sphere or else every ball grown over H
-//!    stays farther than its radius from every wall triangle, and out of the injector's
-//!    keep-out box (where new bodies appear; `Injector::keep_out_box`);
+//!    stays farther than its radius from every wall triangle, and its centre stays out of the
+//!    injector's deferral box (`Injector::deferral_box`: the inlet patch's box grown by three
+//!    bounding radii and twice the gap, which holds the centre of every body the injector's
+//!    placement test can see; its sub-spheres then stay out of the keep-out box that holds every
+//!    new body, `Injector::keep_out_box`);
 //! 3. it had no wall contact in the last step, and at t0 (the exact orientations) no ball of
 //!    its cover overlaps one of another body's;
 //! 4. for every other free body j, for all h in [0, H]: the bounding spheres are apart, or else
@@ -63,7 +66,8 @@
 //! and the keep-out box by 2 (the path is tested for all h, the fine step times among them);
 //! two free bodies by 4; a free body i and a fine body j: at t_1 by 5, and at t_{k+2} because
 //! the check after step k woke i unless the bounding spheres or the grown balls were apart
-//! there. A body injected at t_{k+1} is inside the keep-out box, which no free path enters. A
+//! there. A body injected at t_{k+1} is inside the keep-out box, which no free sub-sphere
+//! enters, and the injector placed it as on the exact path (no free centre in its view). A
 //! woken body is at x(h') on its path at t_{k+1}, in the orientation of a step of length h',
 //! where by the induction it overlaps nothing, and from there on it is a fine body. The
 //! contact system makes a contact (and keeps a contact history) only between overlapping
@@ -216,6 +220,17 @@ fn covers_apart(p: &Path, a: [&[Placed]; 2], chord_a: f64, q: &Path, b: [&[Place
             let px = ball_path(p, x, chord_a);
             b.iter().all(|y| paths_apart(&px, &ball_path(q, y, chord_b), h_end))
         })
+    })
+}
+
+/// Whether the centre path `p` (radius 0) stays out of the box `keep_out` over [0, h]: one ball
+/// over the whole path, then pieces of at most PIECE.
+fn centre_outside(keep_out: Option<(Vec3, Vec3)>, p: &Path, h: f64, cover: &mut Vec<(Vec3, f64)>) -> bool {
+    let Some((lo, hi)) = keep_out else { return true };
+    let pieces = ((p.length_bound(h) / PIECE).ceil() as usize).clamp(1, 1024);
+    [1, pieces].into_iter().any(|k| {
+        p.cover(h, k, cover);
+        cover.iter().all(|(c, r)| point_box_distance2(c, &lo, &hi) > r * r)
     })
 }
 
@@ -414,7 +429,7 @@ pub struct FineReasons {
     /// Wall contact in the last step (rule 3).
     pub wall_contact: usize,
     /// Both the bounding sphere and a grown cover ball come within their radius of a wall along
-    /// the path, or enter the injector's keep-out box (rule 2).
+    /// the path, or the centre enters the injector's deferral box (rule 2).
     pub walls: usize,
     /// dt_f > c tau_p, or no drag could be evaluated (outside the mesh) (rule 1).
     pub relaxation: usize,
@@ -468,11 +483,10 @@ impl MultiRate {
     }
 
     /// Rule 2 for one path (a bounding sphere's or a grown cover ball's): balls covering the path
-    /// (`Path::cover`) against the walls and the keep-out box: one ball over the whole path
-    /// first (most bodies are far from every wall), then pieces of at most PIECE, then (with
-    /// `fine`) of at most [`FINE_PIECE`], each level tried only when the one before failed.
-    #[allow(clippy::too_many_arguments)]
-    fn path_clear(&self, mesh: &WallMesh, keep_out: Option<(Vec3, Vec3)>, p: &Path, h: f64, cell: u32, fine: bool, cover: &mut Vec<(Vec3, f64)>) -> bool {
+    /// (`Path::cover`) against the walls: one ball over the whole path first (most bodies are
+    /// far from every wall), then pieces of at most PIECE, then (with `fine`) of at most
+    /// [`FINE_PIECE`], each level tried only when the one before failed.
+    fn path_clear(&self, mesh: &WallMesh, p: &Path, h: f64, cell: u32, fine: bool, cover: &mut Vec<(Vec3, f64)>) -> bool {
         let Some(walls) = &self.walls else { return false };
         let len = p.length_bound(h);
         let mut last = 0;
@@ -483,22 +497,21 @@ impl MultiRate {
             }
             last = pieces;
             p.cover(h, pieces, cover);
-            let clear = cover.iter().all(|(c, r)| {
-                let boxed = keep_out.is_some_and(|(lo, hi)| point_box_distance2(c, &lo, &hi) <= r * r);
-                !boxed && walls.ball_clear(mesh, c, *r, cell) == Some(true)
-            });
-            if clear {
+            if cover.iter().all(|(c, r)| walls.ball_clear(mesh, c, *r, cell) == Some(true)) {
                 return true;
             }
         }
         false
     }
 
-    /// Rule 2 for a body: its bounding sphere's path clear ([`Self::path_clear`]), or else each
-    /// of its cover balls' paths, grown by the rotation bound's `chord` over the path.
+    /// Rule 2 for a body: its centre's path out of the injector's deferral box
+    /// ([`centre_outside`]), and its bounding sphere's path clear of the walls
+    /// ([`Self::path_clear`]) or else each of its cover balls' paths, grown by the rotation
+    /// bound's `chord` over the path.
     #[allow(clippy::too_many_arguments)]
     fn body_clear(&self, mesh: &WallMesh, keep_out: Option<(Vec3, Vec3)>, p: &Path, balls: &[Placed], chord: f64, h: f64, cell: u32, cover: &mut Vec<(Vec3, f64)>) -> bool {
-        self.path_clear(mesh, keep_out, p, h, cell, false, cover) || balls.iter().all(|b| self.path_clear(mesh, keep_out, &ball_path(p, b, chord), h, cell, true, cover))
+        centre_outside(keep_out, &Path { rb: 0.0, ..*p }, h, cover)
+            && (self.path_clear(mesh, p, h, cell, false, cover) || balls.iter().all(|b| self.path_clear(mesh, &ball_path(p, b, chord), h, cell, true, cover)))
     }
 
     /// Starts a fluid step of length `h` with DEM step `dt`: decides which bodies go free
@@ -521,7 +534,11 @@ impl MultiRate {
             self.covers = world.templates.iter().map(|t| Cover::of(&t.clump)).collect();
         }
         fluid.prepare(shapes)?;
-        let keep_out = world.injection.as_ref().map(|i| i.injector.keep_out_box());
+        // The box that holds the centre of every body that can defer or displace a new one: a
+        // free body's centre kept out of it is never overlapped by a new body (its sub-spheres
+        // stay out of the box of new bodies, `Injector::keep_out_box`), and the injector sees
+        // the same bodies as on the exact path.
+        let keep_out = world.injection.as_ref().map(|i| i.injector.deferral_box(0.0));
         let b = &world.bodies;
         let rb: Vec<f64> = (0..n).map(|i| rb_of(world, i)).collect();
         let paths: Vec<Path> = (0..n).map(|i| path_of(b, i, rb[i])).collect();
