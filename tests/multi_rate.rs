@@ -471,10 +471,10 @@ fn parallel_clumps_one_turning_into_the_other() {
 
 /// End-on approach: two Ar 2 clumps on the pipe's axis, lying along it, their ends 0.3 mm
 /// apart, the one behind faster by 0.15 m/s: they meet after about 2 ms, in the fourth fluid
-/// step. End to end the cover balls reach 0.3 mm beyond a clump's flat end and the bounding
-/// sphere 0.1 mm, so the bounding spheres (the covers' other choice) let the pair go free in
-/// the first fluid step; they must be back on the DEM step before they touch: the same
-/// collision as the exact path, nothing found by the brute-force check.
+/// step. End to end the cover balls reach past a clump's flat end by most of their radius and
+/// the bounding sphere by about 0.1 mm, so the bounding spheres (the covers' other choice) let
+/// the pair go free in the first fluid step; they must be back on the DEM step before they
+/// touch: the same collision as the exact path, nothing found by the brute-force check.
 #[test]
 fn end_on_approach_is_not_missed() {
     let Some(foam) = common::openfoam("end_on_approach_is_not_missed") else { return };

@@ -211,7 +211,7 @@ impl Injector {
     /// The box (lo, hi) [m] that holds every body this injector can place: the patch's
     /// bounding box grown by two bounding radii and the gap (a new centre sits one bounding
     /// radius and the gap inside the patch). A body kept out of it is never overlapped by a new
-    /// one (the multi-rate engine keeps bodies whose path enters it on the fine step).
+    /// one.
     pub fn keep_out_box(&self) -> (Vec3, Vec3) {
         self.patch_box(2.0 * self.settings.bounding_radius + self.settings.gap)
     }
@@ -235,7 +235,8 @@ impl Injector {
     /// a centre that is not clear of it within 2 bounding radii and the gap of it, and that
     /// centre had moved at most `drift` since; so the patch's box grown by 3 bounding radii,
     /// twice the gap and `drift`. The decomposed mode sends the bodies of the cells meeting it
-    /// to the injecting rank (`coupled::decomposed`).
+    /// to the injecting rank (`coupled::decomposed`); the multi-rate engine keeps a body whose
+    /// centre's path enters it (`drift` 0) on the DEM step (`coupled::multi_rate`, rule 2).
     pub fn deferral_box(&self, drift: f64) -> (Vec3, Vec3) {
         self.patch_box(3.0 * self.settings.bounding_radius + 2.0 * self.settings.gap + drift)
     }
