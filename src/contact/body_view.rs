@@ -250,18 +250,7 @@ mod tests {
     /// capsules, the pair dropped only when no sphere of one touches one of the other.
     #[test]
     fn hull_test_is_conservative() {
-        struct Rng(u64);
-        impl Rng {
-            fn unit(&mut self) -> f64 {
-                self.0 ^= self.0 << 13;
-                self.0 ^= self.0 >> 7;
-                self.0 ^= self.0 << 17;
-                (self.0 >> 11) as f64 / (1u64 << 53) as f64
-            }
-            fn vec(&mut self) -> Vec3 {
-                Vec3::new(self.unit() - 0.5, self.unit() - 0.5, self.unit() - 0.5)
-            }
-        }
+        use crate::math::TestRng as Rng;
         let mut rng = Rng(99);
         // The enclosing capsule and sphere as the engine builds them from a template.
         let body = |rng: &mut Rng, c: Vec3| {

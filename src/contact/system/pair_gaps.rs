@@ -222,22 +222,10 @@ impl super::ContactSystem {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::vec3;
+    use crate::math::{vec3, TestRng as Rng};
 
-    struct Rng(u64);
-    impl Rng {
-        fn unit(&mut self) -> f64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn vec(&mut self) -> Vec3 {
-            vec3(self.unit() - 0.5, self.unit() - 0.5, self.unit() - 0.5)
-        }
-        fn quat(&mut self) -> Quat {
-            Quat::from_scaled_axis(self.vec() * 6.0)
-        }
+    fn random_quat(rng: &mut Rng) -> Quat {
+        Quat::from_scaled_axis(rng.vec() * 6.0)
     }
 
     /// The bound is never below the true relative motion of any two sub-spheres: random bodies
@@ -254,7 +242,7 @@ mod tests {
             };
             let (la, lb) = (arm(&mut rng, rb.0), arm(&mut rng, rb.1));
             let (xi, xj) = (rng.vec() * 2.0, rng.vec() * 2.0);
-            let (qi, qj) = (rng.quat(), rng.quat());
+            let (qi, qj) = (random_quat(&mut rng), random_quat(&mut rng));
             let scale = [1e-9, 1e-6, 1e-3, 1.0][k % 4];
             let (dxi, dxj) = (rng.vec() * 1e-3 * scale, rng.vec() * 1e-3 * scale);
             let (ri, rj) = (Quat::from_scaled_axis(rng.vec() * scale), Quat::from_scaled_axis(rng.vec() * scale));
