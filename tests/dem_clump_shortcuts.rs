@@ -103,21 +103,16 @@ fn gap_bounds_change_no_bit() {
         assert!(x.orientation == y.orientation && x.omega_body == y.omega_body, "place_all {place_all}: orientations or spins differ");
         assert_eq!(with.world.stats.particle_particle_collisions, without.world.stats.particle_particle_collisions);
         assert_eq!(with.world.stats.particle_wall_collisions, without.world.stats.particle_wall_collisions);
-        let (skipped, tested) = with.world.contacts.pair_gap_counts();
-        let (skipped_ref, tested_ref) = without.world.contacts.pair_gap_counts();
-        println!("place_all {place_all}: {skipped} pair tests skipped by their bounds, {tested} made; reference {tested_ref} made");
-        // The reference tests every overlapping pair; the bounds skipped a share of them (the
-        // clumps fly at up to 1.5 m/s and spin at up to 200 rad/s, so most bounds last a few
-        // steps only: this deck checks the bits, not the gain).
-        assert_eq!(skipped_ref, 0);
-        assert_eq!(skipped + tested, tested_ref, "the same overlapping pairs");
-        assert!(skipped * 4 > tested_ref, "only {skipped} of {tested_ref} skipped");
-        let (w_skipped, w_tested) = with.world.contacts.wall_gap_counts();
-        let (w_skipped_ref, w_tested_ref) = without.world.contacts.wall_gap_counts();
-        println!("place_all {place_all}: {w_skipped} wall tests skipped by their bounds, {w_tested} made; reference {w_tested_ref} made");
-        assert_eq!(w_skipped_ref, 0);
-        assert_eq!(w_skipped + w_tested, w_tested_ref, "the same clumps with wall candidates");
-        assert!(w_skipped * 4 > w_tested_ref, "only {w_skipped} of {w_tested_ref} wall tests skipped");
+        // The reference tests every overlapping pair and every clump with wall candidates; the
+        // bounds skipped a share of them (the clumps fly at up to 1.5 m/s and spin at up to
+        // 200 rad/s, so most bounds last a few steps only: this deck checks the bits, not the gain).
+        let c = (&with.world.contacts, &without.world.contacts);
+        for (what, (skipped, tested), (skipped_ref, tested_ref)) in [("pair", c.0.pair_gap_counts(), c.1.pair_gap_counts()), ("wall", c.0.wall_gap_counts(), c.1.wall_gap_counts())] {
+            println!("place_all {place_all}: {skipped} {what} tests skipped by their bounds, {tested} made; reference {tested_ref} made");
+            assert_eq!(skipped_ref, 0, "{what}");
+            assert_eq!(skipped + tested, tested_ref, "the same {what} tests");
+            assert!(skipped * 4 > tested_ref, "only {skipped} of {tested_ref} {what} tests skipped");
+        }
     }
 }
 
